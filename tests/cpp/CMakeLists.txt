@@ -1,0 +1,10 @@
+# One GoogleTest executable per test_*.cpp file, discovered by glob (no hand-kept lists).
+find_package(GTest REQUIRED)
+include(GoogleTest)
+file(GLOB TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+foreach(src ${TEST_SOURCES})
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  target_link_libraries(${name} PRIVATE yade_ext_core GTest::gtest GTest::gtest_main)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+endforeach()

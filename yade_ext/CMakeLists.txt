@@ -1,0 +1,21 @@
+# Core library: everything except the Python bindings. Sources are globbed per folder so that a new
+# contact law (a new folder under contact/) needs no edit here.
+file(GLOB_RECURSE YADE_EXT_SOURCES CONFIGURE_DEPENDS
+  ${CMAKE_CURRENT_SOURCE_DIR}/core/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/contact/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/averaging/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/io/*.cpp)
+add_library(yade_ext_core STATIC ${YADE_EXT_SOURCES})
+target_include_directories(yade_ext_core PUBLIC ${CMAKE_SOURCE_DIR})
+target_link_libraries(yade_ext_core PUBLIC Eigen3::Eigen ${VTK_LIBRARIES})
+if(YADE_EXT_OPENMP)
+  target_link_libraries(yade_ext_core PUBLIC OpenMP::OpenMP_CXX)
+endif()
+vtk_module_autoinit(TARGETS yade_ext_core MODULES ${VTK_LIBRARIES})
+
+file(GLOB YADE_EXT_BINDINGS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/python/*.cpp)
+pybind11_add_module(_yade_ext ${YADE_EXT_BINDINGS})
+target_link_libraries(_yade_ext PRIVATE yade_ext_core)
+# The compiled module lands next to yade_ext/__init__.py, so `import yade_ext` works from the
+# repository root (the scenario scripts put the root on sys.path themselves).
+set_target_properties(_yade_ext PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})

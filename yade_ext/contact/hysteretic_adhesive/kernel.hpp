@@ -1,0 +1,154 @@
+// The Luding (2008) adhesive, plastic, hysteretic contact kernel: (constants, history, geometry, dt)
+// → force, torques, elastic energy. Header-only, no engine includes: unit tests call it directly and
+// the engine's InteractionLoop inlines it. Equations: physics.md §2.3 (normal), §2.6 (tangential),
+// §2.7 (rolling, torsion); references Luding, Granular Matter 10:235 (2008), eqs. 6–8, 15, 16, 19.
+#pragma once
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "yade_ext/contact/geometry.hpp"
+#include "yade_ext/contact/hysteretic_adhesive/physics.hpp"
+
+namespace yade_ext {
+
+struct ContactOutput {
+  Vec3 force = Vec3::Zero();             ///< total force on i [N] (−force acts on j)
+  Vec3 torque_i = Vec3::Zero();          ///< torque on i about its centre [N m]
+  Vec3 torque_j = Vec3::Zero();          ///< torque on j about its centre [N m]
+  Real normal_force = 0;                 ///< f_n, > 0 repulsive, includes viscosity [N]
+  Vec3 tangential_force = Vec3::Zero();  ///< f_t on i [N]
+  Real elastic_energy = 0;               ///< recoverable energy stored in the springs [J]
+  bool sliding = false;                  ///< Coulomb limit active
+};
+
+/// Force-free plastic overlap and current unloading stiffness for a given δmax (L08 eqs. 7–8).
+struct HystereticBranch {
+  Real stiffness;       ///< k2(δmax) [N/m]
+  Real plastic_overlap; ///< δ0 [m]
+};
+
+inline Real plastic_flow_overlap(const HystereticAdhesivePhys& p, Real contact_radius) {
+  // δ* = kp/(kp − k1) · φf · a12 (L08 eq. 7). For kp = k1 (elastic) δ* = ∞.
+  const Real dk = p.unloading_stiffness_max - p.loading_stiffness;
+  if (dk <= 0) return std::numeric_limits<Real>::infinity();
+  return p.unloading_stiffness_max / dk * p.plasticity_depth * contact_radius;
+}
+
+inline HystereticBranch hysteretic_branch(const HystereticAdhesivePhys& p, Real max_overlap,
+                                          Real flow_overlap) {
+  const Real k1 = p.loading_stiffness, kp = p.unloading_stiffness_max;
+  if (!(flow_overlap < std::numeric_limits<Real>::infinity())) return {kp, 0.0};  // elastic
+  const Real capped = std::min(max_overlap, flow_overlap);      // δ̂ = min(δmax, δ*)
+  const Real k2 = k1 + (kp - k1) * capped / flow_overlap;       // L08 eq. 8
+  const Real delta0 = (1 - k1 / k2) * capped;                   // "equation over Fig. 1"
+  return {k2, delta0};
+}
+
+/// Normal force of §2.3 steps 2–6; updates history.max_overlap. Returns f_n (repulsive > 0) and
+/// writes the hysteretic (non-viscous) part to f_hys.
+inline Real hysteretic_normal_force(const HystereticAdhesivePhys& p, HystereticAdhesiveHistory& h,
+                                    Real overlap, Real approach_rate, Real contact_radius,
+                                    Real& f_hys, Real& k2_out) {
+  const Real k1 = p.loading_stiffness, kc = p.adhesion_stiffness;
+  const Real flow = plastic_flow_overlap(p, contact_radius);
+  if (overlap > h.max_overlap) h.max_overlap = overlap;               // step 2
+  const HystereticBranch b = hysteretic_branch(p, h.max_overlap, flow);  // step 3
+  f_hys = b.stiffness * (overlap - b.plastic_overlap);                 // step 4
+  if (f_hys < -kc * overlap) {                                         // step 5: adhesive limit
+    f_hys = -kc * overlap;
+    // Move δmax so that the un/reloading line passes through (δ, −kc δ); explicit in k2 as in
+    // MercuryDPM and YADE (physics.md §2.2, U6). Skipped for k2 ≈ k1 (no plastic branch).
+    if (b.stiffness - k1 > 1e-12 * p.unloading_stiffness_max) {
+      h.max_overlap = (b.stiffness + kc) / (b.stiffness - k1) * overlap;
+    }
+  }
+  k2_out = b.stiffness;
+  return f_hys + p.normal_viscosity * approach_rate;  // step 6, L08 after eq. 8
+}
+
+/// One spring–dashpot–slider (tangential, rolling): projects the spring into the tangent plane,
+/// forms the trial force, applies the Coulomb limit, updates the spring. Returns the force.
+inline Vec3 spring_slider(Vec3& spring, const Vec3& n, const Vec3& slip_velocity, Real stiffness,
+                          Real viscosity, Real mu_s, Real mu_d, Real reference_force, Real dt,
+                          bool& sliding) {
+  spring -= spring.dot(n) * n;                            // objectivity: project (§2.6 step 1)
+  const Vec3 trial = -stiffness * spring - viscosity * slip_velocity;  // step 2
+  const Real limit_s = mu_s * reference_force;
+  const Real trial_norm = trial.norm();
+  if (trial_norm <= limit_s) {                            // stick (step 4)
+    spring += slip_velocity * dt;
+    sliding = false;
+    return trial;
+  }
+  sliding = true;                                         // slip (step 5)
+  const Vec3 f = trial_norm > 0 ? Vec3(mu_d * reference_force / trial_norm * trial) : Vec3::Zero();
+  spring = -(f + viscosity * slip_velocity) / stiffness;
+  return f;
+}
+
+/// The full contact: normal, tangential, rolling and torsion (§2.3 steps 1–8).
+inline ContactOutput hysteretic_adhesive_force(const HystereticAdhesivePhys& p,
+                                               HystereticAdhesiveHistory& h,
+                                               const ContactGeometry& g, Real dt) {
+  ContactOutput out;
+  const Vec3& n = g.normal;
+  const Real approach_rate = -g.relative_velocity.dot(n);  // δ̇ = −(v_i − v_j)·n
+  Real f_hys = 0, k2 = p.unloading_stiffness_max;
+  const Real fn = hysteretic_normal_force(p, h, g.overlap, approach_rate, g.contact_radius, f_hys, k2);
+  out.normal_force = fn;
+  out.elastic_energy = 0.5 * f_hys * f_hys / k2;  // energy of the un/reloading spring
+
+  // Coulomb reference force (§2.6 step 3, U5).
+  const Real reference = p.coulomb_reference == CoulombReference::Shifted
+                             ? std::max(Real(0), fn + p.adhesion_stiffness * g.overlap)
+                             : std::abs(fn);
+
+  // Tangential spring (§2.6). v_c = v_i − v_j + n × (a'_i ω_i + a'_j ω_j).
+  const Vec3 vc = g.relative_velocity +
+                  n.cross(g.branch_i * g.angular_velocity_i + g.branch_j * g.angular_velocity_j);
+  const Vec3 vt = vc - vc.dot(n) * n;
+  bool sliding = false;
+  const Vec3 ft = spring_slider(h.tangential_spring, n, vt, p.tangential_stiffness,
+                                p.tangential_viscosity, p.static_friction, p.dynamic_friction,
+                                reference, dt, sliding);
+  out.sliding = sliding;
+  out.tangential_force = ft;
+  out.force = fn * n + ft;
+  const Vec3 nxft = n.cross(ft);
+  out.torque_i = -g.branch_i * nxft;  // (c − r_i) × f_t
+  out.torque_j = -g.branch_j * nxft;  // (c − r_j) × (−f_t)
+  out.elastic_energy += 0.5 * p.tangential_stiffness * h.tangential_spring.squaredNorm();
+
+  // Rolling resistance (L08 eq. 15), off unless kr > 0.
+  if (p.rolling_stiffness > 0) {
+    const Real ar = g.rolling_radius;
+    const Vec3 vr = -ar * (n.cross(g.angular_velocity_i) - n.cross(g.angular_velocity_j));
+    bool rs = false;
+    const Vec3 fr = spring_slider(h.rolling_spring, n, vr, p.rolling_stiffness, p.rolling_viscosity,
+                                  p.rolling_friction, p.rolling_friction, reference, dt, rs);
+    const Vec3 tr = ar * n.cross(fr);
+    out.torque_i += tr;
+    out.torque_j -= tr;
+    out.elastic_energy += 0.5 * p.rolling_stiffness * h.rolling_spring.squaredNorm();
+  }
+  // Torsion resistance (L08 eq. 16), off unless ko > 0. 1-D spring along n.
+  if (p.torsion_stiffness > 0) {
+    const Real ar = g.rolling_radius;
+    const Real vo = ar * n.dot(g.angular_velocity_i - g.angular_velocity_j);
+    Real fo = -p.torsion_stiffness * h.torsion_spring - p.torsion_viscosity * vo;
+    const Real limit = p.torsion_friction * reference;
+    if (std::abs(fo) <= limit) {
+      h.torsion_spring += vo * dt;
+    } else {
+      fo = std::copysign(limit, fo);
+      h.torsion_spring = -(fo + p.torsion_viscosity * vo) / p.torsion_stiffness;
+    }
+    out.torque_i += ar * fo * n;
+    out.torque_j -= ar * fo * n;
+    out.elastic_energy += 0.5 * p.torsion_stiffness * h.torsion_spring * h.torsion_spring;
+  }
+  return out;
+}
+
+}  // namespace yade_ext

@@ -1,0 +1,16 @@
+// Law2_ScGeom_HystereticAdhesivePhys_Basic: plumbing only. Reads the geometry, calls the kernel,
+// returns what the InteractionLoop stores. The compile-time functor the loop is instantiated with.
+#pragma once
+#include "yade_ext/contact/hysteretic_adhesive/kernel.hpp"
+
+namespace yade_ext {
+
+struct Law2_ScGeom_HystereticAdhesivePhys_Basic {
+  using Phys = HystereticAdhesivePhys;
+  using History = HystereticAdhesiveHistory;
+  static ContactOutput go(const Phys& phys, History& history, const ContactGeometry& geom, Real dt) {
+    return hysteretic_adhesive_force(phys, history, geom, dt);
+  }
+};
+
+}  // namespace yade_ext

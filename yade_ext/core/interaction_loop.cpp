@@ -1,0 +1,122 @@
+#include "yade_ext/core/interaction_loop.hpp"
+
+#include <limits>
+#include <string>
+
+#include "yade_ext/contact/hysteretic_adhesive/law2.hpp"
+#include "yade_ext/core/parallel.hpp"
+#include "yade_ext/core/scene.hpp"
+
+namespace yade_ext {
+
+using Law2 = Law2_ScGeom_HystereticAdhesivePhys_Basic;  // the registered law
+
+void InteractionLoop::action(Scene& s) {
+  Interactions& I = s.interactions;
+  const long np = static_cast<long>(I.pairs());
+  const Real dt = s.dt;
+  const Real frac = s.max_overlap_fraction;
+  long bad = std::numeric_limits<long>::max();
+
+#pragma omp parallel for schedule(static) reduction(min : bad) if (np > s.parallel_min)
+  for (long c = 0; c < np; ++c) {
+    const Index i = I.pair_i[c], j = I.pair_j[c];
+    const int img = I.pair_image[c];
+    ContactGeometry g;
+    bool touching;
+    if (img == 0) {
+      touching = ig2_sphere_sphere(s.pos[i], s.radius[i], s.vel[i], s.angvel[i], s.pos[j],
+                                   s.radius[j], s.vel[j], s.angvel[j], g);
+    } else {
+      const Mat3& R = s.image_rotation(img);
+      touching = ig2_sphere_sphere(s.pos[i], s.radius[i], s.vel[i], s.angvel[i], R * s.pos[j],
+                                   s.radius[j], R * s.vel[j], R * s.angvel[j], g);
+    }
+    if (!touching) {
+      // Contact open: all history is forgotten (physics.md §2.2, "contact breaks").
+      I.pair_history[c] = HystereticAdhesiveHistory{};
+      I.pair_force[c].setZero();
+      I.pair_torque_i[c].setZero();
+      I.pair_torque_j[c].setZero();
+      I.pair_energy[c] = 0;
+      continue;
+    }
+    if (g.overlap > frac * std::min(s.radius[i], s.radius[j])) bad = std::min(bad, c);
+    const ContactOutput out = Law2::go(s.phys(s.material[i], s.material[j]), I.pair_history[c], g, dt);
+    I.pair_force[c] = out.force;
+    I.pair_torque_i[c] = out.torque_i;
+    I.pair_torque_j[c] = out.torque_j;
+    I.pair_energy[c] = out.elastic_energy;
+  }
+
+  const long nw = static_cast<long>(I.wall_particle.size());
+  long bad_wall = std::numeric_limits<long>::max();
+#pragma omp parallel for schedule(static) reduction(min : bad_wall) if (nw > s.parallel_min)
+  for (long c = 0; c < nw; ++c) {
+    const Index i = I.wall_particle[c];
+    const Wall& w = s.walls[static_cast<std::size_t>(I.wall_index[c])];
+    Vec3 nrm;
+    const Real dist = w.distance(s.pos[i], nrm);
+    ContactGeometry g;
+    const Vec3 surface = s.pos[i] - dist * nrm;
+    if (!ig2_wall_sphere(s.pos[i], s.radius[i], s.vel[i], s.angvel[i], dist, nrm,
+                         w.surface_velocity(surface), g)) {
+      I.wall_history[c] = HystereticAdhesiveHistory{};
+      I.wall_force[c].setZero();
+      I.wall_torque[c].setZero();
+      I.wall_energy[c] = 0;
+      continue;
+    }
+    if (g.overlap > frac * s.radius[i]) bad_wall = std::min(bad_wall, c);
+    const ContactOutput out = Law2::go(s.phys(s.material[i], w.material), I.wall_history[c], g, dt);
+    I.wall_force[c] = out.force;
+    I.wall_torque[c] = out.torque_i;
+    I.wall_energy[c] = out.elastic_energy;
+  }
+
+  if (bad != std::numeric_limits<long>::max() || bad_wall != std::numeric_limits<long>::max()) {
+    std::string what;
+    if (bad != std::numeric_limits<long>::max()) {
+      const Index i = I.pair_i[bad], j = I.pair_j[bad];
+      what = "contact between particle ids " + std::to_string(s.id[i]) + " and " + std::to_string(s.id[j]);
+    } else {
+      what = "contact of particle id " + std::to_string(s.id[I.wall_particle[bad_wall]]) +
+             " with wall " + std::to_string(I.wall_index[bad_wall]);
+    }
+    throw SimulationError("blow-up at step " + std::to_string(s.step) + ": " + what +
+                          " overlaps by more than max_overlap_fraction = " + std::to_string(frac) +
+                          " of the radius; reduce dt (critical_dt = " + std::to_string(s.critical_dt()) +
+                          " s) or check the stiffness");
+  }
+
+  // Per-particle sums in the fixed incidence order.
+  const long n = static_cast<long>(s.size());
+#pragma omp parallel for schedule(static) if (n > s.parallel_min)
+  for (long p = 0; p < n; ++p) {
+    Vec3 f = Vec3::Zero(), t = Vec3::Zero();
+    for (std::int32_t k = I.incidence_offset[p]; k < I.incidence_offset[p + 1]; ++k) {
+      const std::int32_t e = I.incidence[k];
+      const std::int32_t c = e >> 1;
+      if ((e & 1) == 0) {
+        f += I.pair_force[c];
+        t += I.pair_torque_i[c];
+      } else if (I.pair_image[c] == 0) {
+        f -= I.pair_force[c];
+        t += I.pair_torque_j[c];
+      } else {
+        const Mat3 Rt = s.image_rotation(I.pair_image[c]).transpose();  // back to j's frame
+        f -= Rt * I.pair_force[c];
+        t += Rt * I.pair_torque_j[c];
+      }
+    }
+    for (std::int32_t k = I.wall_incidence_offset[p]; k < I.wall_incidence_offset[p + 1]; ++k) {
+      const std::int32_t c = I.wall_incidence[k];
+      f += I.wall_force[c];
+      t += I.wall_torque[c];
+    }
+    s.force[p] += f;
+    s.torque[p] += t;
+  }
+}
+
+}  // namespace yade_ext

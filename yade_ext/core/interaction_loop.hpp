@@ -1,0 +1,20 @@
+// InteractionLoop: Ig2 (contact geometry) → Ip2 (contact physics, per material pair) → Law2
+// (forces, history) for every pair of the Verlet list and every particle–wall pair; then each
+// particle sums its pairs in a fixed order (deterministic on any number of threads).
+#pragma once
+#include "yade_ext/core/engine.hpp"
+
+namespace yade_ext {
+
+class InteractionLoop : public Engine {
+public:
+  void action(Scene& scene) override;
+  std::string name() const override {
+    return "InteractionLoop([Ig2_Sphere_Sphere_ScGeom, Ig2_Wall_Sphere_ScGeom], "
+           "[Ip2_HystereticAdhesiveMat_HystereticAdhesiveMat_HystereticAdhesivePhys], "
+           "[Law2_ScGeom_HystereticAdhesivePhys_Basic])";
+  }
+  Role role() const override { return Role::InteractionLoop; }
+};
+
+}  // namespace yade_ext

@@ -1,0 +1,310 @@
+#include "yade_ext/core/scene.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+
+#include "yade_ext/core/parallel.hpp"
+
+namespace yade_ext {
+
+Scene::Scene() { set_wedge(0.0); }
+
+Id Scene::add_sphere(const Vec3& position, Real r, int mat, BodyKind k, Real angular_velocity) {
+  Violations errors("Scene.add_sphere");
+  if (!(r > 0) || !std::isfinite(r)) errors.add("radius", r, "must be > 0");
+  if (mat < 0 || mat >= static_cast<int>(materials.size())) {
+    errors.add("material", mat, "must be a material index in [0, " +
+                                    std::to_string(static_cast<int>(materials.size()) - 1) + "]");
+  }
+  if (!position.allFinite()) errors.add_message("position must be finite");
+  if (!std::isfinite(angular_velocity)) errors.add("angular_velocity", angular_velocity, "must be finite");
+  if (k != BodyKind::Kinematic && angular_velocity != 0) {
+    errors.add("angular_velocity", angular_velocity, "must be 0 unless kind is 'kinematic'");
+  }
+  errors.throw_if_any();
+  const Real m = materials[mat].density() * 4.0 / 3.0 * M_PI * r * r * r;
+  pos.push_back(position);
+  vel.push_back(Vec3::Zero());
+  angvel.push_back(Vec3::Zero());
+  force.push_back(Vec3::Zero());
+  torque.push_back(Vec3::Zero());
+  radius.push_back(r);
+  mass.push_back(m);
+  const bool mobile = k == BodyKind::Free;
+  inv_mass.push_back(mobile ? 1.0 / m : 0.0);
+  inv_inertia.push_back(mobile ? 1.0 / (0.4 * m * r * r) : 0.0);
+  material.push_back(mat);
+  kind.push_back(k);
+  kin_omega.push_back(angular_velocity);
+  kin_origin.push_back(position);
+  wrap.push_back(0);
+  const Id new_id = static_cast<Id>(id.size());
+  id.push_back(new_id);
+  ref_pos.push_back(position);
+  index_of_id.push_back(static_cast<Index>(pos.size() - 1));
+  if (k == BodyKind::Kinematic) {
+    vel.back() = Vec3(-angular_velocity * position.y(), angular_velocity * position.x(), 0);
+    angvel.back() = Vec3(0, 0, angular_velocity);
+  }
+  force_rebuild = true;
+  return new_id;
+}
+
+int Scene::add_material(const HystereticAdhesiveMat& m) {
+  m.validate();
+  materials.push_back(m);
+  refresh_phys_table();
+  return static_cast<int>(materials.size()) - 1;
+}
+
+void Scene::set_material(int index, const HystereticAdhesiveMat& m) {
+  if (index < 0 || index >= static_cast<int>(materials.size())) {
+    Violations e("Scene.set_material");
+    e.add("index", index, "must be an existing material index");
+    e.throw_if_any();
+  }
+  m.validate();
+  materials[index] = m;
+  refresh_phys_table();
+  // Masses follow the density.
+  for (std::size_t p = 0; p < size(); ++p) {
+    if (material[p] != index) continue;
+    const Real r = radius[p];
+    mass[p] = m.density() * 4.0 / 3.0 * M_PI * r * r * r;
+    if (kind[p] == BodyKind::Free) {
+      inv_mass[p] = 1.0 / mass[p];
+      inv_inertia[p] = 1.0 / (0.4 * mass[p] * r * r);
+    }
+  }
+}
+
+void Scene::refresh_phys_table() {
+  n_materials_ = static_cast<int>(materials.size());
+  phys_table_.assign(static_cast<std::size_t>(n_materials_ * n_materials_), HystereticAdhesivePhys{});
+  for (int a = 0; a < n_materials_; ++a) {
+    for (int b = 0; b < n_materials_; ++b) {
+      phys_table_[a * n_materials_ + b] = ip2_hysteretic_adhesive(materials[a], materials[b]);
+    }
+  }
+}
+
+int Scene::add_wall(const Wall& w) {
+  Violations errors("Wall");
+  if (w.material < 0 || w.material >= static_cast<int>(materials.size())) {
+    errors.add("material", w.material, "must be an existing material index");
+  }
+  if (w.side != 1 && w.side != -1) errors.add("side", w.side, "must be +1 or -1");
+  if (!std::isfinite(w.position)) errors.add("position", w.position, "must be finite");
+  if (w.type == Wall::Type::Cylinder && !(w.position > 0)) {
+    errors.add("position", w.position, "must be > 0 (cylinder radius)");
+  }
+  if (!std::isfinite(w.angular_velocity)) errors.add("angular_velocity", w.angular_velocity, "must be finite");
+  errors.throw_if_any();
+  walls.push_back(w);
+  force_rebuild = true;
+  return static_cast<int>(walls.size()) - 1;
+}
+
+void Scene::set_wedge(Real angle) {
+  if (!(angle >= 0) || !(angle <= 2 * M_PI + 1e-12)) {
+    Violations e("Scene");
+    e.add("wedge", angle, "must be in [0, 2 pi] rad (0 = not periodic; 0 < Theta <= 360 deg)");
+    e.throw_if_any();
+  }
+  wedge_ = angle;
+  for (int s = -3; s <= 3; ++s) image_rot_[s + 3] = rotation_z(s * angle);
+  force_rebuild = true;
+}
+
+Real Scene::critical_dt(Real fraction) const {
+  // t_c = π / sqrt(kp / m12) with the lightest pair (m12 = m/2 for two smallest free particles,
+  // m12 = m for a free particle on a wall); physics.md §3.4, MercuryDPM's rule.
+  Real kp_max = 0;
+  for (int a = 0; a < n_materials_; ++a)
+    for (int b = 0; b < n_materials_; ++b)
+      kp_max = std::max(kp_max, phys(a, b).unloading_stiffness_max);
+  Real m_min = std::numeric_limits<Real>::infinity();
+  for (std::size_t p = 0; p < size(); ++p)
+    if (kind[p] == BodyKind::Free) m_min = std::min(m_min, mass[p]);
+  if (!(kp_max > 0) || !std::isfinite(m_min)) return 0;
+  const Real m12 = 0.5 * m_min;
+  return fraction * M_PI / std::sqrt(kp_max / m12);
+}
+
+void Scene::rebuild_index_of_id() {
+  index_of_id.assign(size(), -1);
+  for (std::size_t p = 0; p < size(); ++p) index_of_id[static_cast<std::size_t>(id[p])] = static_cast<Index>(p);
+}
+
+void Scene::check() const {
+  Violations errors("Scene");
+  int colliders = 0, loops = 0, integrators = 0;
+  for (const auto& e : engines) {
+    if (!e) {
+      errors.add_message("engines contains None");
+      continue;
+    }
+    switch (e->role()) {
+      case Engine::Role::Collider: ++colliders; break;
+      case Engine::Role::InteractionLoop: ++loops; break;
+      case Engine::Role::Integrator: ++integrators; break;
+      default: break;
+    }
+  }
+  if (colliders != 1) errors.add_message("engines must contain exactly one collider (VerletCollider), found " + std::to_string(colliders));
+  if (loops != 1) errors.add_message("engines must contain exactly one InteractionLoop, found " + std::to_string(loops));
+  if (integrators != 1) errors.add_message("engines must contain exactly one integrator (NewtonIntegrator), found " + std::to_string(integrators));
+  if (!(dt > 0) || !std::isfinite(dt)) errors.add("dt", dt, "must be > 0 (see Scene.critical_dt())");
+  if (materials.empty()) errors.add_message("no material: call add_material first");
+  if (static_cast<int>(phys_table_.size()) != n_materials_ * n_materials_) {
+    errors.add_message("contact physics missing for some material pair");
+  }
+  for (std::size_t p = 0; p < size(); ++p) {
+    if (material[p] < 0 || material[p] >= n_materials_) {
+      errors.add_message("particle " + std::to_string(id[p]) + " has no valid material");
+      break;
+    }
+  }
+  if (!gravity.allFinite()) errors.add_message("gravity must be finite");
+  errors.throw_if_any();
+}
+
+void Scene::run(long n, long progress_every, const std::function<bool()>& interrupt) {
+  if (n < 0) {
+    Violations e("Scene.run");
+    e.add("steps", static_cast<double>(n), "must be >= 0");
+    e.throw_if_any();
+  }
+  check();
+  ThreadScope thread_scope(threads);
+  const auto t0 = std::chrono::steady_clock::now();
+  const long step0 = step;
+  for (long k = 0; k < n; ++k) {
+    for (auto& e : engines) {
+      if (e->dead) continue;
+      const auto te = std::chrono::steady_clock::now();
+      e->action(*this);
+      e->seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - te).count();
+    }
+    time += dt;
+    ++step;
+    if (progress_every > 0 && (step - step0) % progress_every == 0) {
+      const double wall =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      const double rate = (step - step0) / std::max(wall, 1e-9);
+      const double eta = (n - k - 1) / std::max(rate, 1e-9);
+      std::printf(
+          "step %ld  t = %.6g s  wall %.1f s  ETA %.1f s  %.0f steps/s  %.3g particle-steps/s  "
+          "Ekin = %.4g J  contacts = %zu\n",
+          step, time, wall, eta, rate, rate * size(), kinetic_energy(), contact_count());
+      std::fflush(stdout);
+      if (interrupt && interrupt()) break;
+    }
+  }
+}
+
+Real Scene::kinetic_energy() const {
+  Real e = 0;
+  for (std::size_t p = 0; p < size(); ++p) {
+    if (kind[p] != BodyKind::Free) continue;
+    e += 0.5 * mass[p] * vel[p].squaredNorm() + 0.5 * (0.4 * mass[p] * radius[p] * radius[p]) * angvel[p].squaredNorm();
+  }
+  return e;
+}
+
+Real Scene::elastic_energy() const {
+  Real e = 0;
+  for (Real x : interactions.pair_energy) e += x;
+  for (Real x : interactions.wall_energy) e += x;
+  return e;
+}
+
+std::size_t Scene::contact_count() const {
+  std::size_t c = 0;
+  for (const auto& h : interactions.pair_history) c += h.max_overlap > 0;
+  for (const auto& h : interactions.wall_history) c += h.max_overlap > 0;
+  return c;
+}
+
+void Scene::particle_snapshot(ParticleSnapshot& out) const {
+  const std::size_t n = size();
+  out.id.resize(n); out.position.resize(n); out.velocity.resize(n); out.angular_velocity.resize(n);
+  out.radius.resize(n); out.mass.resize(n); out.kind.resize(n); out.phi_unwrapped.resize(n);
+  for (std::size_t q = 0; q < n; ++q) {
+    const std::size_t p = static_cast<std::size_t>(index_of_id[q]);
+    out.id[q] = id[p];
+    out.position[q] = pos[p];
+    out.velocity[q] = vel[p];
+    out.angular_velocity[q] = angvel[p];
+    out.radius[q] = radius[p];
+    out.mass[q] = mass[p];
+    out.kind[q] = static_cast<std::uint8_t>(kind[p]);
+    out.phi_unwrapped[q] = std::atan2(pos[p].y(), pos[p].x()) + wrap[p] * wedge_;
+  }
+}
+
+void Scene::contact_snapshot(ContactSnapshot& out) const {
+  out.clear();
+  const Interactions& I = interactions;
+  out.reserve(I.pairs() / 2 + I.wall_particle.size());
+  for (std::size_t c = 0; c < I.pairs(); ++c) {
+    const auto& h = I.pair_history[c];
+    if (!(h.max_overlap > 0)) continue;
+    Index i = I.pair_i[c], j = I.pair_j[c];
+    const Mat3& R = image_rotation(I.pair_image[c]);
+    Vec3 xi = pos[i], xj = R * pos[j];
+    Vec3 f = I.pair_force[c];
+    const bool i_free = kind[i] == BodyKind::Free, j_free = kind[j] == BodyKind::Free;
+    if (!i_free && j_free) {
+      // Report the mobile body as i: express in j's frame.
+      const Mat3 Rt = R.transpose();
+      const Vec3 xi_j = Rt * xi;
+      xi = pos[j];
+      xj = xi_j;
+      f = -(Rt * f);
+      std::swap(i, j);
+    }
+    const Vec3 rij = xi - xj;
+    const Real d = rij.norm();
+    const Vec3 nrm = rij / d;
+    const Real overlap = radius[i] + radius[j] - d;
+    out.id_i.push_back(id[i]);
+    out.id_j.push_back(id[j]);
+    out.position_i.push_back(xi);
+    out.position_j.push_back(xj);
+    out.point.push_back(xi - (radius[i] - 0.5 * overlap) * nrm);
+    out.normal.push_back(nrm);
+    out.force.push_back(f);
+    out.normal_force.push_back(f.dot(nrm));
+    out.overlap.push_back(overlap);
+    out.max_overlap.push_back(h.max_overlap);
+    out.partner.push_back(static_cast<std::uint8_t>(
+        (kind[i] == BodyKind::Free && kind[j] == BodyKind::Free) ? PartnerKind::Mobile : PartnerKind::WallParticle));
+  }
+  for (std::size_t c = 0; c < I.wall_particle.size(); ++c) {
+    const auto& h = I.wall_history[c];
+    if (!(h.max_overlap > 0)) continue;
+    const Index i = I.wall_particle[c];
+    const Wall& w = walls[static_cast<std::size_t>(I.wall_index[c])];
+    Vec3 nrm;
+    const Real dist = w.distance(pos[i], nrm);
+    const Real overlap = radius[i] - dist;
+    const Vec3 point = pos[i] - (radius[i] - 0.5 * overlap) * nrm;
+    out.id_i.push_back(id[i]);
+    out.id_j.push_back(-1 - I.wall_index[c]);
+    out.position_i.push_back(pos[i]);
+    out.position_j.push_back(pos[i] - dist * nrm);  // surface point
+    out.point.push_back(point);
+    out.normal.push_back(nrm);
+    out.force.push_back(I.wall_force[c]);
+    out.normal_force.push_back(I.wall_force[c].dot(nrm));
+    out.overlap.push_back(overlap);
+    out.max_overlap.push_back(h.max_overlap);
+    out.partner.push_back(static_cast<std::uint8_t>(PartnerKind::Wall));
+  }
+}
+
+}  // namespace yade_ext

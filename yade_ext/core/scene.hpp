@@ -1,0 +1,107 @@
+// Scene: particle state (structure of arrays), materials, walls, periodic wedge, interactions and
+// the ordered engine list. Scene::run(n) executes n steps in C++.
+#pragma once
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "yade_ext/contact/hysteretic_adhesive/physics.hpp"
+#include "yade_ext/core/engine.hpp"
+#include "yade_ext/core/interactions.hpp"
+#include "yade_ext/core/snapshot.hpp"
+#include "yade_ext/core/types.hpp"
+#include "yade_ext/core/walls.hpp"
+
+namespace yade_ext {
+
+/// Raised when the run becomes unphysical (non-finite state, excessive overlap). Python: BlowUpError.
+class SimulationError : public std::runtime_error {
+public:
+  using std::runtime_error::runtime_error;
+};
+
+class Scene {
+public:
+  Scene();
+
+  // ---- particles (storage order changes when the collider sorts; ids never change) ----------
+  std::vector<Vec3> pos, vel, angvel, force, torque;
+  std::vector<Real> radius, mass, inv_mass, inv_inertia;
+  std::vector<int> material;
+  std::vector<BodyKind> kind;
+  std::vector<Real> kin_omega;     ///< prescribed Ω about e_z of kinematic particles [rad/s]
+  std::vector<Vec3> kin_origin;    ///< position of a kinematic particle at t = 0 (unwrapped) [m]
+  std::vector<int> wrap;           ///< net number of −Θ rotations applied by the periodic wedge
+  std::vector<Id> id;
+  std::vector<Vec3> ref_pos;       ///< positions at the last neighbour-list build
+  std::vector<Index> index_of_id;  ///< id → current storage index
+
+  std::size_t size() const { return pos.size(); }
+  /// Adds a sphere; returns its id. Mass and moment of inertia from the material density.
+  Id add_sphere(const Vec3& position, Real radius, int material, BodyKind kind,
+                Real angular_velocity = 0);
+
+  // ---- materials, walls, periodicity -----------------------------------------------------------
+  std::vector<HystereticAdhesiveMat> materials;
+  int add_material(const HystereticAdhesiveMat& m);
+  void set_material(int index, const HystereticAdhesiveMat& m);  ///< e.g. switch kc on after settling
+  /// Mixed contact constants per material pair (Ip2, made once per pair, not per contact).
+  const HystereticAdhesivePhys& phys(int a, int b) const { return phys_table_[a * n_materials_ + b]; }
+
+  std::vector<Wall> walls;
+  int add_wall(const Wall& w);
+
+  /// Periodic wedge 0 ≤ φ < Θ; Θ = 0 means not periodic. 0 < Θ ≤ 2π.
+  void set_wedge(Real angle);
+  Real wedge_angle() const { return wedge_; }
+  /// Rotation by s·Θ about e_z (s in [−3, 3]).
+  const Mat3& image_rotation(int s) const { return image_rot_[s + 3]; }
+
+  // ---- time -------------------------------------------------------------------------------------
+  Real time = 0;
+  long step = 0;
+  Real dt = 0;
+  Vec3 gravity = Vec3(0, 0, -9.81);
+  /// Largest stable-resolution time step: t_c(kp, lightest pair)/50 (physics.md §3.4).
+  Real critical_dt(Real fraction = 1.0 / 50) const;
+
+  // ---- interactions (the contact store) ------------------------------------------------------
+  Interactions interactions;
+  bool force_rebuild = true;  ///< next collider call rebuilds (set at start and after a restart)
+
+  // ---- engines ----------------------------------------------------------------------------------
+  std::vector<EnginePtr> engines;
+  /// Checks the engine list (one collider, one interaction loop, one integrator, dt > 0, every
+  /// material pair has contact physics); throws ParameterError listing everything missing.
+  void check() const;
+  /// Runs n steps. progress_every > 0 prints a progress line every that many steps.
+  /// `interrupt` (optional) is polled at progress lines; returning true stops the run early.
+  void run(long n, long progress_every = 0, const std::function<bool()>& interrupt = {});
+
+  // ---- diagnostics ------------------------------------------------------------------------------
+  Real kinetic_energy() const;   ///< of free particles, translation + rotation [J]
+  Real elastic_energy() const;   ///< stored in the contact springs at the last evaluation [J]
+  std::size_t contact_count() const;
+  /// Largest overlap allowed, as a fraction of the smaller radius (blow-up guard).
+  Real max_overlap_fraction = 0.5;
+
+  // ---- snapshots --------------------------------------------------------------------------------
+  void particle_snapshot(ParticleSnapshot& out) const;  ///< in id order
+  void contact_snapshot(ContactSnapshot& out) const;    ///< active contacts only
+
+  int threads = 0;  ///< OpenMP threads for run(); 0 = OpenMP default
+  /// Loops shorter than this run serially: a parallel region costs microseconds, which dominates
+  /// small scenes (tests, contact probes). Results do not depend on it (bitwise).
+  long parallel_min = 1024;
+
+  void rebuild_index_of_id();
+  void refresh_phys_table();
+
+private:
+  Real wedge_ = 0;
+  Mat3 image_rot_[7];
+  int n_materials_ = 0;
+  std::vector<HystereticAdhesivePhys> phys_table_;
+};
+
+}  // namespace yade_ext

@@ -1,0 +1,18 @@
+// Small vector types used throughout (Eigen, fixed size, no dynamic allocation).
+#pragma once
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <cstdint>
+
+namespace yade_ext {
+using Real = double;
+using Vec3 = Eigen::Vector3d;
+using Mat3 = Eigen::Matrix3d;
+using Index = std::int32_t;  ///< particle index in the current (sorted) storage order
+using Id = std::int64_t;     ///< stable particle id (insertion order), survives spatial sorting
+
+/// Rotation about e_z by angle [rad].
+inline Mat3 rotation_z(Real angle) {
+  return Eigen::AngleAxisd(angle, Vec3::UnitZ()).toRotationMatrix();
+}
+}  // namespace yade_ext

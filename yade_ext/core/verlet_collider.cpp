@@ -1,0 +1,335 @@
+#include "yade_ext/core/verlet_collider.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <tuple>
+
+#include "yade_ext/core/parallel.hpp"
+#include "yade_ext/core/scene.hpp"
+
+namespace yade_ext {
+namespace {
+
+bool record_less(const HistoryRecord& a, const HistoryRecord& b) {
+  return std::tie(a.id_i, a.id_j, a.image) < std::tie(b.id_i, b.id_j, b.image);
+}
+
+const HystereticAdhesiveHistory* find_record(const std::vector<HistoryRecord>& recs, Id a, Id b,
+                                             int image) {
+  HistoryRecord key{a, b, image, {}};
+  auto it = std::lower_bound(recs.begin(), recs.end(), key, record_less);
+  if (it != recs.end() && it->id_i == a && it->id_j == b && it->image == image) return &it->history;
+  return nullptr;
+}
+
+/// Distance from x to the half-plane {y = 0, x >= 0} (the seam φ = 0), infinite in z.
+inline Real seam_distance(const Vec3& x) {
+  return x.x() >= 0 ? std::abs(x.y()) : std::hypot(x.x(), x.y());
+}
+
+template <class T>
+void permute(std::vector<T>& v, const std::vector<Index>& order) {
+  std::vector<T> tmp(v.size());
+  for (std::size_t k = 0; k < order.size(); ++k) tmp[k] = v[static_cast<std::size_t>(order[k])];
+  v.swap(tmp);
+}
+
+}  // namespace
+
+void collect_history(const Scene& s, std::vector<HistoryRecord>& out) {
+  out.clear();
+  const Interactions& I = s.interactions;
+  for (std::size_t c = 0; c < I.pairs(); ++c) {
+    if (!(I.pair_history[c].max_overlap > 0)) continue;
+    out.push_back({s.id[I.pair_i[c]], s.id[I.pair_j[c]], I.pair_image[c], I.pair_history[c]});
+  }
+  for (std::size_t c = 0; c < I.wall_particle.size(); ++c) {
+    if (!(I.wall_history[c].max_overlap > 0)) continue;
+    out.push_back({s.id[I.wall_particle[c]], -1 - static_cast<Id>(I.wall_index[c]), 0, I.wall_history[c]});
+  }
+}
+
+Real VerletCollider::effective_skin(const Scene& s) const {
+  if (skin > 0) return skin;
+  Real sum = 0;
+  long n = 0;
+  for (std::size_t p = 0; p < s.size(); ++p) {
+    if (s.kind[p] == BodyKind::Free) {
+      sum += s.radius[p];
+      ++n;
+    }
+  }
+  return n ? 0.2 * sum / n : 1e-4;
+}
+
+void VerletCollider::action(Scene& s) {
+  if (!(skin >= 0) || !std::isfinite(skin)) {
+    throw ParameterError("VerletCollider.skin = " + std::to_string(skin) + " is invalid: must be >= 0 (0 = automatic)");
+  }
+  if (s.force_rebuild || s.interactions.incidence_offset.size() != s.size() + 1) {
+    rebuild(s);
+    return;
+  }
+  const Real half = 0.5 * effective_skin(s);
+  const Real limit2 = half * half;
+  const long n = static_cast<long>(s.size());
+  int moved = 0;
+#pragma omp parallel for schedule(static) reduction(max : moved) if (n > s.parallel_min)
+  for (long p = 0; p < n; ++p) {
+    if ((s.pos[p] - s.ref_pos[p]).squaredNorm() > limit2) moved = 1;
+  }
+  if (moved) rebuild(s);
+}
+
+void VerletCollider::rebuild(Scene& s) {
+  Interactions& I = s.interactions;
+  const std::size_t n = s.size();
+  const Real theta = s.wedge_angle();
+  const bool periodic = theta > 0 && theta < 2 * M_PI - 1e-12;
+  const Real sk = effective_skin(s);
+
+  // 1. Old active histories, keyed by ids.
+  collect_history(s, records_);
+
+  // 2. Periodic wedge wrap: a particle with φ outside [0, Θ) is rotated by ∓Θ.
+  wrap_increment_.assign(n, 0);
+  if (periodic) {
+    const Mat3 minus = s.image_rotation(-1), plus = s.image_rotation(1);
+    for (std::size_t p = 0; p < n; ++p) {
+      Real phi = std::atan2(s.pos[p].y(), s.pos[p].x());
+      if (phi < 0) phi += 2 * M_PI;
+      if (phi < theta) continue;
+      const int w = (phi - theta < 2 * M_PI - phi) ? +1 : -1;  // beyond Θ, or below 0
+      const Mat3& R = w > 0 ? minus : plus;
+      s.pos[p] = R * s.pos[p];
+      s.vel[p] = R * s.vel[p];
+      s.angvel[p] = R * s.angvel[p];
+      s.wrap[p] += w;
+      wrap_increment_[p] = w;
+    }
+    bool any = false;
+    for (int w : wrap_increment_) any |= (w != 0);
+    if (any) {
+      // Springs are stored in the frame of body i: rotate with i's wrap; the image index of the
+      // pair follows s' = s − w_i + w_j (physics.md §3.2).
+      std::vector<int> inc_by_id(n);
+      for (std::size_t p = 0; p < n; ++p) inc_by_id[static_cast<std::size_t>(s.id[p])] = wrap_increment_[p];
+      for (auto& r : records_) {
+        const int wi = inc_by_id[static_cast<std::size_t>(r.id_i)];
+        const int wj = r.id_j >= 0 ? inc_by_id[static_cast<std::size_t>(r.id_j)] : 0;
+        if (wi != 0) {
+          const Mat3& R = s.image_rotation(-wi);
+          r.history.tangential_spring = R * r.history.tangential_spring;
+          r.history.rolling_spring = R * r.history.rolling_spring;
+        }
+        if (r.id_j >= 0) r.image = r.image - wi + wj;
+      }
+    }
+  }
+  std::sort(records_.begin(), records_.end(), record_less);
+
+  // 3. Cell geometry: the cell edge is at least the largest pair cut-off 2 a_max + skin.
+  Real amax = 0;
+  for (Real a : s.radius) amax = std::max(amax, a);
+  const Real reach = 2 * amax + sk;
+
+  // Entries: real particles, then ghost images across the seam.
+  std::vector<Index> entry_particle(n);
+  std::vector<std::int8_t> entry_image(n, 0);
+  std::vector<Vec3> entry_pos(s.pos.begin(), s.pos.end());
+  std::iota(entry_particle.begin(), entry_particle.end(), 0);
+  if (periodic) {
+    const Mat3 plus = s.image_rotation(1), minus = s.image_rotation(-1);
+    for (std::size_t p = 0; p < n; ++p) {
+      if (seam_distance(s.pos[p]) < reach) {  // near φ = 0: its image at φ + Θ
+        entry_particle.push_back(static_cast<Index>(p));
+        entry_image.push_back(1);
+        entry_pos.push_back(plus * s.pos[p]);
+      }
+      if (seam_distance(minus * s.pos[p]) < reach) {  // near φ = Θ: its image at φ − Θ
+        entry_particle.push_back(static_cast<Index>(p));
+        entry_image.push_back(-1);
+        entry_pos.push_back(minus * s.pos[p]);
+      }
+    }
+  }
+  const std::size_t ne = entry_pos.size();
+  Vec3 lo = Vec3::Constant(std::numeric_limits<Real>::infinity()), hi = -lo;
+  for (const Vec3& x : entry_pos) {
+    lo = lo.cwiseMin(x);
+    hi = hi.cwiseMax(x);
+  }
+  if (ne == 0) {
+    lo.setZero();
+    hi.setZero();
+  }
+  Real cell = std::max(reach, Real(1e-12));
+  int dims[3];
+  for (;;) {
+    long total = 1;
+    for (int k = 0; k < 3; ++k) {
+      dims[k] = std::max(1, static_cast<int>(std::floor((hi[k] - lo[k]) / cell)) + 1);
+      total *= dims[k];
+    }
+    if (total <= static_cast<long>(8 * ne + 1000)) break;  // bound memory for sparse domains
+    cell *= 1.26;
+  }
+  auto cell_of = [&](const Vec3& x, int c[3]) {
+    for (int k = 0; k < 3; ++k) c[k] = std::min(dims[k] - 1, std::max(0, static_cast<int>((x[k] - lo[k]) / cell)));
+  };
+  auto linear = [&](int cx, int cy, int cz) { return (static_cast<long>(cz) * dims[1] + cy) * dims[0] + cx; };
+
+  // 4. Spatial sort of the particles (cache locality), by cell index, stable.
+  // A forced rebuild (start, checkpoint, restart) always sorts, and the key (cell, id) is a total
+  // order, so an interrupted and an uninterrupted run end up with the same storage order.
+  if (s.force_rebuild) rebuilds_since_sort_ = 0;
+  if (sort_every > 0 && (rebuilds_since_sort_ % sort_every == 0)) {
+    std::vector<long> key(n);
+    for (std::size_t p = 0; p < n; ++p) {
+      int c[3];
+      cell_of(s.pos[p], c);
+      key[p] = linear(c[0], c[1], c[2]);
+    }
+    std::vector<Index> order(n);
+    std::iota(order.begin(), order.end(), 0);
+    std::sort(order.begin(), order.end(), [&](Index a, Index b) {
+      return key[a] != key[b] ? key[a] < key[b] : s.id[a] < s.id[b];
+    });
+    permute(s.pos, order); permute(s.vel, order); permute(s.angvel, order);
+    permute(s.force, order); permute(s.torque, order); permute(s.radius, order);
+    permute(s.mass, order); permute(s.inv_mass, order); permute(s.inv_inertia, order);
+    permute(s.material, order); permute(s.kind, order); permute(s.kin_omega, order);
+    permute(s.kin_origin, order); permute(s.wrap, order); permute(s.id, order);
+    std::vector<Index> inverse(n);
+    for (std::size_t k = 0; k < n; ++k) inverse[static_cast<std::size_t>(order[k])] = static_cast<Index>(k);
+    for (std::size_t e = 0; e < ne; ++e) {
+      entry_particle[e] = inverse[static_cast<std::size_t>(entry_particle[e])];
+    }
+    // Reals must stay first and in storage order.
+    for (std::size_t p = 0; p < n; ++p) entry_pos[p] = s.pos[p];
+    for (std::size_t p = 0; p < n; ++p) entry_particle[p] = static_cast<Index>(p);
+    s.rebuild_index_of_id();
+  }
+  ++rebuilds_since_sort_;
+
+  // 5. Linked cells (counting sort, deterministic order: entry index).
+  const long ncell = static_cast<long>(dims[0]) * dims[1] * dims[2];
+  std::vector<std::int32_t> cell_start(static_cast<std::size_t>(ncell) + 1, 0);
+  std::vector<long> entry_cell(ne);
+  for (std::size_t e = 0; e < ne; ++e) {
+    int c[3];
+    cell_of(entry_pos[e], c);
+    entry_cell[e] = linear(c[0], c[1], c[2]);
+    ++cell_start[static_cast<std::size_t>(entry_cell[e]) + 1];
+  }
+  for (long c = 0; c < ncell; ++c) cell_start[c + 1] += cell_start[c];
+  std::vector<std::int32_t> cell_entries(ne), fill(cell_start.begin(), cell_start.end() - 1);
+  for (std::size_t e = 0; e < ne; ++e) cell_entries[fill[entry_cell[e]]++] = static_cast<std::int32_t>(e);
+
+  // 6. Pairs, two passes (count, fill) so that the parallel build is deterministic.
+  const long nl = static_cast<long>(n);
+  std::vector<std::int32_t> count(n + 1, 0);
+  auto visit = [&](long i, auto&& emit) {
+    int c[3];
+    cell_of(s.pos[i], c);
+    const bool i_free = s.kind[i] == BodyKind::Free;
+    const Id idi = s.id[i];
+    const Real ai = s.radius[i];
+    for (int dz = -1; dz <= 1; ++dz) {
+      const int cz = c[2] + dz;
+      if (cz < 0 || cz >= dims[2]) continue;
+      for (int dy = -1; dy <= 1; ++dy) {
+        const int cy = c[1] + dy;
+        if (cy < 0 || cy >= dims[1]) continue;
+        for (int dx = -1; dx <= 1; ++dx) {
+          const int cx = c[0] + dx;
+          if (cx < 0 || cx >= dims[0]) continue;
+          const long cl = linear(cx, cy, cz);
+          for (std::int32_t k = cell_start[cl]; k < cell_start[cl + 1]; ++k) {
+            const std::int32_t e = cell_entries[k];
+            const Index j = entry_particle[e];
+            if (j == i || s.id[j] <= idi) continue;
+            if (!i_free && s.kind[j] != BodyKind::Free) continue;
+            const Real cut = ai + s.radius[j] + sk;
+            if ((entry_pos[e] - s.pos[i]).squaredNorm() < cut * cut) emit(j, entry_image[e]);
+          }
+        }
+      }
+    }
+  };
+#pragma omp parallel for schedule(dynamic, 256) if (nl > s.parallel_min)
+  for (long i = 0; i < nl; ++i) {
+    std::int32_t k = 0;
+    visit(i, [&](Index, std::int8_t) { ++k; });
+    count[i + 1] = k;
+  }
+  for (std::size_t i = 0; i < n; ++i) count[i + 1] += count[i];
+  const std::size_t np = static_cast<std::size_t>(count[n]);
+  I.pair_i.resize(np); I.pair_j.resize(np); I.pair_image.resize(np);
+  I.pair_history.assign(np, HystereticAdhesiveHistory{});
+  I.pair_force.assign(np, Vec3::Zero()); I.pair_torque_i.assign(np, Vec3::Zero());
+  I.pair_torque_j.assign(np, Vec3::Zero()); I.pair_energy.assign(np, 0.0);
+#pragma omp parallel for schedule(dynamic, 256) if (nl > s.parallel_min)
+  for (long i = 0; i < nl; ++i) {
+    std::int32_t k = count[i];
+    visit(i, [&](Index j, std::int8_t img) {
+      I.pair_i[k] = static_cast<Index>(i);
+      I.pair_j[k] = j;
+      I.pair_image[k] = img;
+      if (const auto* h = find_record(records_, s.id[i], s.id[j], img)) I.pair_history[k] = *h;
+      ++k;
+    });
+  }
+
+  // 7. Particle–wall pairs (free particles only).
+  I.wall_particle.clear();
+  I.wall_index.clear();
+  I.wall_history.clear();
+  for (std::size_t p = 0; p < n; ++p) {
+    if (s.kind[p] != BodyKind::Free) continue;
+    for (std::size_t w = 0; w < s.walls.size(); ++w) {
+      Vec3 nrm;
+      if (s.walls[w].distance(s.pos[p], nrm) < s.radius[p] + sk) {
+        I.wall_particle.push_back(static_cast<Index>(p));
+        I.wall_index.push_back(static_cast<std::int32_t>(w));
+        const auto* h = find_record(records_, s.id[p], -1 - static_cast<Id>(w), 0);
+        I.wall_history.push_back(h ? *h : HystereticAdhesiveHistory{});
+      }
+    }
+  }
+  const std::size_t nw = I.wall_particle.size();
+  I.wall_force.assign(nw, Vec3::Zero());
+  I.wall_torque.assign(nw, Vec3::Zero());
+  I.wall_energy.assign(nw, 0.0);
+
+  // 8. Incidence lists (fixed order: pair index) for the per-particle force sums.
+  I.incidence_offset.assign(n + 1, 0);
+  for (std::size_t c = 0; c < np; ++c) {
+    ++I.incidence_offset[static_cast<std::size_t>(I.pair_i[c]) + 1];
+    ++I.incidence_offset[static_cast<std::size_t>(I.pair_j[c]) + 1];
+  }
+  for (std::size_t p = 0; p < n; ++p) I.incidence_offset[p + 1] += I.incidence_offset[p];
+  I.incidence.resize(2 * np);
+  {
+    std::vector<std::int32_t> pos(I.incidence_offset.begin(), I.incidence_offset.end() - 1);
+    for (std::size_t c = 0; c < np; ++c) {
+      I.incidence[pos[I.pair_i[c]]++] = static_cast<std::int32_t>(2 * c);
+      I.incidence[pos[I.pair_j[c]]++] = static_cast<std::int32_t>(2 * c + 1);
+    }
+  }
+  I.wall_incidence_offset.assign(n + 1, 0);
+  for (std::size_t c = 0; c < nw; ++c) ++I.wall_incidence_offset[static_cast<std::size_t>(I.wall_particle[c]) + 1];
+  for (std::size_t p = 0; p < n; ++p) I.wall_incidence_offset[p + 1] += I.wall_incidence_offset[p];
+  I.wall_incidence.resize(nw);
+  {
+    std::vector<std::int32_t> pos(I.wall_incidence_offset.begin(), I.wall_incidence_offset.end() - 1);
+    for (std::size_t c = 0; c < nw; ++c) I.wall_incidence[pos[I.wall_particle[c]]++] = static_cast<std::int32_t>(c);
+  }
+
+  s.ref_pos = s.pos;
+  s.force_rebuild = false;
+  ++I.rebuilds;
+}
+
+}  // namespace yade_ext
