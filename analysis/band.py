@@ -193,16 +193,19 @@ def fit_shear_band(run, wall_margin=None, nu_surface=NU_SURFACE, surface_coverag
         if rows[j][1] >= surface_coverage * n_cols and slabs[j].ok:
             surf_idx = j
             break
-    if surf_idx >= 0:
-        surface = slabs[surf_idx]
-    else:
+    if surf_idx < 0:
         surface = _failed(float("nan"), 0, float("nan"), float("nan"),
                           "no slab covers the cell below the free surface")
         notes.append("no surface slab found: R_c_surface and W_surface are undefined.")
+    elif not slabs[surf_idx].centre_inside:
+        notes.append("the surface R_c lies outside the fitted r range: the band centre is "
+                     "extrapolated (band at a wall, or no band).")
     failed = [s for s in slabs if not s.ok]
     if failed:
         notes.append(f"{len(failed)} of {len(slabs)} slab fits failed "
                      f"(e.g. z = {failed[0].z * 1e3:.2f} mm: {failed[0].message}).")
+    if surf_idx >= 0:
+        surface = slabs[surf_idx]
     outside = [s for s in slabs if s.ok and not s.centre_inside]
     if outside:
         notes.append(f"{len(outside)} slab fits put R_c outside the fitted r range "

@@ -154,6 +154,7 @@ def summary_dict(a):
         "R_c_surface_err": s.R_c_err,
         "W_surface": s.W,
         "W_surface_err": s.W_err,
+        "R_c_surface_inside": s.centre_inside,
         "z_surface_slab": s.z,
         "surface_fit_rms": s.rms,
         "band_correlation_factor": band.correlation_factor,

@@ -93,7 +93,8 @@ def plot_field_maps(run, band, mask, gamma_dot_c, nu_surface=0.3):
             ax.plot([s.R_c * MM for s in good], [s.z * MM for s in good], "w.", ms=3,
                     label="R_c(z)")
             ax.legend(fontsize=7, loc="lower left")
-        if n == 1 and np.any(np.isfinite(data)):
+        inside = data[~outside & np.isfinite(data)]
+        if n == 1 and inside.size and inside.min() < gamma_dot_c < inside.max():
             ax.contour(r, z, np.where(outside, np.nan, data).T, levels=[gamma_dot_c],
                        colors="w", linewidths=0.8)
         if n == 3:

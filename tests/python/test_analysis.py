@@ -368,3 +368,25 @@ def test_report_tables_are_well_formed(synthetic_run):
                 cells = re.split(r"(?<!\\)\|", lines[j])[1:-1]
                 assert len(cells) == ncol, (header, lines[j])
                 j += 1
+
+
+def test_nan_above_surface_and_no_run_stats(tmp_path):
+    """Real averaging output has NaN ratios where there is no material; run_stats.json may
+    be missing while a run is still going."""
+    truth = make_synthetic_run(str(tmp_path / "run"), with_run_stats=False,
+                               with_particles=False)
+    run = analysis.load_run(truth.path)
+    empty = run.fields["volume_fraction"] < 0.01
+    assert np.any(empty)
+    rewrite_fields(truth.path, **{k: np.where(empty, np.nan, run.fields[k])
+                                  for k in ("omega", "strain_rate", "p", "tau")})
+    a = analysis.analyse(analysis.load_run(truth.path),
+                         analysis.AnalysisOptions(figures=False))
+    s = a.summary
+    assert s["mu_macro"] == pytest.approx(0.15, rel=0.01)
+    assert s["R_c_surface"] == pytest.approx(0.072, abs=0.5e-3)
+    assert s["R_c_surface_inside"] is True
+    assert s["fill_height_source"] == "volume_fraction field"
+    assert s["n_particles"] is None
+    assert any("run_stats.json is absent" in n for n in s["notes"])
+    assert "run_stats.json is absent." in analysis.report_markdown(a, [])
