@@ -55,11 +55,22 @@ def surface_height(r, z, volume_fraction, nu_surface=NU_SURFACE):
     return h
 
 
+def wall_layer(run):
+    """Thickness [m] of the rough wall layer (fixed wall particles) on each wall, from
+    config.json ``geometry.wall_layer_thickness`` (0 when absent: smooth walls)."""
+    try:
+        return float(run.geometry.get("wall_layer_thickness", 0.0) or 0.0)
+    except (TypeError, ValueError):
+        return 0.0
+
+
 def interior_r_mask(run, wall_margin):
-    """(nr,) bool: columns at least ``wall_margin`` [m] from both cylinders."""
+    """(nr,) bool: columns at least ``wall_margin`` [m] from both cylinders (measured from the
+    inside of the rough wall layer)."""
     g = run.geometry
     r = run.r
-    return (r - float(g["r_inner"]) >= wall_margin) & (float(g["r_outer"]) - r >= wall_margin)
+    m = wall_margin + wall_layer(run)
+    return (r - float(g["r_inner"]) >= m) & (float(g["r_outer"]) - r >= m)
 
 
 def estimate_fill_height(run, nu_surface=NU_SURFACE, wall_margin=None):
@@ -99,7 +110,8 @@ def fill_height(run, nu_surface=NU_SURFACE):
 def bulk_mask(run, wall_margin=None, nu_surface=NU_SURFACE):
     """(nr, nz) bool: bins inside the material and away from walls (physics.md §6.4).
 
-    True where r - r_inner >= margin, r_outer - r >= margin, z >= margin,
+    True where r - r_inner >= margin, r_outer - r >= margin, z >= margin (margins counted from
+    the inside of the rough wall layer, :func:`wall_layer`),
     volume_fraction >= nu_surface and z <= h(r) (:func:`surface_height`).
 
     Args:
@@ -114,4 +126,4 @@ def bulk_mask(run, wall_margin=None, nu_surface=NU_SURFACE):
     h = surface_height(r, z, nu, nu_surface)
     col = interior_r_mask(run, wall_margin)
     below = z[None, :] <= np.where(np.isfinite(h), h, -np.inf)[:, None]
-    return (col[:, None] & (z[None, :] >= wall_margin) & (nu >= nu_surface) & below)
+    return (col[:, None] & (z[None, :] >= wall_margin + wall_layer(run)) & (nu >= nu_surface) & below)
