@@ -318,26 +318,29 @@ WallExtent wall_extent(const ParticleSnapshot& p, const std::vector<Wall>& walls
     pz_lo = std::min(pz_lo, x.z() - p.radius[q]);
     pz_hi = std::max(pz_hi, x.z() + p.radius[q]);
   }
-  Real inner = -inf, outer = inf, cyl_lo = inf, cyl_hi = -inf;  // cylinder radii
-  Real z_lo = pz_lo, z_hi = pz_hi;
+  // Innermost surfaces that bound the material: the highest floor (side +1) and lowest lid
+  // (side −1) plane, the largest inner (side +1) and smallest outer (side −1) cylinder.
+  Real floor = -inf, lid = inf, inner = -inf, outer = inf, cyl_hi = -inf, plane_lo = inf;
   for (const Wall& w : walls) {
     if (w.type == Wall::Type::PlaneZ) {
-      z_lo = std::min(z_lo, w.position);
-      z_hi = std::max(z_hi, w.position);
+      if (w.side > 0) floor = std::max(floor, w.position);
+      else lid = std::min(lid, w.position);
+      plane_lo = std::min(plane_lo, w.position);
     } else {
       if (w.side > 0) inner = std::max(inner, w.position);
       else outer = std::min(outer, w.position);
-      cyl_lo = std::min(cyl_lo, w.position);
       cyl_hi = std::max(cyl_hi, w.position);
     }
   }
+  Real z_lo = std::isfinite(floor) ? floor : pz_lo;
+  Real z_hi = std::isfinite(lid) ? lid : pz_hi;
   WallExtent e;
   e.r_min = std::isfinite(inner) ? inner : (std::isfinite(pr_lo) ? std::max<Real>(0, pr_lo) : 0);
   e.r_max = std::isfinite(outer) ? outer : (std::isfinite(pr_hi) ? pr_hi : cyl_hi);
   if (!std::isfinite(e.r_max) || !(e.r_max > e.r_min)) e.r_max = e.r_min + 1;
   if (!(z_hi > z_lo)) {
     // No particles and at most one plane: a cylinder as tall as the annulus is wide.
-    const Real z0 = std::isfinite(z_lo) ? z_lo : 0;
+    const Real z0 = std::isfinite(z_lo) ? z_lo : (std::isfinite(plane_lo) ? plane_lo : 0);
     z_lo = z0;
     z_hi = z0 + (e.r_max - e.r_min);
   }

@@ -66,11 +66,12 @@ struct WallExtent {
   Real z_min = 0, z_max = 1;
 };
 
-/// The extent a reader expects: z from the particles' extent (z ± radius) and every plane's z0;
-/// r from the innermost-outward cylinder (side +1, inner wall) to the outermost-inward cylinder
-/// (side −1, outer wall), else from the particles' extent (r ± radius, r_min ≥ 0). Without
-/// particles it falls back to the walls' own positions and finally to a unit interval, so the
-/// result is never degenerate.
+/// The region bounded by the walls, where they are missing by the particles' extent:
+/// z from the highest floor plane (side +1) to the lowest lid plane (side −1), a missing one
+/// replaced by the particles' extent (z ± radius); r from the largest inner cylinder (side +1) to
+/// the smallest outer cylinder (side −1), a missing one replaced by the particles' extent
+/// (r ± radius, r_min ≥ 0). Without particles it falls back to the walls' positions and finally
+/// to a unit interval, so the result is never degenerate.
 WallExtent wall_extent(const ParticleSnapshot& particles, const std::vector<Wall>& walls);
 
 /// Tessellated wall surfaces as polygons (quads; triangles at the axis when r_min = 0), each wall
