@@ -40,8 +40,8 @@ inline HystereticBranch hysteretic_branch(const HystereticAdhesivePhys& p, Real 
   const Real k1 = p.loading_stiffness, kp = p.unloading_stiffness_max;
   if (!(flow_overlap < std::numeric_limits<Real>::infinity())) return {kp, 0.0};  // elastic
   const Real capped = std::min(max_overlap, flow_overlap);      // δ̂ = min(δmax, δ*)
-  const Real k2 = k1 + (kp - k1) * capped / flow_overlap;       // L08 eq. 8
-  const Real delta0 = (1 - k1 / k2) * capped;                   // "equation over Fig. 1"
+  const Real k2 = k1 + (kp - k1) * (capped / flow_overlap);     // L08 eq. 8
+  const Real delta0 = capped - k1 * capped / k2;                // (1 − k1/k2) δ̂, "eq. over Fig. 1"
   return {k2, delta0};
 }
 

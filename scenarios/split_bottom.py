@@ -1,0 +1,761 @@
+#!/usr/bin/env python3
+"""The split-bottom ring shear cell: the paper's single numerical experiment, end to end.
+
+Purpose
+    Polydisperse adhesive spheres under gravity in a periodic wedge of a split-bottom ring shear
+    cell (Luding et al., CHoPS 2009; physics.md §3). The inner cylinder and the inner bottom
+    (r < R_s) stand still; the outer cylinder and the outer bottom ring rotate at Ω_o = 2π f_o.
+    Walls are rough: one layer of fixed particles (cut from the settled packing, as MercuryDPM's
+    "mold"), backed by smooth analytic walls.
+
+Protocol
+    random non-overlapping insertion → settling with kc = 0 and 10× damping until
+    E_kin/E_el < threshold → wall particles frozen, surplus removed from the top so that exactly N
+    mobile particles remain → the settled packing is saved (``packing.npz``) and reused by every kc
+    run of a sweep → run parameters (kc, nominal damping) → shear until t_end, averaging in
+    [t_avg_start, t_end].
+
+Run time (this machine, 2 cores): smoke ≈ 30 s, quick ≈ 8 min, reduced and paper: hours/days
+(see README.md, "Presets").
+
+Outputs (docs/RUN_DIRECTORY.md)
+    config.json, packing.npz, fields.npz, fields.vts, particles.npz, run_stats.json, checkpoint/,
+    log.txt; then ``python3 -m analysis`` adds report.md, summary.json, figures.
+
+Usage
+    /usr/bin/python3 scenarios/split_bottom.py --preset smoke --out results/smoke
+    /usr/bin/python3 scenarios/split_bottom.py --preset quick --kc-ratios 0,0.2,0.4 --out results/sweep
+    /usr/bin/python3 scenarios/split_bottom.py --resume results/smoke
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import shutil
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
+import numpy as np  # noqa: E402
+
+CHECKPOINT_VERSION = 1
+
+# ------------------------------------------------------------------------------------------------
+# Parameters: name, unit, type, allowed range, doc. Declared once; argparse, validation, --help and
+# config.json read this table. Defaults come from the presets below.
+# ------------------------------------------------------------------------------------------------
+INF = float("inf")
+PARAMETERS = [
+    # name, unit, type, (lo, hi, lo_open, hi_open), doc
+    ("kc_ratio", "1", float, (0, INF, False, False), "adhesion stiffness kc / kp"),
+    ("kp", "N/m", float, (0, INF, True, False), "maximum unloading stiffness (the paper's k2)"),
+    ("k1", "N/m", float, (0, INF, True, False), "plastic loading stiffness (k1 <= kp)"),
+    ("kt", "N/m", float, (0, INF, True, False), "tangential stiffness"),
+    ("phi_f", "1", float, (0, 1, True, False), "plasticity depth"),
+    ("friction", "1", float, (0, INF, False, False), "Coulomb friction coefficient mu_s = mu_d"),
+    ("gamma_n", "kg/s", float, (0, INF, False, False), "normal viscosity"),
+    ("gamma_t", "kg/s", float, (0, INF, False, False), "tangential viscosity"),
+    ("density", "kg/m^3", float, (0, INF, True, False), "particle density"),
+    ("n_particles", "1", int, (1, 10_000_000, False, False), "number of mobile particles N"),
+    ("fill_height", "m", float, (0, INF, False, False),
+     "filling height H (0 = use n_particles; else N is estimated from H)"),
+    ("mean_radius", "m", float, (0, INF, True, False), "mean particle radius <a>"),
+    ("polydispersity", "1", float, (0, 1, False, True),
+     "radii uniform in [1-p, 1+p] <a> (0.5 gives [0.5, 1.5] <a>)"),
+    ("wedge", "deg", float, (0, 360, True, False), "opening angle Theta of the periodic wedge"),
+    ("r_inner", "m", float, (0, INF, True, False), "inner cylinder radius R_i"),
+    ("r_split", "m", float, (0, INF, True, False), "split radius R_s"),
+    ("r_outer", "m", float, (0, INF, True, False), "outer cylinder radius R_o"),
+    ("f_rotation", "1/s", float, (0, INF, True, False), "rotation frequency f_o of the outer parts"),
+    ("dt", "s", float, (0, INF, False, False), "time step (0 = critical_dt/50 of the stiffest law)"),
+    ("t_end", "s", float, (0, INF, True, False), "end of the shear run"),
+    ("t_avg_start", "s", float, (0, INF, False, False), "start of the averaging window"),
+    ("avg_interval", "s", float, (0, INF, True, False), "time between averaging snapshots"),
+    ("cg_width", "m", float, (0, INF, False, False), "coarse-graining width w (0 = <a>)"),
+    ("cg_kernel", "", str, ("gauss", "lucy", "bin"), "coarse-graining kernel"),
+    ("checkpoint_interval", "s", float, (0, INF, True, False), "simulated time between checkpoints"),
+    ("vtk_interval", "s", float, (0, INF, False, False), "simulated time between VTK files (0 = none)"),
+    ("settle_ratio", "1", float, (0, INF, True, False), "settling ends when E_kin/E_el < this"),
+    ("settle_max_time", "s", float, (0, INF, True, False), "longest settling time"),
+    ("coulomb_reference", "", str, ("shifted", "absolute"),
+     "Coulomb limit mu*max(0, f_n + kc delta) (shifted, Luding 2008) or mu*|f_n| (absolute, YADE)"),
+    ("seed", "1", int, (0, 2**63 - 1, False, False), "random seed"),
+    ("threads", "1", int, (0, 1024, False, False), "OpenMP threads (0 = all cores)"),
+]
+PARAM = {p[0]: p for p in PARAMETERS}
+
+# Paper defaults (physics.md §0.2).
+PAPER = dict(
+    kc_ratio=0.0, kp=500.0, k1=100.0, kt=20.0, phi_f=0.05, friction=0.01, gamma_n=2e-3,
+    gamma_t=5e-4, density=2000.0, n_particles=34518, fill_height=0.0, mean_radius=1.1e-3,
+    polydispersity=0.5, wedge=90.0, r_inner=0.01466667, r_split=0.085, r_outer=0.110,
+    f_rotation=0.01, dt=2e-6, t_end=60.0, t_avg_start=20.0, avg_interval=0.1, cg_width=0.0,
+    cg_kernel="gauss", checkpoint_interval=2.0, vtk_interval=0.0, settle_ratio=1e-4,
+    settle_max_time=3.0, coulomb_reference="shifted", seed=1, threads=0,
+)
+PRESETS = {
+    # CI: pipeline check only (small cell, fast drive, a few seconds).
+    "smoke": dict(PAPER, n_particles=500, wedge=15.0, r_inner=0.02, r_split=0.045, r_outer=0.06,
+                  f_rotation=0.1, dt=5e-6, t_end=0.6, t_avg_start=0.2, avg_interval=0.02,
+                  checkpoint_interval=0.2, settle_max_time=0.6, settle_ratio=1e-3),
+    # ./run.sh default: full radii, 10° wedge, shallow filling, 5× drive; a recognisable locus.
+    "quick": dict(PAPER, n_particles=2200, wedge=10.0, f_rotation=0.05, dt=4e-6, t_end=5.0,
+                  t_avg_start=2.0, avg_interval=0.05, checkpoint_interval=1.0,
+                  settle_max_time=1.5),
+    # physics.md §3.6: 30° wedge, full height, 2× drive.
+    "reduced": dict(PAPER, n_particles=11506, wedge=30.0, f_rotation=0.02, dt=4e-6, t_end=30.0,
+                    t_avg_start=10.0, avg_interval=0.1, checkpoint_interval=1.0),
+    # The paper: 90° wedge, N = 34518, f_o = 0.01/s, 60 s.
+    "paper": dict(PAPER),
+}
+
+
+class ConfigError(ValueError):
+    """Invalid configuration: the message names the parameter and the allowed range."""
+
+
+def _describe(spec):
+    name, unit, typ, rng, _ = spec
+    if typ is str:
+        return "one of " + ", ".join(repr(x) for x in rng)
+    lo, hi, lo_open, hi_open = rng
+    if hi == INF:
+        return ("> " if lo_open else ">= ") + f"{lo:g}"
+    return f"in {'(' if lo_open else '['}{lo:g}, {hi:g}{')' if hi_open else ']'}"
+
+
+def validate(cfg: dict) -> None:
+    """Raise ConfigError listing every invalid value of a resolved configuration."""
+    errors = []
+    for name, spec in PARAM.items():
+        if name not in cfg:
+            errors.append(f"{name} is missing")
+            continue
+        v = cfg[name]
+        _, unit, typ, rng, _ = spec
+        if typ is str:
+            if v not in rng:
+                errors.append(f"{name} = {v!r} is invalid: must be {_describe(spec)}")
+            continue
+        if typ is int and (isinstance(v, bool) or not isinstance(v, (int, np.integer))):
+            if not (isinstance(v, float) and v.is_integer()):
+                errors.append(f"{name} = {v!r} is invalid: must be an integer {_describe(spec)}")
+                continue
+        try:
+            x = float(v)
+        except (TypeError, ValueError):
+            errors.append(f"{name} = {v!r} is invalid: must be a number {_describe(spec)}")
+            continue
+        lo, hi, lo_open, hi_open = rng
+        ok = math.isfinite(x) and (x > lo if lo_open else x >= lo) and (x < hi if hi_open else x <= hi)
+        if not ok:
+            errors.append(f"{name} = {v!r} is invalid: must be {_describe(spec)}" + (f" [{unit}]" if unit else ""))
+    if not errors:
+        if cfg["k1"] > cfg["kp"]:
+            errors.append(f"k1 = {cfg['k1']} is invalid: must be <= kp = {cfg['kp']}")
+        if not (cfg["r_inner"] < cfg["r_split"] < cfg["r_outer"]):
+            errors.append(f"geometry r_inner = {cfg['r_inner']}, r_split = {cfg['r_split']}, "
+                          f"r_outer = {cfg['r_outer']} is invalid: must satisfy r_inner < r_split < r_outer")
+        a_max = cfg["mean_radius"] * (1 + cfg["polydispersity"])
+        if cfg["r_outer"] - cfg["r_inner"] < 12 * a_max:
+            errors.append(f"r_outer - r_inner = {cfg['r_outer'] - cfg['r_inner']:g} m is invalid: must be "
+                          f">= 12 largest radii = {12 * a_max:g} m")
+        if cfg["t_avg_start"] >= cfg["t_end"]:
+            errors.append(f"t_avg_start = {cfg['t_avg_start']} is invalid: must be < t_end = {cfg['t_end']}")
+        arc = math.radians(cfg["wedge"]) * cfg["r_inner"]
+        if cfg["wedge"] < 360 and arc < 4 * a_max:
+            errors.append(f"wedge = {cfg['wedge']} deg is invalid: the arc at r_inner ({arc:g} m) must be "
+                          f">= 4 largest radii ({4 * a_max:g} m)")
+        if cfg["dt"] > 0:
+            limit = critical_dt_estimate(cfg) / 5
+            if cfg["dt"] > limit:
+                errors.append(f"dt = {cfg['dt']:g} s is invalid: must be <= {limit:.3g} s, the stability limit "
+                              f"t_c/5 of the lightest pair (default t_c/50 = {limit / 10:.3g} s)")
+    if errors:
+        raise ConfigError("; ".join(errors))
+
+
+def critical_dt_estimate(cfg: dict) -> float:
+    """Contact duration t_c = pi / sqrt(kp / m12) of the two smallest particles (physics.md §3.4)."""
+    a_min = cfg["mean_radius"] * (1 - cfg["polydispersity"])
+    m12 = 0.5 * cfg["density"] * 4.0 / 3.0 * math.pi * a_min ** 3
+    return math.pi / math.sqrt(cfg["kp"] / m12)
+
+
+def resolve(preset: str, overrides: dict) -> dict:
+    if preset not in PRESETS:
+        raise ConfigError(f"preset = {preset!r} is invalid: must be one of {', '.join(PRESETS)}")
+    cfg = dict(PRESETS[preset])
+    cfg.update({k: v for k, v in overrides.items() if v is not None})
+    cfg["preset"] = preset
+    validate(cfg)
+    return cfg
+
+
+# ------------------------------------------------------------------------------------------------
+# Files: everything is written atomically (temporary file in the same directory + os.replace).
+# ------------------------------------------------------------------------------------------------
+def atomic_write_bytes(path: Path, writer) -> None:
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix="." + path.name + ".", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            writer(f)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def atomic_json(path: Path, obj) -> None:
+    atomic_write_bytes(path, lambda f: f.write((json.dumps(obj, indent=2, sort_keys=True) + "\n").encode()))
+
+
+def atomic_npz(path: Path, arrays: dict) -> None:
+    atomic_write_bytes(path, lambda f: np.savez(f, **arrays))
+
+
+def load_npz(path: Path) -> dict:
+    with np.load(path, allow_pickle=False) as z:
+        return {k: z[k] for k in z.files}
+
+
+# ------------------------------------------------------------------------------------------------
+# Building the scene
+# ------------------------------------------------------------------------------------------------
+def make_material(ye, cfg: dict, kc_ratio: float, damping_factor: float = 1.0):
+    return ye.HystereticAdhesiveMat(
+        density=cfg["density"], loading_stiffness=cfg["k1"], unloading_stiffness_max=cfg["kp"],
+        adhesion_stiffness=kc_ratio * cfg["kp"], plasticity_depth=cfg["phi_f"],
+        tangential_stiffness=cfg["kt"], static_friction=cfg["friction"],
+        dynamic_friction=cfg["friction"], normal_viscosity=damping_factor * cfg["gamma_n"],
+        tangential_viscosity=damping_factor * cfg["gamma_t"],
+        coulomb_reference=cfg["coulomb_reference"])
+
+
+def omega_drive(cfg: dict) -> float:
+    return 2 * math.pi * cfg["f_rotation"]
+
+
+def build_scene(ye, cfg: dict, kc_ratio: float, damping_factor: float = 1.0):
+    """Scene with material 0 and the smooth backing walls (bottom plane, inner and outer cylinder)."""
+    scene = ye.Scene()
+    mat = scene.add_material(make_material(ye, cfg, kc_ratio, damping_factor))
+    scene.add_wall(ye.Wall.plane_z(0.0, side=+1, material=mat))
+    scene.add_wall(ye.Wall.cylinder(cfg["r_inner"], side=+1, material=mat))
+    scene.add_wall(ye.Wall.cylinder(cfg["r_outer"], side=-1, material=mat, angular_velocity=omega_drive(cfg)))
+    theta = math.radians(cfg["wedge"])
+    scene.wedge = 0.0 if cfg["wedge"] >= 360 else theta
+    scene.threads = int(cfg["threads"])
+    return scene
+
+
+def standard_engines(ye, scene, cfg: dict, damping: float = 0.0):
+    return [ye.ForceResetter(), ye.VerletCollider(skin=0.2 * cfg["mean_radius"], sort_every=10),
+            ye.InteractionLoop(), ye.GravityEngine(), ye.NewtonIntegrator(damping=damping),
+            ye.KinematicMotion()]
+
+
+def wedge_area(cfg: dict) -> float:
+    return 0.5 * math.radians(cfg["wedge"]) * (cfg["r_outer"] ** 2 - cfg["r_inner"] ** 2)
+
+
+def mean_particle_volume(cfg: dict) -> float:
+    a, p = cfg["mean_radius"], cfg["polydispersity"]
+    lo, hi = (1 - p) * a, (1 + p) * a
+    a3 = a ** 3 if hi == lo else (hi ** 4 - lo ** 4) / (4 * (hi - lo))  # <a^3>, uniform radii
+    return 4.0 / 3.0 * math.pi * a3
+
+
+def n_from_height(cfg: dict, packing_fraction: float = 0.6) -> int:
+    return int(round(packing_fraction * wedge_area(cfg) * cfg["fill_height"] / mean_particle_volume(cfg)))
+
+
+def insert_particles(cfg: dict, n: int, rng) -> tuple[np.ndarray, np.ndarray]:
+    """Random non-overlapping insertion: lattice sites (spacing 2 a_max) inside the wedge, taken in
+    random order, each jittered by up to the free gap; radii uniform in [1-p, 1+p] <a>."""
+    a, p = cfg["mean_radius"], cfg["polydispersity"]
+    a_max = (1 + p) * a
+    h = 2 * a_max * 1.02
+    theta = math.radians(cfg["wedge"])
+    r_lo, r_hi = cfg["r_inner"] + a_max, cfg["r_outer"] - a_max
+    per_layer = []
+    xs = np.arange(-r_hi, r_hi + h, h)
+    X, Y = np.meshgrid(xs, xs, indexing="ij")
+    R = np.hypot(X, Y)
+    PHI = np.mod(np.arctan2(Y, X), 2 * math.pi)
+    # Keep a margin a_max from both seam planes so that no insertion overlaps a periodic image.
+    dist0 = np.where(X >= 0, np.abs(Y), R)
+    Xm = np.cos(-theta) * X - np.sin(-theta) * Y
+    Ym = np.sin(-theta) * X + np.cos(-theta) * Y
+    dist1 = np.where(Xm >= 0, np.abs(Ym), np.hypot(Xm, Ym))
+    ok = (R > r_lo) & (R < r_hi) & (PHI < theta) if cfg["wedge"] < 360 else (R > r_lo) & (R < r_hi)
+    if cfg["wedge"] < 360:
+        ok &= (dist0 > a_max) & (dist1 > a_max)
+    per_layer = np.stack([X[ok], Y[ok]], axis=1)
+    if len(per_layer) == 0:
+        raise ConfigError("the wedge is too small to insert any particle")
+    layers = int(math.ceil(n / len(per_layer)))
+    sites = np.concatenate([np.column_stack([per_layer, np.full(len(per_layer), a_max * 1.05 + k * h)])
+                            for k in range(layers)])
+    sites = sites[rng.permutation(len(sites))[:n]]
+    sites = sites[np.argsort(sites[:, 2], kind="stable")]
+    radii = a * (1 + p * (2 * rng.random(n) - 1))
+    gap = 0.5 * (h - 2 * radii) * 0.9
+    jitter = (2 * rng.random((n, 3)) - 1) * gap[:, None] / math.sqrt(3)
+    return sites + jitter, radii
+
+
+def surface_height(pos: np.ndarray, radius: np.ndarray, cfg: dict) -> float:
+    """Mean height of the free surface: the top (z + a) of the highest mobile particle in each
+    column of size 2<a> x 2<a> (r, arc length), averaged over columns away from the cylinders."""
+    a = cfg["mean_radius"]
+    r = np.hypot(pos[:, 0], pos[:, 1])
+    phi = np.mod(np.arctan2(pos[:, 1], pos[:, 0]), 2 * math.pi)
+    keep = (r > cfg["r_inner"] + 4 * a) & (r < cfg["r_outer"] - 4 * a)
+    if not np.any(keep):
+        return float(np.max(pos[:, 2] + radius)) if len(pos) else 0.0
+    cell = 4 * a
+    ir = ((r[keep] - cfg["r_inner"]) / cell).astype(int)
+    js = (phi[keep] * r[keep] / cell).astype(int)
+    key = ir * 100000 + js
+    top = pos[keep, 2] + radius[keep]
+    order = np.argsort(key, kind="stable")
+    k, t = key[order], top[order]
+    starts = np.r_[0, np.flatnonzero(np.diff(k)) + 1]
+    return float(np.mean(np.maximum.reduceat(t, starts)))
+
+
+def prepare_packing(ye, cfg: dict, out: Path, log) -> dict:
+    """Insert, settle with kc = 0 and 10x damping, cut the rough walls, keep exactly N mobile
+    particles; returns the packing state (t = 0) with the contact history."""
+    rng = np.random.default_rng(cfg["seed"])
+    n_mobile = cfg["n_particles"] if cfg["fill_height"] <= 0 else n_from_height(cfg)
+    # Wall-particle estimate: one layer on the bottom and on both cylinders up to ~1.4 H.
+    a = cfg["mean_radius"]
+    theta = math.radians(cfg["wedge"])
+    h_est = n_mobile * mean_particle_volume(cfg) / (0.6 * wedge_area(cfg))
+    wall_area = wedge_area(cfg) + theta * (cfg["r_inner"] + cfg["r_outer"]) * 1.4 * h_est
+    n_wall_est = int(wall_area / (math.pi * a * a) * 0.9)
+    n_total = int(1.25 * (n_mobile + n_wall_est)) + 50
+    pos, rad = insert_particles(cfg, n_total, rng)
+    scene = build_scene(ye, cfg, 0.0, damping_factor=10.0)
+    scene.add_spheres(pos, rad, material=0, kind="free")
+    dt_settle = min(5 * sim_dt(ye, scene, cfg), scene.critical_dt(1.0 / 10))
+    scene.dt = dt_settle
+    scene.engines = standard_engines(ye, scene, cfg, damping=0.2)
+    log(f"settling {n_total} particles (N = {n_mobile} mobile wanted), dt = {dt_settle:.3g} s")
+    chunk = max(1, int(round(0.01 / dt_settle)))
+    t0 = time.time()
+    ratio = INF
+    while scene.time < cfg["settle_max_time"]:
+        scene.run(chunk)
+        ekin, eel = scene.kinetic_energy(), scene.elastic_energy()
+        ratio = ekin / eel if eel > 0 else INF
+        if scene.time > 0.1 and ratio < cfg["settle_ratio"]:
+            break
+    log(f"settled: t = {scene.time:.3f} s, E_kin/E_el = {ratio:.3g}, wall {time.time() - t0:.1f} s")
+
+    state = scene.get_state()
+    P, R = state["position"], state["radius"]
+    r = np.hypot(P[:, 0], P[:, 1])
+    # Rough walls: every particle that (nearly) touches a backing wall becomes a wall particle.
+    reach = R + 0.5 * a
+    bottom = P[:, 2] < reach
+    inner = r - cfg["r_inner"] < reach
+    outer = cfg["r_outer"] - r < reach
+    wall = bottom | inner | outer
+    rotating = (bottom & (r > cfg["r_split"])) | outer
+    mobile_idx = np.flatnonzero(~wall)
+    if len(mobile_idx) < n_mobile:
+        raise RuntimeError(f"settling left only {len(mobile_idx)} mobile particles, {n_mobile} wanted; "
+                           "increase the insertion surplus")
+    # Keep the N lowest mobile particles (surplus removed from the top).
+    mobile_sorted = mobile_idx[np.argsort(P[mobile_idx, 2], kind="stable")]
+    keep = wall.copy()
+    keep[mobile_sorted[:n_mobile]] = True
+    state = subset_state(state, keep)
+    kinds = np.where(wall[keep], np.where(rotating[keep], 2, 1), 0).astype(np.uint8)
+    state["kind"] = kinds
+    state["kin_omega"] = np.where(kinds == 2, omega_drive(cfg), 0.0)
+    state["kin_origin"] = state["position"].copy()
+    state["velocity"][kinds != 0] = 0.0
+    state["angular_velocity"][kinds != 0] = 0.0
+    state["velocity"][kinds == 0] = 0.0  # start the shear from rest
+    state["angular_velocity"][kinds == 0] = 0.0
+    state["wrap"] = np.zeros_like(state["wrap"])
+    state["time"] = 0.0
+    state["step"] = 0
+    mob = kinds == 0
+    H = surface_height(state["position"][mob], state["radius"][mob], cfg)
+    counts = dict(mobile=int(mob.sum()), static_wall=int((kinds == 1).sum()),
+                  rotating_wall=int((kinds == 2).sum()))
+    log(f"packing: {counts}, fill height H = {H * 1e3:.2f} mm")
+    state["fill_height"] = H
+    return state
+
+
+def subset_state(state: dict, keep: np.ndarray) -> dict:
+    """The state restricted to particles `keep`, ids renumbered (monotone), history filtered."""
+    new_id = np.cumsum(keep) - 1
+    out = dict(state)
+    for k in ("position", "velocity", "angular_velocity", "kin_origin", "radius", "material", "kind",
+              "kin_omega", "wrap"):
+        out[k] = state[k][keep]
+    hi, hj = state["history_id_i"], state["history_id_j"]
+    ok = keep[hi] & np.where(hj >= 0, keep[np.maximum(hj, 0)], True)
+    for k in list(state):
+        if k.startswith("history_"):
+            out[k] = state[k][ok]
+    out["history_id_i"] = new_id[hi[ok]]
+    out["history_id_j"] = np.where(hj[ok] >= 0, new_id[np.maximum(hj[ok], 0)], hj[ok])
+    return out
+
+
+def sim_dt(ye, scene, cfg: dict) -> float:
+    return cfg["dt"] if cfg["dt"] > 0 else scene.critical_dt(1.0 / 50)
+
+
+# ------------------------------------------------------------------------------------------------
+# The shear run
+# ------------------------------------------------------------------------------------------------
+def make_averager(ye, cfg: dict, steps_per_snapshot: int, fill_height: float):
+    w = cfg["cg_width"] if cfg["cg_width"] > 0 else cfg["mean_radius"]
+    dr = cfg["mean_radius"]
+    r_min, r_max = cfg["r_inner"], cfg["r_outer"]
+    nr = max(2, int(round((r_max - r_min) / dr)) + 1)
+    z_max = max(1.3 * fill_height, 10 * cfg["mean_radius"])
+    nz = max(2, int(round(z_max / dr)) + 1)
+    return ye.ToroidalAverager(r_min=r_min, r_max=r_max, nr=nr, z_min=0.0, z_max=z_max, nz=nz, width=w,
+                               kernel=cfg["cg_kernel"], wedge=math.radians(cfg["wedge"]),
+                               t_start=cfg["t_avg_start"], t_end=cfg["t_end"] + 1e-9,
+                               every_steps=steps_per_snapshot)
+
+
+def averaging_meta(cfg, averager):
+    w = cfg["cg_width"] if cfg["cg_width"] > 0 else cfg["mean_radius"]
+    return dict(kernel=cfg["cg_kernel"], width=w, dr=cfg["mean_radius"], dz=cfg["mean_radius"],
+                every_steps=int(averager.every_steps))
+
+
+def run_config_json(cfg: dict, kc_ratio: float, extra: dict) -> dict:
+    """config.json in the documented form (docs/RUN_DIRECTORY.md) plus the flat parameters."""
+    mat = dict(density=cfg["density"], loading_stiffness=cfg["k1"], unloading_stiffness_max=cfg["kp"],
+               adhesion_stiffness=kc_ratio * cfg["kp"], plasticity_depth=cfg["phi_f"],
+               tangential_stiffness=cfg["kt"], static_friction=cfg["friction"],
+               dynamic_friction=cfg["friction"], normal_viscosity=cfg["gamma_n"],
+               tangential_viscosity=cfg["gamma_t"], coulomb_reference=cfg["coulomb_reference"])
+    geom = dict(r_inner=cfg["r_inner"], r_split=cfg["r_split"], r_outer=cfg["r_outer"], wedge_deg=cfg["wedge"],
+                wall_layer="one layer of fixed particles cut from the settled packing (centres within a_i + <a>/2 of a backing wall)",
+                wall_layer_thickness=2 * cfg["mean_radius"] * (1 + cfg["polydispersity"]))
+    out = dict(host="yade_ext", preset=cfg["preset"], kc_ratio=kc_ratio, material=mat, geometry=geom,
+               mean_radius=cfg["mean_radius"], f_rotation=cfg["f_rotation"], omega_drive=omega_drive(cfg),
+               dt=cfg["dt"], t_end=cfg["t_end"], t_avg_start=cfg["t_avg_start"], parameters=dict(cfg))
+    out["parameters"]["kc_ratio"] = kc_ratio
+    out.update(extra)
+    return out
+
+
+class Run:
+    """One shear run in a run directory: start from a packing or resume from a checkpoint."""
+
+    def __init__(self, ye, cfg: dict, kc_ratio: float, out: Path, log, quiet: bool = False):
+        self.ye, self.cfg, self.kc, self.out, self.log, self.quiet = ye, cfg, kc_ratio, Path(out), log, quiet
+
+    def setup(self, state: dict, averager_state: dict | None = None):
+        ye, cfg = self.ye, self.cfg
+        scene = build_scene(ye, cfg, self.kc)
+        scene.set_state(state)
+        scene.dt = sim_dt(ye, scene, cfg)
+        self.fill_height = float(state.get("fill_height", 0.0))
+        every = max(1, int(round(cfg["avg_interval"] / scene.dt)))
+        self.averager = make_averager(ye, cfg, every, self.fill_height)
+        if averager_state is not None:
+            self.averager.set_state(averager_state)
+        engines = standard_engines(ye, scene, cfg) + [self.averager]
+        if cfg["vtk_interval"] > 0:
+            vtk_every = max(1, int(round(cfg["vtk_interval"] / scene.dt)))
+            engines.append(ye.VTKRecorder(str(self.out / "vtk"), every_steps=vtk_every))
+        scene.engines = engines
+        scene.check()
+        self.scene = scene
+
+    def save_checkpoint(self):
+        ck = self.out / "checkpoint"
+        ck.mkdir(exist_ok=True)
+        state = self.scene.get_state()
+        state = {k: np.asarray(v) for k, v in state.items()}
+        state["checkpoint_version"] = np.array(CHECKPOINT_VERSION)
+        state["fill_height"] = np.array(self.fill_height)
+        state["phi_start"] = self.phi_start
+        state["t_phi_start"] = np.array(self.t_phi_start)
+        state["wall_time_s"] = np.array(self.wall_time)
+        for k, v in self.averager.get_state().items():
+            state["averager__" + k] = np.asarray(v)
+        atomic_npz(ck / "state.npz", state)
+        # The same state for an uninterrupted run: the next step rebuilds the neighbour list, as
+        # after a restart (bitwise-identical continuation).
+        self.scene.force_rebuild = True
+        self.write_fields()
+
+    def write_fields(self):
+        if self.averager.n_snapshots > 0:
+            fields = self.averager.fields()
+            atomic_npz(self.out / "fields.npz", {k: np.asarray(v) for k, v in fields.items()})
+            self.averager.write_vts(str(self.out / "fields.vts"))
+
+    def run(self, phi_start=None, t_phi_start=0.0, wall_time=0.0):
+        scene, cfg = self.scene, self.cfg
+        n_end = int(round(cfg["t_end"] / scene.dt))
+        ck_every = max(1, int(round(cfg["checkpoint_interval"] / scene.dt)))
+        n_avg_start = int(round(cfg["t_avg_start"] / scene.dt))
+        self.phi_start = phi_start if phi_start is not None else np.zeros(len(scene))
+        self.t_phi_start = t_phi_start
+        self.wall_time = wall_time
+        progress = 0 if self.quiet else max(1, ck_every // 4)
+        while scene.step < n_end:
+            # Chunk boundaries: checkpoints and the start of the averaging window.
+            nxt = min(n_end, (scene.step // ck_every + 1) * ck_every)
+            if scene.step < n_avg_start < nxt:
+                nxt = n_avg_start
+            t0 = time.time()
+            scene.run(nxt - scene.step, progress_every=progress)
+            self.wall_time += time.time() - t0
+            if scene.step == n_avg_start:
+                self.phi_start = scene.phi_unwrapped
+                self.t_phi_start = scene.time
+            if scene.step % ck_every == 0 or scene.step == n_end:
+                self.save_checkpoint()
+                self.log(f"checkpoint t = {scene.time:.4g} s (step {scene.step}), wall {self.wall_time:.1f} s")
+        self.finish()
+
+    def finish(self):
+        scene, cfg = self.scene, self.cfg
+        self.write_fields()
+        kinds = scene.kinds
+        pos = scene.positions
+        phi = scene.phi_unwrapped
+        span = max(scene.time - self.t_phi_start, 1e-30)
+        r = np.hypot(pos[:, 0], pos[:, 1])
+        disp = r * (phi - self.phi_start) / span
+        atomic_npz(self.out / "particles.npz", dict(
+            id=scene.ids, position=pos, velocity=scene.velocities, angular_velocity=scene.angular_velocities,
+            radius=scene.radii, mass=scene.masses, kind=kinds, displacement_per_second=disp))
+        n_all = len(scene)
+        mob = kinds == 0
+        H = surface_height(pos[mob], scene.radii[mob], cfg)
+        stats = dict(host="yade_ext", n_particles=int(mob.sum()), n_wall_particles=int((~mob).sum()),
+                     steps=int(scene.step), wall_time_s=self.wall_time,
+                     particle_steps_per_s=n_all * scene.step / max(self.wall_time, 1e-9),
+                     threads=int(cfg["threads"]), fill_height=H, fill_height_settled=self.fill_height,
+                     dt=scene.dt, t_end=scene.time, n_snapshots=int(self.averager.n_snapshots),
+                     engine_seconds=scene.engine_seconds(), n_rebuilds=int(scene.n_rebuilds))
+        atomic_json(self.out / "run_stats.json", stats)
+        self.log(f"done: {stats['steps']} steps, {stats['wall_time_s']:.1f} s, "
+                 f"{stats['particle_steps_per_s']:.3g} particle-steps/s, H = {H * 1e3:.2f} mm")
+
+
+def import_engine():
+    try:
+        import yade_ext as ye
+    except ImportError as e:  # pragma: no cover - message for users without a build
+        raise SystemExit(f"error: cannot import yade_ext ({e}); build first with ./run.sh or ./test.sh")
+    return ye
+
+
+def make_logger(path: Path | None, quiet: bool):
+    def log(msg):
+        line = f"[split_bottom] {msg}"
+        if not quiet:
+            print(line, flush=True)
+        if path is not None:
+            with open(path, "a") as f:
+                f.write(line + "\n")
+    return log
+
+
+def start_run(ye, cfg, kc, run_dir: Path, packing: dict, quiet: bool):
+    run_dir.mkdir(parents=True, exist_ok=True)
+    log = make_logger(run_dir / "log.txt", quiet)
+    r = Run(ye, cfg, kc, run_dir, log, quiet)
+    r.setup(dict(packing))
+    atomic_json(run_dir / "config.json", run_config_json(cfg, kc, dict(averaging=averaging_meta(cfg, r.averager),
+                                                                        fill_height_settled=r.fill_height)))
+    log(f"shear run kc/kp = {kc} into {run_dir}: {len(r.scene)} particles, dt = {r.scene.dt:g} s, "
+        f"{int(round(cfg['t_end'] / r.scene.dt))} steps")
+    r.run()
+    return run_dir
+
+
+def resume_run(ye, run_dir: Path, quiet: bool, overrides: dict | None = None):
+    run_dir = Path(run_dir)
+    cfg_path, ck = run_dir / "config.json", run_dir / "checkpoint" / "state.npz"
+    if not cfg_path.is_file():
+        raise ConfigError(f"--resume {run_dir}: no config.json there (not a run directory)")
+    if not ck.is_file():
+        raise ConfigError(f"--resume {run_dir}: no checkpoint/state.npz to resume from")
+    try:
+        saved = json.loads(cfg_path.read_text())
+        cfg = dict(saved["parameters"])
+        kc = float(saved["kc_ratio"])
+    except (ValueError, KeyError) as e:
+        raise ConfigError(f"--resume {run_dir}: config.json is unreadable ({e})")
+    if overrides:
+        cfg.update({k: v for k, v in overrides.items() if v is not None and k in ("threads", "t_end")})
+    validate(cfg)
+    try:
+        st = load_npz(ck)
+    except Exception as e:  # noqa: BLE001 - corrupted or foreign file
+        raise ConfigError(f"--resume {run_dir}: checkpoint/state.npz is unreadable ({e})")
+    version = int(st.get("checkpoint_version", -1))
+    if version != CHECKPOINT_VERSION:
+        raise ConfigError(f"checkpoint version {version} in {ck} is not supported: this build reads version "
+                          f"{CHECKPOINT_VERSION}; rerun from the start")
+    averager_state = {k[len("averager__"):]: v for k, v in st.items() if k.startswith("averager__")}
+    scene_state = {k: v for k, v in st.items() if not k.startswith("averager__")}
+    for k in ("time", "dt", "wedge"):
+        scene_state[k] = float(scene_state[k])
+    scene_state["step"] = int(scene_state["step"])
+    scene_state["state_version"] = int(scene_state["state_version"])
+    log = make_logger(run_dir / "log.txt", quiet)
+    r = Run(ye, cfg, kc, run_dir, log, quiet)
+    r.setup(scene_state, averager_state)
+    r.scene.dt = float(scene_state["dt"])
+    log(f"resumed at t = {r.scene.time:.4g} s (step {r.scene.step})")
+    r.run(phi_start=st["phi_start"], t_phi_start=float(st["t_phi_start"]), wall_time=float(st["wall_time_s"]))
+    return run_dir
+
+
+def packing_for(ye, cfg: dict, out: Path, log) -> dict:
+    """The settled packing of this configuration: reused from out/packing.npz if it matches."""
+    path = out / "packing.npz"
+    key = {k: cfg[k] for k in ("kp", "k1", "kt", "phi_f", "friction", "gamma_n", "gamma_t", "density",
+                               "n_particles", "fill_height", "mean_radius", "polydispersity", "wedge",
+                               "r_inner", "r_split", "r_outer", "f_rotation", "seed", "settle_ratio",
+                               "settle_max_time", "coulomb_reference", "dt")}
+    key_json = json.dumps(key, sort_keys=True)
+    if path.is_file():
+        st = load_npz(path)
+        if str(st.get("packing_key", "")) == key_json:
+            log(f"reusing settled packing {path}")
+            return unpack_state(st)
+        log(f"{path} was made with other parameters: settling again")
+    state = prepare_packing(ye, cfg, out, log)
+    arrays = {k: np.asarray(v) for k, v in state.items()}
+    arrays["packing_key"] = np.array(key_json)
+    atomic_npz(path, arrays)
+    return state
+
+
+def unpack_state(st: dict) -> dict:
+    st = {k: v for k, v in st.items() if k != "packing_key"}
+    for k in ("time", "dt", "wedge", "fill_height"):
+        st[k] = float(st[k])
+    st["step"] = int(st["step"])
+    st["state_version"] = int(st["state_version"])
+    return st
+
+
+# ------------------------------------------------------------------------------------------------
+# Command line
+# ------------------------------------------------------------------------------------------------
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(
+        prog="split_bottom.py",
+        description="Split-bottom ring shear cell (Luding's adhesive hysteretic DEM), one run or a kc sweep. "
+                    "Every parameter defaults to the chosen preset's value.",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog="presets:\n" + "\n".join(
+            f"  {k:8s} N = {v['n_particles']}, wedge {v['wedge']:g} deg, f_o = {v['f_rotation']:g}/s, "
+            f"t_end = {v['t_end']:g} s, window [{v['t_avg_start']:g}, {v['t_end']:g}] s, dt = {v['dt']:g} s"
+            for k, v in PRESETS.items()))
+    ap.add_argument("--preset", default="quick", help="smoke | quick | reduced | paper (default quick)")
+    ap.add_argument("--out", default=None, help="run directory (default results/<preset>_kc<ratio>)")
+    ap.add_argument("--resume", default=None, metavar="DIR", help="continue a stopped run from its last checkpoint")
+    ap.add_argument("--kc-ratios", default=None,
+                    help="comma-separated kc/kp values: a sweep from one settled packing, one run directory each")
+    ap.add_argument("--quiet", action="store_true", help="no progress lines")
+    for name, unit, typ, rng, doc in PARAMETERS:
+        flag = "--" + name.replace("_", "-")
+        default_txt = ", ".join(f"{k}: {PRESETS[k][name]}" for k in PRESETS)
+        ap.add_argument(flag, dest=name, type=str, default=None,
+                        help=f"{doc} [{unit or '-'}], {_describe(PARAM[name])}; presets: {default_txt}")
+    return ap
+
+
+def parse_overrides(ns) -> dict:
+    over = {}
+    for name, unit, typ, rng, _ in PARAMETERS:
+        v = getattr(ns, name)
+        if v is None:
+            continue
+        try:
+            over[name] = typ(v) if typ is not int else int(float(v)) if float(v).is_integer() else float("nan")
+        except ValueError:
+            raise ConfigError(f"--{name.replace('_', '-')} = {v!r} is invalid: must be "
+                              f"{'a number ' if typ is not str else ''}{_describe(PARAM[name])}")
+        if typ is int and isinstance(over[name], float):
+            raise ConfigError(f"--{name.replace('_', '-')} = {v!r} is invalid: must be an integer {_describe(PARAM[name])}")
+    return over
+
+
+def parse_ratios(text: str) -> list[float]:
+    try:
+        vals = [float(x) for x in text.split(",") if x.strip() != ""]
+    except ValueError:
+        raise ConfigError(f"--kc-ratios = {text!r} is invalid: must be comma-separated numbers >= 0")
+    if not vals or any(not math.isfinite(v) or v < 0 for v in vals):
+        raise ConfigError(f"--kc-ratios = {text!r} is invalid: must be comma-separated numbers >= 0")
+    return vals
+
+
+def main(argv=None) -> int:
+    ap = build_parser()
+    ns = ap.parse_args(argv)
+    try:
+        over = parse_overrides(ns)
+        ye = import_engine()
+        if ns.resume:
+            resume_run(ye, Path(ns.resume), ns.quiet, over)
+            return 0
+        cfg = resolve(ns.preset, over)
+        ratios = parse_ratios(ns.kc_ratios) if ns.kc_ratios else [cfg["kc_ratio"]]
+        out = Path(ns.out) if ns.out else ROOT / "results" / (
+            f"{ns.preset}_sweep" if ns.kc_ratios else f"{ns.preset}_kc{cfg['kc_ratio']:g}")
+        if out.exists() and not out.is_dir():
+            raise ConfigError(f"--out {out} is invalid: exists and is not a directory")
+        out.mkdir(parents=True, exist_ok=True)
+        log = make_logger(out / "log.txt", ns.quiet)
+        packing = packing_for(ye, cfg, out, log)
+        if ns.kc_ratios:
+            for kc in ratios:
+                start_run(ye, cfg, kc, out / f"kc_{kc:g}", packing, ns.quiet)
+        else:
+            start_run(ye, cfg, ratios[0], out, packing, ns.quiet)
+        return 0
+    except ConfigError as e:
+        print(f"split_bottom.py: error: {e}", file=sys.stderr)
+        return 2
+    except ValueError as e:  # ParameterError from the engine
+        print(f"split_bottom.py: error: {e}", file=sys.stderr)
+        return 2
+    except RuntimeError as e:  # BlowUpError: the last good checkpoint is kept
+        print(f"split_bottom.py: run stopped: {e}", file=sys.stderr)
+        return 3
+    except KeyboardInterrupt:
+        print("split_bottom.py: interrupted; continue with --resume DIR", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())
