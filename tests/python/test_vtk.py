@@ -66,6 +66,9 @@ def make_scene():
                      radius=RADIUS, material=m)
     scene.add_sphere(position=(20e-3 * math.cos(1.2), 20e-3 * math.sin(1.2), RADIUS),
                      radius=RADIUS, material=m, kind="fixed")
+    # A mobile sphere touching the static one (a wall-particle contact).
+    scene.add_sphere(position=(20e-3 * math.cos(1.105), 20e-3 * math.sin(1.105), 0.97 * RADIUS),
+                     radius=RADIUS, material=m)
     scene.add_sphere(position=(20e-3 * math.cos(0.3), 20e-3 * math.sin(0.3), RADIUS),
                      radius=RADIUS, material=m, kind="kinematic", angular_velocity=OMEGA)
     scene.dt = scene.critical_dt()
@@ -192,7 +195,8 @@ def test_contacts_match_scene(recorded):
         assert grid.GetCellType(k) == 3  # VTK_LINE
         a, b = pts[ids.GetId(0)], pts[ids.GetId(1)]
         np.testing.assert_array_equal(a, c["position_i"][k])
-        np.testing.assert_array_equal(b, c["point"][k] if c["partner"][k] == 2 else c["position_j"][k])
+        end = c["point"][k] if c["partner"][k] == 2 else c["position_j"][k]
+        np.testing.assert_array_equal(b, end)
 
 
 def test_walls_geometry(recorded):
@@ -345,7 +349,8 @@ def test_full_ring_closes(tmp_path):
 
 
 def test_bad_input(tmp_path):
-    with pytest.raises(ye.ParameterError, match=r"VTKRecorder\.every_steps = 0 is invalid: must be >= 1"):
+    with pytest.raises(ye.ParameterError,
+                       match=r"VTKRecorder\.every_steps = 0 is invalid: must be >= 1"):
         ye.VTKRecorder(tmp_path, every_steps=0)
     rec = ye.VTKRecorder(tmp_path, every_steps=1)
     with pytest.raises(ye.ParameterError, match=r"VTKRecorder\.every_steps = -3 is invalid"):
@@ -353,11 +358,11 @@ def test_bad_input(tmp_path):
     assert rec.every_steps == 1
     blocker = tmp_path / "a_file"
     blocker.write_text("not a directory")
-    with pytest.raises(ye.ParameterError, match=r"VTKRecorder\.directory = '.*a_file' is invalid: "
-                                                 r"exists and is not a directory"):
+    with pytest.raises(ye.ParameterError, match=r"VTKRecorder\.directory = '.*a_file' is "
+                                                 r"invalid: exists and is not a directory"):
         ye.VTKRecorder(blocker, every_steps=1)
-    with pytest.raises(ye.ParameterError, match=r"VTKRecorder\.directory = '.*a_file/sub' is invalid: "
-                                                 r"cannot create it"):
+    with pytest.raises(ye.ParameterError, match=r"VTKRecorder\.directory = '.*a_file/sub' is "
+                                                 r"invalid: cannot create it"):
         ye.VTKRecorder(blocker / "sub", every_steps=1)
     # Every problem at once.
     with pytest.raises(ye.ParameterError) as e:

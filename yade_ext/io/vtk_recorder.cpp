@@ -114,14 +114,15 @@ void VTKRecorder::write(const Scene& scene, long step, double time) {
   const bool same_time = has_previous_ && time == previous_time_ &&
                          last_displacement_.size() == particles_.size();
   if (!same_time) {
-    last_displacement_ =
-        has_previous_ ? vtk_io::displacement_per_second(particles_, previous_phi_, time - previous_time_)
-                      : std::vector<Real>(particles_.size(), 0.0);
+    last_displacement_ = has_previous_ ? vtk_io::displacement_per_second(
+                                             particles_, previous_phi_, time - previous_time_)
+                                       : std::vector<Real>(particles_.size(), 0.0);
     previous_phi_ = particles_.phi_unwrapped;
     previous_time_ = time;
     has_previous_ = true;
   }
-  vtk_io::write_particles_vtu((dir / particles_file(step)).string(), particles_, last_displacement_, options);
+  vtk_io::write_particles_vtu((dir / particles_file(step)).string(), particles_,
+                              last_displacement_, options);
   particles_pvd_[step] = {time, particles_file(step)};
 
   if (contacts) {

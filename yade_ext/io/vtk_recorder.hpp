@@ -57,7 +57,8 @@ public:
 private:
   void write(const Scene& scene, long step, double time);
   void load_existing(long first_step);
-  void rewrite_pvd(const std::string& series, const std::map<long, vtk_io::PvdEntry>& entries) const;
+  void rewrite_pvd(const std::string& series,
+                   const std::map<long, vtk_io::PvdEntry>& entries) const;
 
   std::string directory_;
   bool append_ = false;

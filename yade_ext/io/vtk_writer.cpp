@@ -361,7 +361,8 @@ void write_walls_vtp(const std::string& path, const std::vector<Wall>& walls, Re
 
   const Real theta = resolved_wedge(wedge_angle);
   const bool full = theta >= 2 * M_PI;
-  const int n_seg = std::max(4, static_cast<int>(std::ceil(segments_per_turn * theta / (2 * M_PI))));
+  const int n_seg =
+      std::max(4, static_cast<int>(std::ceil(segments_per_turn * theta / (2 * M_PI))));
   const int n_col = full ? n_seg : n_seg + 1;  // azimuthal point columns (a full ring closes up)
   auto column = [&](int k) { return k % n_col; };
 

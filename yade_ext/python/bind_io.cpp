@@ -112,8 +112,9 @@ Array names and units: docs/PARAVIEW.md.)doc")
           if (!dps.is_none()) {
             auto a = py::cast<py::array_t<double, py::array::c_style | py::array::forcecast>>(dps);
             if (a.ndim() != 1 || static_cast<std::size_t>(a.shape(0)) != ps.size())
-              throw ParameterError("write_particles_vtu: displacement_per_second must have shape (" +
-                                   std::to_string(ps.size()) + ",) in id order");
+              throw ParameterError(
+                  "write_particles_vtu: displacement_per_second must have shape (" +
+                  std::to_string(ps.size()) + ",) in id order");
             d.assign(a.data(), a.data() + a.shape(0));
           }
           py::gil_scoped_release release;
@@ -121,9 +122,9 @@ Array names and units: docs/PARAVIEW.md.)doc")
         },
         py::arg("scene"), py::arg("path"), py::arg("binary") = true,
         py::arg("displacement_per_second") = py::none(),
-        "Write the particles as .vtu (point data: id, group, radius [m], mass [kg], velocity [m/s], "
-        "angular_velocity [rad/s], displacement_per_second [m/s]). displacement_per_second: (N,) "
-        "[m/s] in id order, default zeros.");
+        "Write the particles as .vtu (point data: id, group, radius [m], mass [kg], "
+        "velocity [m/s], angular_velocity [rad/s], displacement_per_second [m/s]). "
+        "displacement_per_second: (N,) [m/s] in id order, default zeros.");
 
   m.def("write_contacts_vtu",
         [](const Scene& s, const py::object& path, bool binary) {
@@ -177,7 +178,8 @@ Array names and units: docs/PARAVIEW.md.)doc")
           vtk_io::write_pvd(p, list);
         },
         py::arg("path"), py::arg("entries"),
-        "Write a ParaView collection atomically; entries: [(time [s], file relative to the .pvd)].");
+        "Write a ParaView collection atomically; entries: [(time [s], file relative to the "
+        ".pvd)].");
 
   m.def("read_pvd",
         [](const py::object& path) {
