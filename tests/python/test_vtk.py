@@ -7,6 +7,7 @@ tangential speed r*Omega is known independently of the recorder.
 """
 import math
 import os
+import shutil
 import sys
 import xml.etree.ElementTree as ET
 
@@ -16,7 +17,8 @@ import pytest
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", ".."))
 import yade_ext as ye  # noqa: E402
 
-vtk_xml = pytest.importorskip("vtkmodules.vtkIOXML")
+# Debian python3-vtk9 (scripts/bootstrap.sh installs it): a hard requirement, never skipped.
+import vtkmodules.vtkIOXML as vtk_xml  # noqa: E402
 from vtkmodules.util.numpy_support import vtk_to_numpy  # noqa: E402
 
 RADIUS = 1e-3  # [m]
@@ -378,3 +380,15 @@ def test_bad_input(tmp_path):
         ye.write_walls_vtp(scene, tmp_path / "w.vtp", segments_per_turn=2)
     with pytest.raises(ye.ParameterError, match=r"z_min < z_max"):
         ye.write_walls_vtp(scene, tmp_path / "w.vtp", z_range=(1.0, 1.0))
+
+
+def test_write_failure_during_run(tmp_path):
+    """A directory that disappears during the run (or a full disk) stops the run with an OSError
+    naming the file, instead of silently losing output."""
+    scene = make_scene()
+    d = tmp_path / "gone"
+    scene.engines = base_engines() + [ye.VTKRecorder(d, every_steps=1)]
+    shutil.rmtree(d)
+    with pytest.raises(ye.VTKWriteError, match=r"cannot write '.*particles_000001\.vtu'"):
+        scene.run(1)
+    assert issubclass(ye.VTKWriteError, OSError)
