@@ -11,11 +11,8 @@
 #include <vtkStructuredGrid.h>
 #include <vtkXMLStructuredGridWriter.h>
 
-#include <cstdio>
-#include <stdexcept>
-#include <unistd.h>
-
 #include "yade_ext/core/parameter.hpp"
+#include "yade_ext/io/vtk_writer.hpp"
 
 namespace yade_ext {
 
@@ -103,21 +100,11 @@ void write_fields_vts(const std::string& path, const averaging::FieldSet& fields
     }
   }
 
-  // Atomic: write next to the target, then rename over it.
-  const std::string tmp = path + ".tmp." + std::to_string(static_cast<long>(::getpid()));
+  // Atomic (temporary name beside the target, then rename), appended binary: the shared plumbing
+  // of the VTK export.
   vtkNew<vtkXMLStructuredGridWriter> writer;
-  writer->SetFileName(tmp.c_str());
   writer->SetInputData(grid);
-  writer->SetDataModeToAppended();
-  writer->EncodeAppendedDataOff();
-  if (writer->Write() != 1) {
-    std::remove(tmp.c_str());
-    throw std::runtime_error("write_fields_vts: cannot write " + tmp);
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    std::remove(tmp.c_str());
-    throw std::runtime_error("write_fields_vts: cannot rename " + tmp + " to " + path);
-  }
+  vtk_io::write_atomically(writer, path, vtk_io::WriteOptions{});
 }
 
 }  // namespace yade_ext
