@@ -64,6 +64,15 @@ def wall_layer(run):
         return 0.0
 
 
+def bottom_layer(run):
+    """Height [m] of the top of the rough bottom layer, from config.json
+    ``geometry.bottom_layer_height`` (0 when absent: smooth bottom at z = 0)."""
+    try:
+        return float(run.geometry.get("bottom_layer_height", 0.0) or 0.0)
+    except (TypeError, ValueError):
+        return 0.0
+
+
 def interior_r_mask(run, wall_margin):
     """(nr,) bool: columns at least ``wall_margin`` [m] from both cylinders (measured from the
     inside of the rough wall layer)."""
@@ -111,7 +120,7 @@ def bulk_mask(run, wall_margin=None, nu_surface=NU_SURFACE):
     """(nr, nz) bool: bins inside the material and away from walls (physics.md §6.4).
 
     True where r - r_inner >= margin, r_outer - r >= margin, z >= margin (margins counted from
-    the inside of the rough wall layer, :func:`wall_layer`),
+    the inside of the rough wall layers, :func:`wall_layer`, :func:`bottom_layer`),
     volume_fraction >= nu_surface and z <= h(r) (:func:`surface_height`).
 
     Args:
@@ -126,4 +135,4 @@ def bulk_mask(run, wall_margin=None, nu_surface=NU_SURFACE):
     h = surface_height(r, z, nu, nu_surface)
     col = interior_r_mask(run, wall_margin)
     below = z[None, :] <= np.where(np.isfinite(h), h, -np.inf)[:, None]
-    return (col[:, None] & (z[None, :] >= wall_margin + wall_layer(run)) & (nu >= nu_surface) & below)
+    return (col[:, None] & (z[None, :] >= wall_margin + bottom_layer(run)) & (nu >= nu_surface) & below)

@@ -46,6 +46,7 @@ if str(ROOT) not in sys.path:
 import numpy as np  # noqa: E402
 
 CHECKPOINT_VERSION = 1
+PACKING_FORMAT = 3  # bump when the preparation protocol changes (old packing.npz files are redone)
 
 # ------------------------------------------------------------------------------------------------
 # Parameters: name, unit, type, allowed range, doc. Declared once; argparse, validation, --help and
@@ -102,7 +103,7 @@ PAPER = dict(
 )
 PRESETS = {
     # CI: pipeline check only (small cell, fast drive, a few seconds).
-    "smoke": dict(PAPER, n_particles=500, wedge=15.0, r_inner=0.02, r_split=0.045, r_outer=0.06,
+    "smoke": dict(PAPER, n_particles=500, wedge=20.0, r_inner=0.02, r_split=0.045, r_outer=0.06,
                   f_rotation=0.1, dt=5e-6, t_end=0.6, t_avg_start=0.2, avg_interval=0.02,
                   checkpoint_interval=0.2, settle_max_time=0.6, settle_ratio=1e-3),
     # ./run.sh default: full radii, 10° wedge, shallow filling, 5× drive; a recognisable locus.
@@ -369,14 +370,21 @@ def prepare_packing(ye, cfg: dict, out: Path, log) -> dict:
     state = scene.get_state()
     P, R = state["position"], state["radius"]
     r = np.hypot(P[:, 0], P[:, 1])
-    # Rough walls: every particle that (nearly) touches a backing wall becomes a wall particle.
+    # Rough walls: every particle that (nearly) touches a cylinder becomes a wall particle; the
+    # bottom takes the particles with centres below a_i + 1.2 <a> (about 2.2 a thick, like
+    # MercuryDPM's mold), so that no mobile particle can sink through the layer to the smooth floor
+    # and be crushed there by the rotating ring.
     reach = R + 0.5 * a
-    bottom = P[:, 2] < reach
+    bottom = P[:, 2] < R + 1.2 * a
     inner = r - cfg["r_inner"] < reach
     outer = cfg["r_outer"] - r < reach
-    wall = bottom | inner | outer
+    # Bottom particles that straddle the split are removed: a static and a rotating wall particle
+    # never overlap each other then, so the split is a clean slot and no mobile particle can be
+    # scissored between the two halves (and crushed on the floor by the infinitely heavy ring).
+    straddle = bottom & (np.abs(r - cfg["r_split"]) < R)
+    wall = (bottom | inner | outer) & ~straddle
     rotating = (bottom & (r > cfg["r_split"])) | outer
-    mobile_idx = np.flatnonzero(~wall)
+    mobile_idx = np.flatnonzero(~wall & ~straddle)
     if len(mobile_idx) < n_mobile:
         raise RuntimeError(f"settling left only {len(mobile_idx)} mobile particles, {n_mobile} wanted; "
                            "increase the insertion surplus")
@@ -402,6 +410,18 @@ def prepare_packing(ye, cfg: dict, out: Path, log) -> dict:
                   rotating_wall=int((kinds == 2).sum()))
     log(f"packing: {counts}, fill height H = {H * 1e3:.2f} mm")
     state["fill_height"] = H
+    # Thickness of the rough layers (for the analysis: bins inside them are not bulk material).
+    Pk, Rk = state["position"], state["radius"]
+    rk = np.hypot(Pk[:, 0], Pk[:, 1])
+    bot = (kinds != 0) & (Pk[:, 2] < Rk + 1.2 * a)
+    state["bottom_layer_height"] = float(np.max(Pk[bot, 2] + Rk[bot])) if bot.any() else 0.0
+    cyl = (kinds != 0) & ~bot
+    inner_t = rk[cyl & (rk < cfg["r_split"])] + Rk[cyl & (rk < cfg["r_split"])] - cfg["r_inner"]
+    outer_t = cfg["r_outer"] - (rk[cyl & (rk > cfg["r_split"])] - Rk[cyl & (rk > cfg["r_split"])])
+    state["wall_layer_thickness"] = float(max(inner_t.max() if inner_t.size else 0.0,
+                                              outer_t.max() if outer_t.size else 0.0))
+    log(f"rough layers: bottom up to z = {state['bottom_layer_height'] * 1e3:.2f} mm, cylinders "
+        f"{state['wall_layer_thickness'] * 1e3:.2f} mm thick")
     return state
 
 
@@ -457,7 +477,8 @@ def run_config_json(cfg: dict, kc_ratio: float, extra: dict) -> dict:
                tangential_viscosity=cfg["gamma_t"], coulomb_reference=cfg["coulomb_reference"])
     geom = dict(r_inner=cfg["r_inner"], r_split=cfg["r_split"], r_outer=cfg["r_outer"], wedge_deg=cfg["wedge"],
                 wall_layer="one layer of fixed particles cut from the settled packing (centres within a_i + <a>/2 of a backing wall)",
-                wall_layer_thickness=2 * cfg["mean_radius"] * (1 + cfg["polydispersity"]))
+                wall_layer_thickness=float(extra.get("wall_layer_thickness", 0.0)),
+                bottom_layer_height=float(extra.get("bottom_layer_height", 0.0)))
     out = dict(host="yade_ext", preset=cfg["preset"], kc_ratio=kc_ratio, material=mat, geometry=geom,
                mean_radius=cfg["mean_radius"], f_rotation=cfg["f_rotation"], omega_drive=omega_drive(cfg),
                dt=cfg["dt"], t_end=cfg["t_end"], t_avg_start=cfg["t_avg_start"], parameters=dict(cfg))
@@ -589,8 +610,10 @@ def start_run(ye, cfg, kc, run_dir: Path, packing: dict, quiet: bool):
     log = make_logger(run_dir / "log.txt", quiet)
     r = Run(ye, cfg, kc, run_dir, log, quiet)
     r.setup(dict(packing))
-    atomic_json(run_dir / "config.json", run_config_json(cfg, kc, dict(averaging=averaging_meta(cfg, r.averager),
-                                                                        fill_height_settled=r.fill_height)))
+    atomic_json(run_dir / "config.json", run_config_json(cfg, kc, dict(
+        averaging=averaging_meta(cfg, r.averager), fill_height_settled=r.fill_height,
+        wall_layer_thickness=float(packing.get("wall_layer_thickness", 0.0)),
+        bottom_layer_height=float(packing.get("bottom_layer_height", 0.0)))))
     log(f"shear run kc/kp = {kc} into {run_dir}: {len(r.scene)} particles, dt = {r.scene.dt:g} s, "
         f"{int(round(cfg['t_end'] / r.scene.dt))} steps")
     r.run()
@@ -643,6 +666,7 @@ def packing_for(ye, cfg: dict, out: Path, log) -> dict:
                                "n_particles", "fill_height", "mean_radius", "polydispersity", "wedge",
                                "r_inner", "r_split", "r_outer", "f_rotation", "seed", "settle_ratio",
                                "settle_max_time", "coulomb_reference", "dt")}
+    key["packing_format"] = PACKING_FORMAT
     key_json = json.dumps(key, sort_keys=True)
     if path.is_file():
         st = load_npz(path)
@@ -659,7 +683,7 @@ def packing_for(ye, cfg: dict, out: Path, log) -> dict:
 
 def unpack_state(st: dict) -> dict:
     st = {k: v for k, v in st.items() if k != "packing_key"}
-    for k in ("time", "dt", "wedge", "fill_height"):
+    for k in ("time", "dt", "wedge", "fill_height", "wall_layer_thickness", "bottom_layer_height"):
         st[k] = float(st[k])
     st["step"] = int(st["step"])
     st["state_version"] = int(st["state_version"])
