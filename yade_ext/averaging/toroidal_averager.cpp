@@ -37,6 +37,11 @@ struct Sources {
   int nv;
   std::vector<double> r, z, v;
   explicit Sources(int n_values) : nv(n_values) {}
+  void clear() {
+    r.clear();
+    z.clear();
+    v.clear();
+  }
   void reserve(std::size_t n) {
     r.reserve(n);
     z.reserve(n);
@@ -146,6 +151,104 @@ private:
   std::unordered_map<Id, std::uint8_t> map_;
 };
 
+/// Work arrays of spread(), kept between snapshots (no allocation and page faults per snapshot).
+struct SpreadBuffers {
+  std::vector<std::int32_t> start, bucket_of, order, fill, m0, m1;
+  std::vector<double> sr, sz, sv, zf;
+};
+
+/// Grid and kernel constants for the deposition of point sources.
+struct SpreadGrid {
+  const double* r;
+  const double* z;
+  long nr, nz;
+  double r_min, z_min, dr, dz, cutoff, width, wedge;
+  bool gauss;
+};
+
+/// Adds Σ_s Φ(r_k, z_m | r_s, z_s) v_s to grid[k][m][offset …] for every point within the
+/// cut-off. Sources are counting-sorted by their nearest grid row (stable: source order inside a
+/// row) and copied into that order, so the loop reads them contiguously; then every grid row is
+/// summed by one thread in that fixed order: the result does not depend on the thread count.
+/// For the Gaussian the z factors exp(−Δz²/2w²) of each source are computed once, not per row.
+template <int NV>
+void spread(const Sources& s, int offset, const SpreadGrid& g, SpreadBuffers& buf, double* grid) {
+  const double c = g.cutoff, c2 = c * c;
+  const long H = static_cast<long>(std::ceil(c / g.dr));
+  const long n_buckets = g.nr + 2 * H + 2;
+  auto& start = buf.start;
+  auto& bucket_of = buf.bucket_of;
+  start.assign(static_cast<std::size_t>(n_buckets + 1), 0);
+  bucket_of.assign(s.size(), -1);
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    const double fb = std::floor((s.r[i] - g.r_min) / g.dr + 0.5) + static_cast<double>(H + 1);
+    if (!(fb >= 0 && fb < static_cast<double>(n_buckets)) || !std::isfinite(s.z[i])) continue;
+    bucket_of[i] = static_cast<std::int32_t>(fb);
+    ++start[bucket_of[i] + 1];
+  }
+  for (long b = 0; b < n_buckets; ++b) start[b + 1] += start[b];
+  const std::size_t n = static_cast<std::size_t>(start[n_buckets]);
+  auto& order = buf.order;
+  order.resize(n);
+  buf.fill.assign(start.begin(), start.end() - 1);
+  for (std::size_t i = 0; i < s.size(); ++i)
+    if (bucket_of[i] >= 0) order[buf.fill[bucket_of[i]]++] = static_cast<std::int32_t>(i);
+  // Sorted copies, and the z window [m0, m1] with its Gaussian factors (every entry is written
+  // below, so the reused buffers need no clearing).
+  const long L = 2 * static_cast<long>(std::ceil(c / g.dz)) + 2;
+  auto &sr = buf.sr, &sz = buf.sz, &sv = buf.sv, &zf = buf.zf;
+  auto &m0 = buf.m0, &m1 = buf.m1;
+  sr.resize(n);
+  sz.resize(n);
+  sv.resize(n * NV);
+  zf.resize(g.gauss ? n * L : 0);
+  m0.resize(n);
+  m1.resize(n);
+  const double inv_2w2 = 1.0 / (2.0 * g.width * g.width);
+#pragma omp parallel for schedule(static)
+  for (long j = 0; j < static_cast<long>(n); ++j) {
+    const std::size_t i = static_cast<std::size_t>(order[j]);
+    sr[j] = s.r[i];
+    sz[j] = s.z[i];
+    for (int t = 0; t < NV; ++t) sv[j * NV + t] = s.v[i * NV + t];
+    const long lo = std::max(0L, static_cast<long>(std::ceil((sz[j] - c - g.z_min) / g.dz)));
+    const long hi = std::min(g.nz - 1, static_cast<long>(std::floor((sz[j] + c - g.z_min) / g.dz)));
+    m0[j] = static_cast<std::int32_t>(lo);
+    m1[j] = static_cast<std::int32_t>(std::min(hi, lo + L - 1));
+    if (g.gauss)
+      for (long m = lo; m <= m1[j]; ++m) {
+        const double e = g.z[m] - sz[j];
+        zf[j * L + (m - lo)] = std::exp(-e * e * inv_2w2);
+      }
+  }
+  const double pref = gauss_prefactor(g.width, c, g.wedge);
+#pragma omp parallel for schedule(dynamic, 1)
+  for (long k = 0; k < g.nr; ++k) {
+    const double rk = g.r[k];
+    const long bmid = k + H + 1;
+    const long b0 = std::max(0L, bmid - H - 1), b1 = std::min(n_buckets - 1, bmid + H + 1);
+    double* row = grid + static_cast<std::size_t>(k) * g.nz * kNumPrimary + offset;
+    for (std::int32_t j = start[b0]; j < start[b1 + 1]; ++j) {
+      const double d = rk - sr[j];
+      const double d2 = d * d;
+      if (d2 >= c2) continue;
+      // Radial factor: ring-averaged Gaussian (with the Bessel factor) or 1/(Θ r_k) for Lucy.
+      const double radial = g.gauss ? pref * gauss_radial(rk, sr[j], g.width) : 1.0 / (g.wedge * rk);
+      const double* v = sv.data() + static_cast<std::size_t>(j) * NV;
+      const double zs = sz[j];
+      for (long m = m0[j]; m <= m1[j]; ++m) {
+        const double e = g.z[m] - zs;
+        const double s2 = d2 + e * e;
+        if (s2 >= c2) continue;
+        const double phi = g.gauss ? radial * zf[static_cast<std::size_t>(j) * L + (m - m0[j])]
+                                   : radial * lucy_2d(std::sqrt(s2), c);
+        double* cell = row + m * kNumPrimary;
+        for (int t = 0; t < NV; ++t) cell[t] += phi * v[t];
+      }
+    }
+  }
+}
+
 std::string number_text(double v) {
   std::ostringstream s;
   s.precision(12);
@@ -153,6 +256,13 @@ std::string number_text(double v) {
   return s.str();
 }
 }  // namespace
+
+/// Per-core work arrays of deposit(), reused from one snapshot to the next.
+struct DepositScratch {
+  Sources parts{kNumParticleValues}, branch{kNumContactValues};
+  std::vector<double> cuts;
+  SpreadBuffers buffers;
+};
 
 bool parse_stress_forces(const std::string& name, StressForces& out) {
   if (name == "normal") { out = StressForces::Normal; return true; }
@@ -247,6 +357,9 @@ void AveragerConfig::validate() const {
 // Core
 // ------------------------------------------------------------------------------------------------
 
+ToroidalAveragerCore::~ToroidalAveragerCore() = default;
+ToroidalAveragerCore::ToroidalAveragerCore(ToroidalAveragerCore&&) noexcept = default;
+
 ToroidalAveragerCore::ToroidalAveragerCore(const AveragerConfig& config) : config_(config) {
   config_.validate();
   r_.resize(static_cast<std::size_t>(config_.nr));
@@ -321,12 +434,14 @@ void ToroidalAveragerCore::deposit(const ParticleSnapshot& ps, const ContactSnap
                                    double* grid) const {
   const AveragerConfig& cfg = config_;
   const double wedge = cfg.wedge;
-  const double w = cfg.width, c = cfg.cutoff(), c2 = c * c;
+  const double w = cfg.width, c = cfg.cutoff();
   const double dr = cfg.dr(), dz = cfg.dz();
   const long nr = cfg.nr, nz = cfg.nz;
 
   // ---- particle sources (free particles only) --------------------------------------------------
-  Sources parts(kNumParticleValues);
+  if (!scratch_) scratch_ = std::make_unique<DepositScratch>();
+  Sources& parts = scratch_->parts;
+  parts.clear();
   parts.reserve(ps.size());
   for (std::size_t p = 0; p < ps.size(); ++p) {
     if (ps.kind[p] != static_cast<std::uint8_t>(BodyKind::Free)) continue;
@@ -347,10 +462,11 @@ void ToroidalAveragerCore::deposit(const ParticleSnapshot& ps, const ContactSnap
   }
 
   // ---- contact sources: quadrature points (or bin pieces) of each branch -----------------------
-  Sources branch(kNumContactValues);
+  Sources& branch = scratch_->branch;
+  branch.clear();
   branch.reserve(cs.size() * GaussLegendre4::n);
   const KindLookup kind_of(ps);
-  std::vector<double> cuts;
+  std::vector<double>& cuts = scratch_->cuts;
   for (std::size_t q = 0; q < cs.size(); ++q) {
     const int ki = kind_of(cs.id_i[q]);
     if (ki < 0) {
@@ -398,59 +514,21 @@ void ToroidalAveragerCore::deposit(const ParticleSnapshot& ps, const ContactSnap
   }
 
   // ---- smooth kernels: row-parallel deposition over the points within the cut-off -------------
-  const long H = static_cast<long>(std::ceil(c / dr));
-  const long n_buckets = nr + 2 * H + 2;
-  const double pref = gauss_prefactor(w, c, wedge);
-  const double inv_2w2 = 1.0 / (2.0 * w * w);
-  const bool gauss = cfg.kernel == KernelType::Gauss;
-
-  auto spread = [&](const Sources& s, int offset) {
-    // Bucket each source by its nearest grid row (offset by H + 1), keeping source order.
-    std::vector<std::int32_t> start(static_cast<std::size_t>(n_buckets + 1), 0);
-    std::vector<std::int32_t> bucket_of(s.size(), -1);
-    for (std::size_t i = 0; i < s.size(); ++i) {
-      const double fb = std::floor((s.r[i] - cfg.r_min) / dr + 0.5) + static_cast<double>(H + 1);
-      if (!(fb >= 0 && fb < static_cast<double>(n_buckets)) || !std::isfinite(s.z[i])) continue;
-      bucket_of[i] = static_cast<std::int32_t>(fb);
-      ++start[bucket_of[i] + 1];
-    }
-    for (long b = 0; b < n_buckets; ++b) start[b + 1] += start[b];
-    std::vector<std::int32_t> order(static_cast<std::size_t>(start[n_buckets]));
-    std::vector<std::int32_t> fill(start.begin(), start.end() - 1);
-    for (std::size_t i = 0; i < s.size(); ++i)
-      if (bucket_of[i] >= 0) order[fill[bucket_of[i]]++] = static_cast<std::int32_t>(i);
-
-#pragma omp parallel for schedule(dynamic, 1)
-    for (long k = 0; k < nr; ++k) {
-      const double rk = r_[k];
-      const long bmid = k + H + 1;
-      const long b0 = std::max(0L, bmid - H - 1), b1 = std::min(n_buckets - 1, bmid + H + 1);
-      for (std::int32_t idx = start[b0]; idx < start[b1 + 1]; ++idx) {
-        const std::int32_t i = order[idx];
-        const double rs = s.r[i], zs = s.z[i];
-        const double d = rk - rs;
-        const double d2 = d * d;
-        if (d2 >= c2) continue;
-        // Radial factor: ring-averaged Gaussian (with the Bessel factor) or 1/(Θ r_k) for Lucy.
-        const double radial = gauss ? pref * gauss_radial(rk, rs, w) : 1.0 / (wedge * rk);
-        const double zh = std::sqrt(c2 - d2);
-        const long m0 = std::max(0L, static_cast<long>(std::ceil((zs - zh - cfg.z_min) / dz)));
-        const long m1 = std::min(nz - 1, static_cast<long>(std::floor((zs + zh - cfg.z_min) / dz)));
-        const double* v = s.v.data() + static_cast<std::size_t>(i) * s.nv;
-        for (long m = m0; m <= m1; ++m) {
-          const double e = z_[m] - zs;
-          const double s2 = d2 + e * e;
-          if (s2 >= c2) continue;
-          const double phi = gauss ? radial * std::exp(-e * e * inv_2w2)
-                                   : radial * lucy_2d(std::sqrt(s2), c);
-          double* cell = grid + (k * nz + m) * kNumPrimary + offset;
-          for (int t = 0; t < s.nv; ++t) cell[t] += phi * v[t];
-        }
-      }
-    }
-  };
-  spread(parts, 0);
-  spread(branch, kContactStress);
+  SpreadGrid g;
+  g.r = r_.data();
+  g.z = z_.data();
+  g.nr = nr;
+  g.nz = nz;
+  g.r_min = cfg.r_min;
+  g.z_min = cfg.z_min;
+  g.dr = dr;
+  g.dz = dz;
+  g.cutoff = c;
+  g.width = w;
+  g.wedge = wedge;
+  g.gauss = cfg.kernel == KernelType::Gauss;
+  spread<kNumParticleValues>(parts, 0, g, scratch_->buffers, grid);
+  spread<kNumContactValues>(branch, kContactStress, g, scratch_->buffers, grid);
 }
 
 std::vector<double> ToroidalAveragerCore::snapshot_primary(const ParticleSnapshot& ps,

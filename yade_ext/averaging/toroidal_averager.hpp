@@ -20,6 +20,7 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -102,10 +103,16 @@ struct AveragerState {
   std::vector<double> sums;   ///< [bucket][ir][iz][Primary]
 };
 
+struct DepositScratch;  // work arrays, reused between snapshots (toroidal_averager.cpp)
+
 class ToroidalAveragerCore {
 public:
   /// Validates the configuration (ParameterError listing all violations).
   explicit ToroidalAveragerCore(const AveragerConfig& config);
+  ~ToroidalAveragerCore();
+  ToroidalAveragerCore(ToroidalAveragerCore&&) noexcept;
+  ToroidalAveragerCore(const ToroidalAveragerCore&) = delete;
+  ToroidalAveragerCore& operator=(const ToroidalAveragerCore&) = delete;
 
   const AveragerConfig& config() const { return config_; }
   const std::vector<double>& r() const { return r_; }
@@ -157,6 +164,7 @@ private:
   double t_first_, t_last_;
   std::vector<long> counts_;
   std::vector<double> sums_;
+  mutable std::unique_ptr<DepositScratch> scratch_;  ///< not state: work arrays only
 };
 
 }  // namespace averaging
