@@ -34,6 +34,7 @@ per problem naming the option and its allowed range, and exits with status 2 wit
 import argparse
 import math
 import os
+import re
 import sys
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -109,6 +110,12 @@ def overlap_schedule(path, radius, speed, dt):
 
 
 class _Parser(argparse.ArgumentParser):
+    def __init__(self, *a, **kw):
+        super().__init__(*a, **kw)
+        # Values such as "-1e-6" or "-0.01,0.05" are values, not options (argparse only knows
+        # plain negative numbers); no option of this script starts with a digit.
+        self._negative_number_matcher = re.compile(r"^-\.?\d")
+
     def error(self, message):  # one line, status 2, no usage dump
         sys.stderr.write(f"{PROG}: error: {message}\n")
         sys.exit(2)
