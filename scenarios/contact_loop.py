@@ -92,7 +92,8 @@ def segments(path, radius, speed, dt):
         length = abs(b - a) * radius
         if length > 0:
             # the factor absorbs rounding in length/(speed dt) (6000.0000001 must give 6000)
-            out.append((a * radius, b * radius, max(1, math.ceil(length / (speed * dt) * (1 - 1e-12)))))
+            n = max(1, math.ceil(length / (speed * dt) * (1 - 1e-12)))
+            out.append((a * radius, b * radius, n))
     return out
 
 

@@ -23,16 +23,18 @@ struct Body {
 };
 
 struct CollisionResult {
-  Real restitution = 0;      ///< −(relative normal velocity after)/(before)
-  Real max_overlap = 0;      ///< largest δ reached [m]
-  Real duration = 0;         ///< contact duration [s]
-  Real energy_before = 0;    ///< translational + rotational kinetic energy [J]
+  Real restitution = 0;    ///< −(relative normal velocity after)/(before)
+  Real max_overlap = 0;    ///< largest δ reached [m]
+  Real duration = 0;       ///< contact duration [s]
+  Real energy_before = 0;  ///< translational + rotational kinetic energy [J]
   Real energy_after = 0;
   Real worst_energy_drift = 0;  ///< max |E(t) − E0|/E0 with E = kinetic + ½ kp δ² (elastic tests)
   bool separated = false;
 };
 
-Real kinetic(const Body& b) { return 0.5 * b.m * b.v.squaredNorm() + 0.5 * b.inertia * b.w.squaredNorm(); }
+Real kinetic(const Body& b) {
+  return 0.5 * b.m * b.v.squaredNorm() + 0.5 * b.inertia * b.w.squaredNorm();
+}
 
 /// Two spheres of radius kRadius, i above j, touching at t = 0. Velocity Verlet for positions and
 /// a kick–drift update of the velocities with the force of the current state (the force depends on
@@ -115,11 +117,13 @@ CollisionResult head_on(const HystereticAdhesivePhys& p, Real v0, Real dt, Real 
 struct Oscillator {
   Real eta, omega, x0, u0;
   Real x(Real t) const {
-    return std::exp(-eta * t) * (x0 * std::cos(omega * t) + (u0 + eta * x0) / omega * std::sin(omega * t));
+    return std::exp(-eta * t) *
+           (x0 * std::cos(omega * t) + (u0 + eta * x0) / omega * std::sin(omega * t));
   }
   Real xdot(Real t) const {
-    return std::exp(-eta * t) * (u0 * std::cos(omega * t) -
-                                 ((omega * omega + eta * eta) * x0 + eta * u0) / omega * std::sin(omega * t));
+    return std::exp(-eta * t) *
+           (u0 * std::cos(omega * t) -
+            ((omega * omega + eta * eta) * x0 + eta * u0) / omega * std::sin(omega * t));
   }
 };
 
@@ -133,7 +137,10 @@ Real first_root(const std::function<Real(Real)>& g, Real t_end) {
       Real lo = a, hi = b;
       for (int it = 0; it < 200; ++it) {
         const Real mid = 0.5 * (lo + hi);
-        if ((g(mid) > 0) == (ga > 0)) lo = mid; else hi = mid;
+        if ((g(mid) > 0) == (ga > 0))
+          lo = mid;
+        else
+          hi = mid;
       }
       return 0.5 * (lo + hi);
     }
@@ -168,7 +175,7 @@ Analytic analytic_head_on(Real k1, Real kp, Real phi_f, Real gamma, Real v0) {
   }
   // 3. Unloading on k2 (δ − δ0) from δmax at rest until δ = δ0 (force-free overlap).
   const Real capped = std::min(delta_max, flow);
-  const Real k2 = k1 + (kp - k1) * capped / flow;    // L08 eq. 8
+  const Real k2 = k1 + (kp - k1) * capped / flow;  // L08 eq. 8
   const Real delta0 = (1 - k1 / k2) * capped;
   Oscillator c = osc(k2, delta_max - delta0, 0);
   const Real tc = first_root([&](Real t) { return c.x(t); }, 2 * kPi / c.omega);
@@ -204,8 +211,9 @@ TEST(LawCollision, RestitutionAtOneMillimetrePerSecond) {
 
 TEST(LawCollision, RestitutionAtOneMetrePerSecond) {
   // At 1 m/s δmax ≈ 0.2 a ≫ δ*: loading crosses onto the limit branch, so the §2.4 estimate (made
-  // for δmax ≤ δ*) does not apply; the reference is the exact piecewise solution. Its value (≈ 0.87)
-  // is much larger than the ≈ 0.41 of δmax ≈ δ*: the plastic loss saturates at ½ k1 δ* φf a12.
+  // for δmax ≤ δ*) does not apply; the reference is the exact piecewise solution. Its value (≈
+  // 0.87) is much larger than the ≈ 0.41 of δmax ≈ δ*: the plastic loss saturates at ½ k1 δ* φf
+  // a12.
   const HystereticAdhesivePhys p = test::paper_phys(0, 2e-3);
   const CollisionResult sim = head_on(p, 1.0, 2e-9);
   const Analytic exact = analytic_head_on(100, 500, 0.05, 2e-3, 1.0);
@@ -256,7 +264,8 @@ TEST(LawCollision, DissipativeCollisionsNeverGainEnergy) {
   std::uniform_real_distribution<Real> u(-1.0, 1.0);
   const Real inertia = 0.4 * kMass * kRadius * kRadius;
   for (int trial = 0; trial < 24; ++trial) {
-    HystereticAdhesivePhys p = test::paper_phys(trial % 4 == 0 ? 0 : 125.0 * (trial % 4), 2e-3 * (trial % 2));
+    HystereticAdhesivePhys p =
+        test::paper_phys(trial % 4 == 0 ? 0 : 125.0 * (trial % 4), 2e-3 * (trial % 2));
     p.static_friction = p.dynamic_friction = 0.3;
     const Real speed = std::pow(10.0, -2 + 2 * 0.5 * (u(rng) + 1));  // 1 cm/s … 1 m/s
     const Vec3 dir = Vec3(0.6 * u(rng), 0.6 * u(rng), -1).normalized();

@@ -37,8 +37,8 @@ struct SlipRun {
   std::vector<Vec3> spring;
 };
 
-SlipRun shear(const HystereticAdhesivePhys& p, HystereticAdhesiveHistory& h, Real overlap,
-              Real vt, Real dt, int steps) {
+SlipRun shear(const HystereticAdhesivePhys& p, HystereticAdhesiveHistory& h, Real overlap, Real vt,
+              Real dt, int steps) {
   SlipRun r;
   for (int k = 0; k < steps; ++k) {
     const ContactOutput out = hysteretic_adhesive_force(p, h, sheared(overlap, vt), dt);
@@ -264,7 +264,8 @@ TEST(LawInvariants, ObjectivityUnderRigidRotationOfThePair) {
   ContactOutput out;
   for (int k = 0; k < 100; ++k) out = hysteretic_adhesive_force(p, h, geometry(s), dt);
   ASSERT_FALSE(out.sliding);
-  const Vec3 before = hysteretic_adhesive_force(p, h, geometry(rigid(0, 0, delta)), dt).tangential_force;
+  const Vec3 before =
+      hysteretic_adhesive_force(p, h, geometry(rigid(0, 0, delta)), dt).tangential_force;
   ASSERT_GT(before.norm(), 1e-6);
   const Real omega = 100;  // rad/s: 90° in 15708 steps
   const int steps = static_cast<int>(std::ceil(0.5 * M_PI / (omega * dt)));

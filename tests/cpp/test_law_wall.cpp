@@ -27,8 +27,8 @@ TEST(LawWall, GeometryHasDoubleContactRadiusAndNoPartnerArm) {
   EXPECT_EQ(g.branch_j, 0.0);
   EXPECT_NEAR(g.rolling_radius, kA - 1e-5, 1e-18);
   EXPECT_NEAR(g.contact_point.z(), -1e-5, 1e-18);  // c = r_i − a'_i n, inside the wall by δ/2
-  EXPECT_FALSE(wall_geometry(0.0, g));    // touching is not a contact
-  EXPECT_FALSE(wall_geometry(-1e-6, g));  // gap
+  EXPECT_FALSE(wall_geometry(0.0, g));             // touching is not a contact
+  EXPECT_FALSE(wall_geometry(-1e-6, g));           // gap
 }
 
 TEST(LawWall, FullPlasticityAndAdhesionAreFinite) {

@@ -1,7 +1,7 @@
 """Cross-check of our contact kernel against real YADE (issue 2 §4).
 
-Reference: YADE 2023.02a (Debian ``yade``), built-in LudingMat / Ip2_LudingMat_LudingMat_LudingPhys /
-Law2_ScGeom_LudingPhys_Basic, driven by scenarios/yade/law_probe_yade.py (regenerate by running that
+Reference: YADE 2023.02a (Debian ``yade``), built-in LudingMat /
+Ip2_LudingMat_LudingMat_LudingPhys / Law2_ScGeom_LudingPhys_Basic, driven by scenarios/yade/law_probe_yade.py (regenerate by running that
 script; nothing is stored). Our side: ``yade_ext.normal_force_path`` (the engine's kernel) driven
 through exactly the overlaps and approach rates YADE recorded, step by step.
 

@@ -46,8 +46,8 @@ CoulombReference parse_reference(const py::handle& v, const std::string& owner) 
 
 /// A Python number → double; strings and other objects are a TypeError naming the parameter.
 double to_real(const py::handle& v, const char* name) {
-  if (py::isinstance<py::str>(v) || !(py::isinstance<py::float_>(v) || py::isinstance<py::int_>(v) ||
-                                      py::hasattr(v, "__float__"))) {
+  if (py::isinstance<py::str>(v) || !(py::isinstance<py::float_>(v) ||
+                                      py::isinstance<py::int_>(v) || py::hasattr(v, "__float__"))) {
     throw py::type_error(std::string("HystereticAdhesiveMat.") + name + " must be a number, got " +
                          py::cast<std::string>(py::repr(v)));
   }
@@ -108,7 +108,8 @@ py::dict material_values(const Mat& m) {
 std::string material_repr(const Mat& m) {
   std::string s = "HystereticAdhesiveMat(";
   for (int f = 0; f < Mat::kNumFields; ++f) {
-    s += std::string(Mat::specs()[f].name) + "=" + py::cast<std::string>(py::repr(py::float_(m.values[f]))) + ", ";
+    s += std::string(Mat::specs()[f].name) + "=" +
+         py::cast<std::string>(py::repr(py::float_(m.values[f]))) + ", ";
   }
   return s + "coulomb_reference='" + reference_name(m.coulomb_reference) + "')";
 }
@@ -128,14 +129,16 @@ void check_positive(const char* owner, const char* name, double v, bool allow_in
   if (!(v > 0) || (!allow_inf && !std::isfinite(v))) {
     std::ostringstream o;
     o.precision(12);
-    o << owner << "." << name << " = " << v << " is invalid: must be > 0" << (allow_inf ? " (inf: a wall)" : "");
+    o << owner << "." << name << " = " << v << " is invalid: must be > 0"
+      << (allow_inf ? " (inf: a wall)" : "");
     throw ParameterError(o.str());
   }
 }
 
 std::vector<double> list1(const py::handle& h, const char* owner, const char* name, long n = -1) {
   DArr a = py::cast<DArr>(h);
-  if (a.ndim() != 1) throw ParameterError(std::string(owner) + "." + name + " must be one-dimensional");
+  if (a.ndim() != 1)
+    throw ParameterError(std::string(owner) + "." + name + " must be one-dimensional");
   if (n >= 0 && a.shape(0) != n) {
     throw ParameterError(std::string(owner) + "." + name + " has " + std::to_string(a.shape(0)) +
                          " entries, expected " + std::to_string(n));
@@ -160,15 +163,16 @@ std::vector<Vec3> list3(const py::handle& h, const char* owner, const char* name
     return std::vector<Vec3>(static_cast<size_t>(n), Vec3(v(0), v(1), v(2)));
   }
   if (a.ndim() != 2 || a.shape(1) != 3 || a.shape(0) != n) {
-    throw ParameterError(std::string(owner) + "." + name + " must have shape (" + std::to_string(n) +
-                         ", 3) or (3,)");
+    throw ParameterError(std::string(owner) + "." + name + " must have shape (" +
+                         std::to_string(n) + ", 3) or (3,)");
   }
   const auto v = a.unchecked<2>();
   std::vector<Vec3> out(static_cast<size_t>(n));
   for (py::ssize_t q = 0; q < n; ++q) {
     out[q] = Vec3(v(q, 0), v(q, 1), v(q, 2));
     if (!out[q].allFinite()) {
-      throw ParameterError(std::string(owner) + "." + name + "[" + std::to_string(q) + "] is not finite");
+      throw ParameterError(std::string(owner) + "." + name + "[" + std::to_string(q) +
+                           "] is not finite");
     }
   }
   return out;
@@ -200,9 +204,9 @@ py::tuple normal_force_path(const py::handle& law, const py::handle& overlaps, d
   check_positive(owner, "dt", dt);
   const std::vector<double> d = list1(overlaps, owner, "overlaps");
   const long n = static_cast<long>(d.size());
-  const std::vector<double> rate = approach_velocities.is_none()
-                                       ? std::vector<double>(d.size(), 0.0)
-                                       : list1(approach_velocities, owner, "approach_velocities", n);
+  const std::vector<double> rate =
+      approach_velocities.is_none() ? std::vector<double>(d.size(), 0.0)
+                                    : list1(approach_velocities, owner, "approach_velocities", n);
   const bool wall = std::isinf(radius_j);
   for (long k = 0; k < n; ++k) {
     if (d[k] >= (wall ? radius_i : std::min(radius_i, radius_j))) {
@@ -220,7 +224,8 @@ py::tuple normal_force_path(const py::handle& law, const py::handle& overlaps, d
         continue;
       }
       // Geometry of i above its partner along n = e_z, field by field so that any δ > 0 is
-      // represented exactly (a wall is the limit a_j → ∞ of ig2_sphere_sphere, cf. ig2_wall_sphere).
+      // represented exactly (a wall is the limit a_j → ∞ of ig2_sphere_sphere, cf.
+      // ig2_wall_sphere).
       ContactGeometry g;
       g.normal = Vec3::UnitZ();
       g.overlap = d[k];
@@ -248,7 +253,8 @@ py::tuple normal_force_path(const py::handle& law, const py::handle& overlaps, d
 py::dict contact_probe(const py::handle& law, double radius_i, double radius_j,
                        const py::handle& positions_i, const py::handle& positions_j, double dt,
                        const py::handle& velocities_i, const py::handle& velocities_j,
-                       const py::handle& angular_velocities_i, const py::handle& angular_velocities_j) {
+                       const py::handle& angular_velocities_i,
+                       const py::handle& angular_velocities_j) {
   const char* owner = "contact_probe";
   const Phys p = as_phys(law);
   check_positive(owner, "radius_i", radius_i);
@@ -321,10 +327,12 @@ void bind_contact(py::module_& m) {
   std::string mat_doc =
       "Material of Luding's adhesive, plastic, hysteretic contact law (Luding, Granular Matter "
       "10:235, 2008; yade_ext/contact/hysteretic_adhesive/README.md).\n\n"
-      "Keyword constructor; every keyword is optional and defaults to the paper's value. Values are "
+      "Keyword constructor; every keyword is optional and defaults to the paper's value. Values "
+      "are "
       "validated together (all violations in one ParameterError) and again on every set.\n\n"
       "Parameters (SI):\n";
-  for (const auto& s : Mat::specs()) mat_doc += std::string("  ") + s.name + ": " + spec_doc(s) + "\n";
+  for (const auto& s : Mat::specs())
+    mat_doc += std::string("  ") + s.name + ": " + spec_doc(s) + "\n";
   mat_doc +=
       "  coulomb_reference: 'shifted' (mu (f_n + kc delta), default) or 'absolute' (mu |f_n|)\n";
 
@@ -348,7 +356,8 @@ void bind_contact(py::module_& m) {
       .def("validate", &Mat::validate, "raise ParameterError if any value is invalid")
       .def("copy", [](const Mat& a) { return a; })
       .def("__copy__", [](const Mat& a) { return a; })
-      .def("__deepcopy__", [](const Mat& a, const py::dict&) { return a; }, py::arg("memo"))
+      .def(
+          "__deepcopy__", [](const Mat& a, const py::dict&) { return a; }, py::arg("memo"))
       .def("__repr__", &material_repr)
       .def("__eq__",
            [](const Mat& a, const py::object& b) {
@@ -359,8 +368,11 @@ void bind_contact(py::module_& m) {
       .def_property_readonly("rolling_enabled", &Mat::rolling_enabled)
       .def_property_readonly("torsion_enabled", &Mat::torsion_enabled)
       .def_property(
-          "coulomb_reference", [](const Mat& a) { return std::string(reference_name(a.coulomb_reference)); },
-          [](Mat& a, const py::object& v) { a.coulomb_reference = parse_reference(v, "HystereticAdhesiveMat"); },
+          "coulomb_reference",
+          [](const Mat& a) { return std::string(reference_name(a.coulomb_reference)); },
+          [](Mat& a, const py::object& v) {
+            a.coulomb_reference = parse_reference(v, "HystereticAdhesiveMat");
+          },
           "'shifted' (mu (f_n + kc delta), Luding 2008, default) or 'absolute' (mu |f_n|, YADE)")
       .def(py::pickle([](const Mat& a) { return material_values(a); },
                       [](const py::dict& d) {
@@ -375,7 +387,9 @@ void bind_contact(py::module_& m) {
     const std::string doc = spec_doc(s);
     cls.def_property(
         s.name, [field](const Mat& a) { return a.get(field); },
-        [field](Mat& a, const py::object& v) { a.set(field, to_real(v, Mat::specs()[field].name)); },
+        [field](Mat& a, const py::object& v) {
+          a.set(field, to_real(v, Mat::specs()[field].name));
+        },
         doc.c_str());
   }
 
@@ -397,12 +411,14 @@ void bind_contact(py::module_& m) {
       .def_readonly("torsion_stiffness", &Phys::torsion_stiffness, "ko [N/m]")
       .def_readonly("torsion_friction", &Phys::torsion_friction, "mu_o [1]")
       .def_readonly("torsion_viscosity", &Phys::torsion_viscosity, "gamma_o [kg/s]")
-      .def_property_readonly("coulomb_reference",
-                             [](const Phys& p) { return std::string(reference_name(p.coulomb_reference)); })
+      .def_property_readonly(
+          "coulomb_reference",
+          [](const Phys& p) { return std::string(reference_name(p.coulomb_reference)); })
       .def(
           "plastic_flow_overlap",
           [](const Phys& p, double contact_radius) {
-            check_positive("HystereticAdhesivePhys.plastic_flow_overlap", "contact_radius", contact_radius);
+            check_positive("HystereticAdhesivePhys.plastic_flow_overlap", "contact_radius",
+                           contact_radius);
             return plastic_flow_overlap(p, contact_radius);
           },
           py::arg("contact_radius"),
@@ -410,12 +426,12 @@ void bind_contact(py::module_& m) {
       .def("__repr__", [](const Phys& p) {
         std::ostringstream o;
         o.precision(12);
-        o << "HystereticAdhesivePhys(k1=" << p.loading_stiffness << ", kp=" << p.unloading_stiffness_max
-          << ", kc=" << p.adhesion_stiffness << ", phi_f=" << p.plasticity_depth
-          << ", kt=" << p.tangential_stiffness << ", mu_s=" << p.static_friction
-          << ", mu_d=" << p.dynamic_friction << ", gamma_n=" << p.normal_viscosity
-          << ", gamma_t=" << p.tangential_viscosity << ", coulomb_reference='"
-          << reference_name(p.coulomb_reference) << "')";
+        o << "HystereticAdhesivePhys(k1=" << p.loading_stiffness
+          << ", kp=" << p.unloading_stiffness_max << ", kc=" << p.adhesion_stiffness
+          << ", phi_f=" << p.plasticity_depth << ", kt=" << p.tangential_stiffness
+          << ", mu_s=" << p.static_friction << ", mu_d=" << p.dynamic_friction
+          << ", gamma_n=" << p.normal_viscosity << ", gamma_t=" << p.tangential_viscosity
+          << ", coulomb_reference='" << reference_name(p.coulomb_reference) << "')";
         return o.str();
       });
 
@@ -432,14 +448,15 @@ void bind_contact(py::module_& m) {
         "HystereticAdhesivePhys; radius_j = inf for a wall. History is erased where delta <= 0. "
         "Returns (normal_force [N], > 0 repulsive; max_overlap [m]) as NumPy arrays.");
 
-  m.def("contact_probe", &contact_probe, py::arg("law"), py::arg("radius_i"), py::arg("radius_j"),
-        py::arg("positions_i"), py::arg("positions_j"), py::arg("dt"),
-        py::arg("velocities_i") = py::none(), py::arg("velocities_j") = py::none(),
-        py::arg("angular_velocities_i") = py::none(), py::arg("angular_velocities_j") = py::none(),
-        "Drive one sphere pair through prescribed states (arrays (N,3); velocities and spins (N,3), "
-        "(3,) or None = 0) with Ig2_Sphere_Sphere and the law's kernel. Returns a dict of arrays: "
-        "overlap, normal, normal_force, force (on i), tangential_force, torque_i, torque_j, "
-        "elastic_energy, sliding, max_overlap, tangential_spring.");
+  m.def(
+      "contact_probe", &contact_probe, py::arg("law"), py::arg("radius_i"), py::arg("radius_j"),
+      py::arg("positions_i"), py::arg("positions_j"), py::arg("dt"),
+      py::arg("velocities_i") = py::none(), py::arg("velocities_j") = py::none(),
+      py::arg("angular_velocities_i") = py::none(), py::arg("angular_velocities_j") = py::none(),
+      "Drive one sphere pair through prescribed states (arrays (N,3); velocities and spins (N,3), "
+      "(3,) or None = 0) with Ig2_Sphere_Sphere and the law's kernel. Returns a dict of arrays: "
+      "overlap, normal, normal_force, force (on i), tangential_force, torque_i, torque_j, "
+      "elastic_energy, sliding, max_overlap, tangential_spring.");
 }
 
 }  // namespace yade_ext
