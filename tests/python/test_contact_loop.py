@@ -3,7 +3,6 @@ analytic loading slope and reload line, the PNG, and one-line input errors with 
 import math
 import os
 import subprocess
-import sys
 
 import numpy as np
 import pytest
