@@ -8,7 +8,8 @@ import sys
 
 import pytest
 
-sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
+REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+sys.path.insert(0, REPO)
 import yade_ext as ye  # noqa: E402
 
 # physics.md §0.2 (paper values [S], units corrected for the viscosities, φf our default)
@@ -59,6 +60,22 @@ def test_parameter_table_declares_every_parameter_once():
     phi = next(p for p in table if p["name"] == "plasticity_depth")
     assert (phi["range"], phi["low"], phi["high"], phi["low_open"], phi["high_open"]) == (
         "in (0, 1]", 0.0, 1.0, True, False)
+
+
+def test_readme_parameter_table_matches_the_code():
+    """The law's page lists every parameter with the unit, range and default of the spec table."""
+    readme = os.path.join(REPO, "yade_ext", "contact", "hysteretic_adhesive", "README.md")
+    rows = {}
+    with open(readme, encoding="utf-8") as fh:
+        for line in fh:
+            cells = [c.strip() for c in line.strip().strip("|").split("|")]
+            if len(cells) == 6 and cells[0].startswith("`") and cells[3].startswith("`"):
+                rows[cells[0].strip("`")] = cells
+    table = ye.HystereticAdhesiveMat.parameters()
+    assert sorted(rows) == sorted(p["name"] for p in table)
+    for p in table:
+        _, _, unit, allowed, default, _ = rows[p["name"]]
+        assert (unit, allowed.strip("`"), float(default)) == (p["unit"], p["range"], p["default"])
 
 
 # Each constraint of issue 2 §2 broken once: (parameter, value, rule in the message).
