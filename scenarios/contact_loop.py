@@ -128,8 +128,10 @@ def build_parser(specs):
                 formatter_class=argparse.RawDescriptionHelpFormatter)
     for opt, name in MATERIAL_OPTIONS.items():
         s = specs[name]
+        what = "static_friction = dynamic_friction" if opt == "mu" else name
+        doc = "Coulomb friction coefficient" if opt == "mu" else s["doc"]
         p.add_argument("--" + opt.replace("_", "-"), dest=opt, type=float, default=s["default"],
-                       help=f"{s['doc']} ({name}) [{s['unit']}], {s['range']}; "
+                       help=f"{doc} ({what}) [{s['unit']}], {s['range']}; "
                        f"default {s['default']:g}")
     p.add_argument("--coulomb-reference", choices=("shifted", "absolute"), default="shifted",
                    help="Coulomb limit mu (f_n + kc delta) (Luding 2008) or mu |f_n| (YADE)")
