@@ -106,10 +106,11 @@ PRESETS = {
     "smoke": dict(PAPER, n_particles=500, wedge=20.0, r_inner=0.02, r_split=0.045, r_outer=0.06,
                   f_rotation=0.1, dt=5e-6, t_end=0.6, t_avg_start=0.2, avg_interval=0.02,
                   checkpoint_interval=0.2, settle_max_time=0.6, settle_ratio=1e-3),
-    # ./run.sh default: full radii, 10° wedge, shallow filling, 5× drive; a recognisable locus.
-    "quick": dict(PAPER, n_particles=2200, wedge=10.0, f_rotation=0.05, dt=4e-6, t_end=5.0,
-                  t_avg_start=2.0, avg_interval=0.05, checkpoint_interval=1.0,
-                  settle_max_time=1.5),
+    # ./run.sh default: a smaller ring (R_i, R_s, R_o = 30, 60, 80 mm), 15° wedge, H ≈ 20 mm,
+    # 5× drive (I < 1e-2 in the band); a recognisable yield locus in a few minutes.
+    "quick": dict(PAPER, n_particles=1300, wedge=15.0, r_inner=0.03, r_split=0.06, r_outer=0.08,
+                  f_rotation=0.05, dt=4e-6, t_end=8.0, t_avg_start=3.0, avg_interval=0.05,
+                  checkpoint_interval=1.0, settle_max_time=1.0),
     # physics.md §3.6: 30° wedge, full height, 2× drive.
     "reduced": dict(PAPER, n_particles=11506, wedge=30.0, f_rotation=0.02, dt=4e-6, t_end=30.0,
                     t_avg_start=10.0, avg_interval=0.1, checkpoint_interval=1.0),
@@ -453,9 +454,9 @@ def make_averager(ye, cfg: dict, steps_per_snapshot: int, fill_height: float):
     w = cfg["cg_width"] if cfg["cg_width"] > 0 else cfg["mean_radius"]
     dr = cfg["mean_radius"]
     r_min, r_max = cfg["r_inner"], cfg["r_outer"]
-    nr = max(2, int(round((r_max - r_min) / dr)) + 1)
+    nr = max(3, int(round((r_max - r_min) / dr)) + 1)
     z_max = max(1.3 * fill_height, 10 * cfg["mean_radius"])
-    nz = max(2, int(round(z_max / dr)) + 1)
+    nz = max(3, int(round(z_max / dr)) + 1)
     return ye.ToroidalAverager(r_min=r_min, r_max=r_max, nr=nr, z_min=0.0, z_max=z_max, nz=nz, width=w,
                                kernel=cfg["cg_kernel"], wedge=math.radians(cfg["wedge"]),
                                t_start=cfg["t_avg_start"], t_end=cfg["t_end"] + 1e-9,
@@ -493,7 +494,7 @@ class Run:
     def __init__(self, ye, cfg: dict, kc_ratio: float, out: Path, log, quiet: bool = False):
         self.ye, self.cfg, self.kc, self.out, self.log, self.quiet = ye, cfg, kc_ratio, Path(out), log, quiet
 
-    def setup(self, state: dict, averager_state: dict | None = None):
+    def setup(self, state: dict, averager_state: dict | None = None, resuming: bool = False):
         ye, cfg = self.ye, self.cfg
         scene = build_scene(ye, cfg, self.kc)
         scene.set_state(state)
@@ -506,7 +507,7 @@ class Run:
         engines = standard_engines(ye, scene, cfg) + [self.averager]
         if cfg["vtk_interval"] > 0:
             vtk_every = max(1, int(round(cfg["vtk_interval"] / scene.dt)))
-            engines.append(ye.VTKRecorder(str(self.out / "vtk"), every_steps=vtk_every))
+            engines.append(ye.VTKRecorder(str(self.out / "vtk"), every_steps=vtk_every, append=resuming))
         scene.engines = engines
         scene.check()
         self.scene = scene
@@ -652,7 +653,7 @@ def resume_run(ye, run_dir: Path, quiet: bool, overrides: dict | None = None):
     scene_state["state_version"] = int(scene_state["state_version"])
     log = make_logger(run_dir / "log.txt", quiet)
     r = Run(ye, cfg, kc, run_dir, log, quiet)
-    r.setup(scene_state, averager_state)
+    r.setup(scene_state, averager_state, resuming=True)
     r.scene.dt = float(scene_state["dt"])
     log(f"resumed at t = {r.scene.time:.4g} s (step {r.scene.step})")
     r.run(phi_start=st["phi_start"], t_phi_start=float(st["t_phi_start"]), wall_time=float(st["wall_time_s"]))
@@ -752,8 +753,9 @@ def main(argv=None) -> int:
         if ns.resume:
             resume_run(ye, Path(ns.resume), ns.quiet, over)
             return 0
+        ratios = parse_ratios(ns.kc_ratios) if ns.kc_ratios else None
         cfg = resolve(ns.preset, over)
-        ratios = parse_ratios(ns.kc_ratios) if ns.kc_ratios else [cfg["kc_ratio"]]
+        ratios = ratios or [cfg["kc_ratio"]]
         out = Path(ns.out) if ns.out else ROOT / "results" / (
             f"{ns.preset}_sweep" if ns.kc_ratios else f"{ns.preset}_kc{cfg['kc_ratio']:g}")
         if out.exists() and not out.is_dir():

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <algorithm>
 #include <cstring>
 #include <random>
 #include <set>
@@ -285,4 +286,39 @@ TEST(Engine, CheckListsEverythingMissing) {
     EXPECT_NE(msg.find("dt"), std::string::npos);
     EXPECT_NE(msg.find("material"), std::string::npos);
   }
+}
+
+// Regression: after a forced rebuild the storage order and the pair list must depend only on the
+// state, not on the storage order before (ghost entries across the seam used to keep the old
+// order, so a restarted run summed forces in another order and lost bitwise identity).
+TEST(Engine, ForcedRebuildIsIndependentOfPreviousStorageOrder) {
+  auto make = [] {
+    Scene s;
+    s.add_material(HystereticAdhesiveMat());
+    s.set_wedge(M_PI / 6);
+    random_gas(s, 400, 0, 31, M_PI / 6);
+    return s;
+  };
+  Scene a = make(), b = make();
+  // Reverse b's storage order (what a restart in id order does relative to a sorted run).
+  std::vector<Index> order(b.size());
+  for (std::size_t k = 0; k < order.size(); ++k) order[k] = static_cast<Index>(order.size() - 1 - k);
+  auto rev = [&](auto& v) { std::reverse(v.begin(), v.end()); };
+  rev(b.pos); rev(b.vel); rev(b.angvel); rev(b.force); rev(b.torque); rev(b.radius); rev(b.mass);
+  rev(b.inv_mass); rev(b.inv_inertia); rev(b.material); rev(b.kind); rev(b.kin_omega);
+  rev(b.kin_origin); rev(b.wrap); rev(b.id); rev(b.ref_pos);
+  b.rebuild_index_of_id();
+  VerletCollider ca, cb;
+  ca.skin = cb.skin = 4e-3;  // many partners per particle, several ghosts per cell
+  a.force_rebuild = b.force_rebuild = true;
+  ca.rebuild(a);
+  cb.rebuild(b);
+  ASSERT_EQ(a.id, b.id);
+  ASSERT_EQ(a.interactions.pairs(), b.interactions.pairs());
+  for (std::size_t c = 0; c < a.interactions.pairs(); ++c) {
+    EXPECT_EQ(a.id[a.interactions.pair_i[c]], b.id[b.interactions.pair_i[c]]);
+    EXPECT_EQ(a.id[a.interactions.pair_j[c]], b.id[b.interactions.pair_j[c]]);
+    EXPECT_EQ(a.interactions.pair_image[c], b.interactions.pair_image[c]);
+  }
+  EXPECT_EQ(a.interactions.incidence, b.interactions.incidence);
 }

@@ -134,12 +134,18 @@ void VerletCollider::rebuild(Scene& s) {
   for (Real a : s.radius) amax = std::max(amax, a);
   const Real reach = 2 * amax + sk;
 
-  // Entries: real particles, then ghost images across the seam.
-  std::vector<Index> entry_particle(n);
-  std::vector<std::int8_t> entry_image(n, 0);
-  std::vector<Vec3> entry_pos(s.pos.begin(), s.pos.end());
-  std::iota(entry_particle.begin(), entry_particle.end(), 0);
-  if (periodic) {
+  // Entries: real particles, then ghost images across the seam, both in storage order. They are
+  // generated again after the spatial sort, so that their order (and hence the pair order and
+  // every force sum) depends only on the state, not on the storage order before the sort.
+  std::vector<Index> entry_particle;
+  std::vector<std::int8_t> entry_image;
+  std::vector<Vec3> entry_pos;
+  auto make_entries = [&]() {
+    entry_particle.resize(n);
+    entry_image.assign(n, 0);
+    entry_pos.assign(s.pos.begin(), s.pos.end());
+    std::iota(entry_particle.begin(), entry_particle.end(), 0);
+    if (!periodic) return;
     const Mat3 plus = s.image_rotation(1), minus = s.image_rotation(-1);
     for (std::size_t p = 0; p < n; ++p) {
       if (seam_distance(s.pos[p]) < reach) {  // near φ = 0: its image at φ + Θ
@@ -153,7 +159,8 @@ void VerletCollider::rebuild(Scene& s) {
         entry_pos.push_back(minus * s.pos[p]);
       }
     }
-  }
+  };
+  make_entries();
   const std::size_t ne = entry_pos.size();
   Vec3 lo = Vec3::Constant(std::numeric_limits<Real>::infinity()), hi = -lo;
   for (const Vec3& x : entry_pos) {
@@ -201,15 +208,8 @@ void VerletCollider::rebuild(Scene& s) {
     permute(s.mass, order); permute(s.inv_mass, order); permute(s.inv_inertia, order);
     permute(s.material, order); permute(s.kind, order); permute(s.kin_omega, order);
     permute(s.kin_origin, order); permute(s.wrap, order); permute(s.id, order);
-    std::vector<Index> inverse(n);
-    for (std::size_t k = 0; k < n; ++k) inverse[static_cast<std::size_t>(order[k])] = static_cast<Index>(k);
-    for (std::size_t e = 0; e < ne; ++e) {
-      entry_particle[e] = inverse[static_cast<std::size_t>(entry_particle[e])];
-    }
-    // Reals must stay first and in storage order.
-    for (std::size_t p = 0; p < n; ++p) entry_pos[p] = s.pos[p];
-    for (std::size_t p = 0; p < n; ++p) entry_particle[p] = static_cast<Index>(p);
     s.rebuild_index_of_id();
+    make_entries();  // same set of entries, now in the new storage order
   }
   ++rebuilds_since_sort_;
 

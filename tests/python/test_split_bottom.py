@@ -1,0 +1,208 @@
+"""The split-bottom scenario (issue 4) and its reliability promises (issue 10): the settled packing,
+the prescribed wall motion, the drag of the rotating bottom, bitwise resume after SIGKILL, and
+clear errors for bad input.
+
+All runs use a tiny cell (a few hundred particles, fractions of a second) so the file stays fast;
+the smoke preset itself runs in test_pipeline.py.
+"""
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "scenarios"))
+import split_bottom as sb  # noqa: E402
+
+PY = "/usr/bin/python3"
+SCRIPT = str(ROOT / "scenarios" / "split_bottom.py")
+# A tiny cell: 20° wedge of a small ring, fast drive (Ω r ~ 3 cm/s), 0.3 s of shear.
+TINY = ["--preset", "smoke", "--n-particles", "300", "--t-end", "0.3", "--t-avg-start", "0.1",
+        "--checkpoint-interval", "0.1", "--settle-max-time", "0.4", "--quiet"]
+
+
+def run_cli(args, timeout=600):
+    return subprocess.run([PY, SCRIPT] + args, cwd=ROOT, capture_output=True, text=True, timeout=timeout)
+
+
+@pytest.fixture(scope="module")
+def tiny_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("tiny") / "run"
+    res = run_cli(TINY + ["--out", str(out)])
+    assert res.returncode == 0, res.stderr
+    return out
+
+
+def test_config_json_records_the_resolved_configuration(tiny_run):
+    cfg = json.loads((tiny_run / "config.json").read_text())
+    assert cfg["host"] == "yade_ext"
+    assert cfg["parameters"]["n_particles"] == 300
+    assert cfg["parameters"]["t_end"] == 0.3
+    assert cfg["geometry"]["wedge_deg"] == 20.0
+    assert cfg["material"]["unloading_stiffness_max"] == 500.0
+    assert cfg["omega_drive"] == pytest.approx(2 * math.pi * 0.1)
+
+
+def test_settled_packing_has_n_and_the_expected_free_surface(tiny_run):
+    p = np.load(tiny_run / "packing.npz")
+    kind, x, a = p["kind"], p["position"], p["radius"]
+    assert int(np.sum(kind == 0)) == 300
+    assert np.sum(kind == 1) > 10 and np.sum(kind == 2) > 10
+    cfg = sb.resolve("smoke", dict(n_particles=300))
+    theta = math.radians(cfg["wedge"])
+    r = np.hypot(x[:, 0], x[:, 1])
+    mob = kind == 0
+    # Packing fraction measured in the bulk (a slab away from walls and surface).
+    t = float(p["wall_layer_thickness"])
+    ri, ro = cfg["r_inner"] + t + 2e-3, cfg["r_outer"] - t - 2e-3
+    z0, z1 = 5e-3, 8e-3
+    sel = mob & (x[:, 2] > z0) & (x[:, 2] < z1) & (r > ri) & (r < ro)
+    nu = np.sum(4 / 3 * np.pi * a[sel] ** 3) / (0.5 * theta * (ro ** 2 - ri ** 2) * (z1 - z0))
+    assert 0.55 < nu < 0.70
+    # Expected surface: the mobile volume spread at that packing fraction over the area inside the
+    # cylinder layers, on top of the (mean height of the) rough bottom layer.
+    bottom = (kind != 0) & (x[:, 2] < a + 1.2 * cfg["mean_radius"])
+    base = np.mean(x[bottom, 2] + a[bottom])
+    area = 0.5 * theta * ((cfg["r_outer"] - t) ** 2 - (cfg["r_inner"] + t) ** 2)
+    h_expected = base + np.sum(4 / 3 * np.pi * a[mob] ** 3) / (nu * area)
+    assert float(p["fill_height"]) == pytest.approx(h_expected, rel=0.10)
+
+
+def test_wall_particles_follow_their_prescribed_rotation_exactly(tiny_run):
+    pk = np.load(tiny_run / "packing.npz")
+    part = np.load(tiny_run / "particles.npz")
+    stats = json.loads((tiny_run / "run_stats.json").read_text())
+    cfg = json.loads((tiny_run / "config.json").read_text())
+    omega, t = cfg["omega_drive"], stats["t_end"]
+    theta = math.radians(cfg["geometry"]["wedge_deg"])
+    kind = part["kind"]
+    x0, x1 = pk["position"], part["position"]
+    static = kind == 1
+    np.testing.assert_array_equal(x1[static], x0[static])
+    rot = kind == 2
+    r0, r1 = np.hypot(x0[rot, 0], x0[rot, 1]), np.hypot(x1[rot, 0], x1[rot, 1])
+    np.testing.assert_allclose(r1, r0, rtol=1e-13)
+    np.testing.assert_array_equal(x1[rot, 2], x0[rot, 2])
+    phi_expected = np.mod(np.arctan2(x0[rot, 1], x0[rot, 0]) + omega * t, theta)
+    phi = np.mod(np.arctan2(x1[rot, 1], x1[rot, 0]), theta)
+    d = np.abs(phi - phi_expected)
+    np.testing.assert_allclose(np.minimum(d, theta - d), 0, atol=1e-10)
+    # Their velocity is Ω e_z × r.
+    v = part["velocity"][rot]
+    np.testing.assert_allclose(v[:, 0], -omega * x1[rot, 1], rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(v[:, 1], omega * x1[rot, 0], rtol=1e-12, atol=1e-15)
+
+
+def test_rotating_bottom_drags_the_lowest_layer(tiny_run):
+    """After the transient, the lowest mobile layer above r > R_s moves at Ω r within 20 %."""
+    part = np.load(tiny_run / "particles.npz")
+    cfg = json.loads((tiny_run / "config.json").read_text())
+    g = cfg["geometry"]
+    omega = cfg["omega_drive"]
+    x, kind, a = part["position"], part["kind"], cfg["mean_radius"]
+    r = np.hypot(x[:, 0], x[:, 1])
+    z_layer = cfg["geometry"]["bottom_layer_height"]
+    sel = (kind == 0) & (r > g["r_split"] + 4 * a) & (r < g["r_outer"] - 4 * a) & (x[:, 2] < z_layer + 2 * a)
+    assert sel.sum() >= 5
+    # displacement_per_second = r dφ/dt averaged over the window [t_avg_start, t_end].
+    v_phi = part["displacement_per_second"][sel]
+    assert np.mean(v_phi) == pytest.approx(np.mean(omega * r[sel]), rel=0.20)
+    # And the inner bottom holds its particles back.
+    inner = (kind == 0) & (r < g["r_split"] - 6 * a) & (r > g["r_inner"] + 4 * a) & (x[:, 2] < z_layer + 2 * a)
+    if inner.sum() >= 3:
+        assert abs(np.mean(part["displacement_per_second"][inner])) < 0.3 * omega * g["r_split"]
+
+
+def test_fields_and_stats_are_written(tiny_run):
+    f = np.load(tiny_run / "fields.npz")
+    for key in ("r", "z", "volume_fraction", "density", "v_phi", "omega", "strain_rate", "p", "tau", "sigma"):
+        assert key in f.files, key
+    assert f["sigma"].shape == (len(f["r"]), len(f["z"]), 3, 3)
+    assert int(f["n_snapshots"]) > 3
+    stats = json.loads((tiny_run / "run_stats.json").read_text())
+    assert stats["n_particles"] == 300 and stats["steps"] == round(0.3 / 5e-6)
+    assert stats["particle_steps_per_s"] > 0
+    assert (tiny_run / "fields.vts").is_file()
+
+
+def test_sigkill_then_resume_is_bitwise_identical(tiny_run, tmp_path):
+    """A run killed with SIGKILL resumes from its last checkpoint and ends with the same bits as the
+    uninterrupted run; no output file is left corrupted or half-written."""
+    out = tmp_path / "killed"
+    out.mkdir()
+    # Same packing as the uninterrupted run (packing.npz is reused when its parameters match).
+    (out / "packing.npz").write_bytes((tiny_run / "packing.npz").read_bytes())
+    proc = subprocess.Popen([PY, SCRIPT] + TINY + ["--out", str(out), "--threads", "2"], cwd=ROOT,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    ck = out / "checkpoint" / "state.npz"
+    deadline = time.time() + 300
+    while not ck.exists() and time.time() < deadline and proc.poll() is None:
+        time.sleep(0.05)
+    assert ck.exists(), "no checkpoint was written"
+    time.sleep(0.3)
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    assert not (out / "particles.npz").exists() or proc.returncode == 0
+    # Every file present is complete: no temporary leftovers are mistaken for outputs, npz load.
+    for f in out.rglob("*.npz"):
+        np.load(f)
+    res = run_cli(["--resume", str(out), "--quiet", "--threads", "1"])
+    assert res.returncode == 0, res.stderr
+    a, b = np.load(tiny_run / "particles.npz"), np.load(out / "particles.npz")
+    for key in ("position", "velocity", "angular_velocity"):
+        assert a[key].tobytes() == b[key].tobytes(), key
+    fa, fb = np.load(tiny_run / "fields.npz"), np.load(out / "fields.npz")
+    assert fa["sigma"].tobytes() == fb["sigma"].tobytes()
+    assert fa["v_phi"].tobytes() == fb["v_phi"].tobytes()
+
+
+@pytest.mark.parametrize("args, words", [
+    (["--preset", "nonsense"], ["preset", "smoke"]),
+    (["--kc-ratio", "-1"], ["kc_ratio", ">= 0"]),
+    (["--phi-f", "1.5"], ["phi_f", "(0, 1]"]),
+    (["--k1", "600"], ["k1", "kp"]),
+    (["--r-split", "0.2"], ["r_inner < r_split < r_outer"]),
+    (["--wedge", "0"], ["wedge", "(0, 360]"]),
+    (["--wedge", "400"], ["wedge", "(0, 360]"]),
+    (["--n-particles", "0"], ["n_particles"]),
+    (["--n-particles", "12.5"], ["n_particles", "integer"]),
+    (["--dt", "1e-3"], ["dt", "stability limit"]),
+    (["--t-avg-start", "5", "--t-end", "1"], ["t_avg_start", "t_end"]),
+    (["--kc-ratios", "0,abc"], ["kc-ratios"]),
+    (["--density", "nan"], ["density"]),
+    (["--cg-kernel", "box"], ["cg_kernel", "gauss"]),
+])
+def test_bad_input_is_refused_with_a_clear_message_and_writes_nothing(tmp_path, args, words):
+    out = tmp_path / "bad"
+    res = run_cli(args + ["--out", str(out)])
+    assert res.returncode == 2
+    assert "Traceback" not in res.stderr
+    for w in words:
+        assert w in res.stderr, (w, res.stderr)
+    assert not out.exists()
+
+
+def test_resume_of_a_directory_without_checkpoint_is_refused(tmp_path):
+    res = run_cli(["--resume", str(tmp_path)])
+    assert res.returncode == 2 and "config.json" in res.stderr and "Traceback" not in res.stderr
+
+
+def test_mismatched_checkpoint_version_is_refused(tiny_run, tmp_path):
+    out = tmp_path / "old"
+    out.mkdir()
+    (out / "config.json").write_bytes((tiny_run / "config.json").read_bytes())
+    (out / "checkpoint").mkdir()
+    st = dict(np.load(tiny_run / "checkpoint" / "state.npz"))
+    st["checkpoint_version"] = np.array(999)
+    np.savez(out / "checkpoint" / "state.npz", **st)
+    res = run_cli(["--resume", str(out)])
+    assert res.returncode == 2 and "version 999" in res.stderr and "Traceback" not in res.stderr
