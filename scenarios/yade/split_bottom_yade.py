@@ -18,11 +18,15 @@ Protocol (the same as ours, step for step)
     our ToroidalAverager (NumPy host) in [t_avg_start, t_end].
 
 Differences to our engine (see scenarios/yade/README.md)
-    * No periodic boundary in phi: the wedge is a sector closed by static rough side walls (one
-      layer of fixed spheres cut from the packing at phi = 0 and phi = Theta, smooth facets
-      behind). The rotating wall spheres are continued as a ring outside the sector (K rotated
-      copies of the sector's rotating spheres) and wrapped by -P = -(K+1) Theta when they pass
-      phi = Theta + margin, where no mobile particle can touch them.
+    * YADE has no periodic boundary in phi. Default (--phi-boundary ring): the FULL ring is
+      simulated (wedge 360 deg) with N x 360/Theta mobile particles, i.e. the same filling height
+      and the same cell as the periodic wedge stands for; this costs 360/Theta times the particles.
+      --phi-boundary walls: a sector closed by static rough side walls (one layer of fixed spheres
+      cut from the packing at phi = 0 and phi = Theta, smooth facets behind); the rotating wall
+      spheres continue as a ring outside the sector (K rotated copies) and are wrapped by
+      -P = -(K+1) Theta past phi = Theta + margin. This is NOT a split-bottom flow: the side walls
+      stop the azimuthal flux, the outer material is bulldozed against the wall at phi = Theta
+      (a smoke run blew up: speeds of m/s, particles thrown out of the cell). Kept only to show it.
     * One damping G0 for the normal and the tangential direction (G0 = gamma_n; the tangential
       damping is then gamma_n, 4x ours); Coulomb limit mu |f_n| with the viscous force included
       (coulomb_reference "absolute"); no tangential viscosity while sliding.
@@ -105,6 +109,11 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--preset", default="quick", help="smoke | quick | reduced | paper (default quick)")
     ap.add_argument("--out", default=None, help="run directory (default results/yade_<preset>_kc<ratio>)")
     ap.add_argument("--quiet", action="store_true", help="no progress lines")
+    ap.add_argument("--phi-boundary", choices=("ring", "walls"), default="ring",
+                    help="ring (default): YADE has no periodic wedge, simulate the full ring with "
+                         "N x 360/wedge mobile particles (same filling height); walls: a sector closed "
+                         "by static rough side walls (blocks the azimuthal flow: not a split-bottom "
+                         "flow, see scenarios/yade/README.md)")
     ap.add_argument("--sign-check", action="store_true",
                     help="only run the 2-sphere stress sign test (prints JSON, exit 0 if p > 0)")
     for name, unit, typ, rng, doc in sb.PARAMETERS:
@@ -120,6 +129,14 @@ def build_parser() -> argparse.ArgumentParser:
 def resolve(ns) -> dict:
     cfg = sb.resolve(ns.preset, sb.parse_overrides(ns))
     cfg["coulomb_reference"] = "absolute"  # YADE: mu |f_n|
+    cfg["phi_boundary"] = ns.phi_boundary
+    cfg["requested_wedge"] = cfg["wedge"]
+    cfg["requested_n_particles"] = cfg["n_particles"]
+    if ns.phi_boundary == "ring" and cfg["wedge"] < 360:
+        # The cell the periodic wedge stands for: the full ring, the same particles per wedge.
+        cfg["n_particles"] = int(round(cfg["n_particles"] * 360.0 / cfg["wedge"]))
+        cfg["wedge"] = 360.0
+        sb.validate(cfg)
     if not cfg["k1"] < cfg["kp"]:
         raise ConfigError(f"k1 = {cfg['k1']} is invalid for YADE: LudingMat needs k1 < kp = {cfg['kp']}")
     if cfg["wedge"] < 360:
@@ -171,10 +188,11 @@ def rotz(points: np.ndarray, angle: float) -> np.ndarray:
     return out
 
 
-def facet_mesh_cylinder(R, phi0, phi1, z0, z1, edge):
-    """Triangles of a cylinder r = R, phi in [phi0, phi1], z in [z0, z1], edges <= ~edge."""
+def facet_mesh_cylinder(R, phi0, phi1, z0, z1, edge, nz=None):
+    """Triangles of a cylinder r = R, phi in [phi0, phi1], z in [z0, z1]: segments of arc <= edge,
+    nz rows (default: rows of height <= 2 edge)."""
     nphi = max(1, int(math.ceil(R * (phi1 - phi0) / edge)))
-    nz = max(1, int(math.ceil((z1 - z0) / (2 * edge))))
+    nz = nz or max(1, int(math.ceil((z1 - z0) / (2 * edge))))
     phis = np.linspace(phi0, phi1, nphi + 1)
     zs = np.linspace(z0, z1, nz + 1)
     tris = []
@@ -259,17 +277,23 @@ class YadeCell:
         a = cfg["mean_radius"]
         z_top = float(np.max(pos[:, 2]) + 3 * a)
         edge = 2 * a
-        walls = [utils.wall(0.0, axis=2, sense=0, material=self.mat, mask=WALL_MASK)]
         phi0, phi1 = (0.0, self.theta) if self.sector else (0.0, 2 * math.pi)
-        tris = facet_mesh_cylinder(cfg["r_inner"], phi0, phi1, 0.0, z_top, edge)
-        tris += facet_mesh_cylinder(cfg["r_outer"], phi0, phi1, 0.0, z_top, edge)
-        if self.sector:
-            tris += facet_mesh_plane(0.0, cfg["r_inner"], cfg["r_outer"], 0.0, z_top, edge)
-            tris += facet_mesh_plane(self.theta, cfg["r_inner"], cfg["r_outer"], 0.0, z_top, edge)
-        walls += [utils.facet(t, material=self.mat, mask=WALL_MASK) for t in tris]
-        for b in walls:
-            self.kind[O.bodies.append(b)] = SMOOTH
-        self.n_smooth = len(walls)
+        # Cylinders: one facet pair per segment over the full height (chord sagitta < 1e-3 <a>).
+        inner = facet_mesh_cylinder(cfg["r_inner"], phi0, phi1, 0.0, z_top, edge, nz=1)
+        outer = facet_mesh_cylinder(cfg["r_outer"], phi0, phi1, 0.0, z_top, edge, nz=1)
+        sides = []
+        if self.sector:  # small facets: a large slanted one would pair with every sphere
+            sides += facet_mesh_plane(0.0, cfg["r_inner"], cfg["r_outer"], 0.0, z_top, edge)
+            sides += facet_mesh_plane(self.theta, cfg["r_inner"], cfg["r_outer"], 0.0, z_top, edge)
+        self.kind[O.bodies.append(utils.wall(0.0, axis=2, sense=0, material=self.mat, mask=WALL_MASK))] = SMOOTH
+        self.outer_facet_ids = []
+        for group, tris in (("inner", inner), ("outer", outer), ("sides", sides)):
+            for t in tris:
+                i = O.bodies.append(utils.facet(t, material=self.mat, mask=WALL_MASK))
+                self.kind[i] = SMOOTH
+                if group == "outer":
+                    self.outer_facet_ids.append(i)
+        self.n_smooth = 1 + len(inner) + len(outer) + len(sides)
         ids = O.bodies.append([utils.sphere(tuple(map(float, p)), float(r), material=self.mat, mask=MOBILE_MASK)
                                for p, r in zip(pos, rad)])
         for i in ids:
@@ -437,11 +461,13 @@ class YadeCell:
                 i.phys.G0 = cfg["gamma_n"]
         omega = sb.omega_drive(cfg)
         self.rot_ids = sorted(i for i, k in self.kind.items() if k == ROTATING)
-        for i in self.rot_ids:  # prescribed motion from the first step on
+        # Full ring: the smooth outer cylinder turns too (as ours); in a sector it stays.
+        moving = self.rot_ids + ([] if self.sector else list(self.outer_facet_ids))
+        for i in moving:  # prescribed motion from the first step on
             s = O.bodies[i].state
             s.vel = (-omega * s.pos[1], omega * s.pos[0], 0.0)
             s.angVel = (0, 0, omega)
-        self.rotation = RotationEngine(ids=self.rot_ids, angularVelocity=omega, rotationAxis=(0, 0, 1),
+        self.rotation = RotationEngine(ids=moving, angularVelocity=omega, rotationAxis=(0, 0, 1),
                                        rotateAroundZero=True, zeroPoint=(0, 0, 0), label="outer_rotation")
         self.newton.damping = 0.0
         O.engines = O.engines[:3] + [self.rotation, self.newton]
@@ -464,6 +490,16 @@ class YadeCell:
                 st.pos = (c * x - s * y, s * x + c * y, z)
                 n += 1
         return n
+
+    def facet_radius_error(self, ids, R):
+        """Largest |r - R| of the facet vertices (global): the rotating smooth cylinder stays put."""
+        err = 0.0
+        for i in ids:
+            b = self.O.bodies[i]
+            for v in b.shape.vertices:
+                g = b.state.pos + b.state.ori * v
+                err = max(err, abs(math.hypot(g[0], g[1]) - R))
+        return err
 
     @property
     def step(self):
@@ -536,6 +572,12 @@ def run(cfg, out: Path, log, quiet):
     rng = np.random.default_rng(cfg["seed"])
     n_mobile, n_total = insertion_count(cfg)
     pos, rad = sb.insert_particles(cfg, n_total, rng)
+    if cfg["phi_boundary"] == "ring" and cfg["requested_wedge"] < 360:
+        log(f"YADE has no periodic wedge: the full ring with N = {cfg['n_particles']} mobile particles "
+            f"(= {cfg['requested_n_particles']} x 360/{cfg['requested_wedge']:g}, the same filling height)")
+    elif cell.sector:
+        log("WARNING: --phi-boundary walls: the side walls block the azimuthal flow; this is not a "
+            "split-bottom flow (scenarios/yade/README.md)")
     cell.build_settling(pos, rad)
     m_min = cfg["density"] * 4.0 / 3.0 * math.pi * float(rad.min()) ** 3
     t_c = math.pi / math.sqrt(cfg["kp"] / (0.5 * m_min))  # our critical_dt rule (lightest pair)
@@ -576,10 +618,15 @@ def run(cfg, out: Path, log, quiet):
     cfg_json["yade_mapping"] = mp
     cfg_json["yade_version"] = yade_version()
     cfg_json["geometry"].update(
-        periodic=False, side_walls="static rough side walls (fixed spheres within a_i + <a>/2 of the planes "
-                                   "phi = 0 and phi = Theta, cut from the settled packing) + smooth facets",
+        periodic=False,
+        side_walls=("static rough side walls (fixed spheres within a_i + <a>/2 of the planes phi = 0 and "
+                    "phi = Theta, cut from the settled packing) + smooth facets; blocks the azimuthal flow"
+                    if cell.sector else "none: the full ring"),
         ring_copies=int(cell.K), ring_period_deg=math.degrees(cell.P), ring_margin_deg=math.degrees(cell.margin),
-        smooth_outer_cylinder="static (ours rotates with the outer parts)", n_side_wall=geo["n_side_wall"])
+        smooth_outer_cylinder=("static (ours rotates with the outer parts)" if cell.sector
+                               else "rotates with the outer parts (as ours)"),
+        n_side_wall=geo["n_side_wall"], phi_boundary=cfg["phi_boundary"],
+        requested_wedge_deg=cfg["requested_wedge"], requested_n_particles=cfg["requested_n_particles"])
     cfg_json["dt_settle"] = dt_settle
     sb.atomic_json(out / "config.json", cfg_json)
     log(f"shear run kc/kp = {cfg['kc_ratio']} into {out}: {len(ids)} spheres, dt = {dt:g} s, {n_end} steps, "
@@ -650,7 +697,8 @@ def run(cfg, out: Path, log, quiet):
                  mobile_particle_steps_per_s=int(mob.sum()) * cell.step / max(wall, 1e-9),
                  threads=int(O.numThreads), fill_height=H_end, fill_height_settled=H, dt=dt, t_end=cell.time,
                  n_snapshots=int(averager.n_snapshots), n_ring_wraps=int(n_wrapped),
-                 n_interactions=int(O.interactions.countReal()))
+                 n_interactions=int(O.interactions.countReal()),
+                 outer_facet_radius_error=cell.facet_radius_error(cell.outer_facet_ids, cfg["r_outer"]))
     sb.atomic_json(out / "run_stats.json", stats)
     log(f"done: {stats['steps']} steps, {wall:.1f} s, {stats['particle_steps_per_s']:.3g} particle-steps/s, "
         f"H = {H_end * 1e3:.2f} mm")
