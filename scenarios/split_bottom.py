@@ -709,6 +709,9 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--resume", default=None, metavar="DIR", help="continue a stopped run from its last checkpoint")
     ap.add_argument("--kc-ratios", default=None,
                     help="comma-separated kc/kp values: a sweep from one settled packing, one run directory each")
+    ap.add_argument("--config", default=None, metavar="FILE",
+                    help="JSON file of parameters (names as in config.json 'parameters', e.g. "
+                         "{\"kc_ratio\": 0.4}); command-line flags override it")
     ap.add_argument("--quiet", action="store_true", help="no progress lines")
     for name, unit, typ, rng, doc in PARAMETERS:
         flag = "--" + name.replace("_", "-")
@@ -727,11 +730,45 @@ def parse_overrides(ns) -> dict:
         try:
             over[name] = typ(v) if typ is not int else int(float(v)) if float(v).is_integer() else float("nan")
         except ValueError:
-            raise ConfigError(f"--{name.replace('_', '-')} = {v!r} is invalid: must be "
+            raise ConfigError(f"{name} (--{name.replace('_', '-')}) = {v!r} is invalid: must be "
                               f"{'a number ' if typ is not str else ''}{_describe(PARAM[name])}")
         if typ is int and isinstance(over[name], float):
-            raise ConfigError(f"--{name.replace('_', '-')} = {v!r} is invalid: must be an integer {_describe(PARAM[name])}")
+            raise ConfigError(f"{name} (--{name.replace('_', '-')}) = {v!r} is invalid: must be an integer "
+                              f"{_describe(PARAM[name])}")
     return over
+
+
+def read_config_file(path: str) -> dict:
+    """Parameters from a JSON file: an object whose keys are parameter names (or a full config.json,
+    whose 'parameters' object is used). Unknown keys and wrong types are refused."""
+    try:
+        data = json.loads(Path(path).read_text())
+    except OSError as e:
+        raise ConfigError(f"--config {path}: cannot read it ({e.strerror or e})")
+    except ValueError as e:
+        raise ConfigError(f"--config {path}: not valid JSON ({e})")
+    if isinstance(data, dict) and isinstance(data.get("parameters"), dict):
+        data = data["parameters"]
+    if not isinstance(data, dict):
+        raise ConfigError(f"--config {path}: must hold a JSON object of parameters")
+    allowed = set(PARAM) | {"preset"}
+    unknown = sorted(k for k in data if k not in allowed)
+    if unknown:
+        raise ConfigError(f"--config {path}: unknown parameter(s) {', '.join(map(repr, unknown))}; allowed: "
+                          + ", ".join(sorted(allowed)))
+    out = {}
+    for k, v in data.items():
+        if k == "preset":
+            out[k] = v
+            continue
+        typ = PARAM[k][2]
+        ok = (isinstance(v, str) if typ is str else
+              isinstance(v, (int, float)) and not isinstance(v, bool))
+        if not ok:
+            raise ConfigError(f"--config {path}: {k} = {v!r} is invalid: must be "
+                              f"{'a string' if typ is str else 'a number'} {_describe(PARAM[k])}")
+        out[k] = v
+    return out
 
 
 def parse_ratios(text: str) -> list[float]:
@@ -749,15 +786,26 @@ def main(argv=None) -> int:
     ns = ap.parse_args(argv)
     try:
         over = parse_overrides(ns)
+        preset = ns.preset
+        if ns.config:
+            from_file = read_config_file(ns.config)
+            if "preset" in from_file and not any(a == "--preset" or a.startswith("--preset=")
+                                                 for a in (argv if argv is not None else sys.argv[1:])):
+                preset = from_file["preset"]
+            from_file.pop("preset", None)
+            from_file.update(over)
+            over = from_file
+        if not isinstance(preset, str):
+            raise ConfigError(f"preset = {preset!r} is invalid: must be one of {', '.join(PRESETS)}")
         ye = import_engine()
         if ns.resume:
             resume_run(ye, Path(ns.resume), ns.quiet, over)
             return 0
         ratios = parse_ratios(ns.kc_ratios) if ns.kc_ratios else None
-        cfg = resolve(ns.preset, over)
+        cfg = resolve(preset, over)
         ratios = ratios or [cfg["kc_ratio"]]
         out = Path(ns.out) if ns.out else ROOT / "results" / (
-            f"{ns.preset}_sweep" if ns.kc_ratios else f"{ns.preset}_kc{cfg['kc_ratio']:g}")
+            f"{preset}_sweep" if ns.kc_ratios else f"{preset}_kc{cfg['kc_ratio']:g}")
         if out.exists() and not out.is_dir():
             raise ConfigError(f"--out {out} is invalid: exists and is not a directory")
         out.mkdir(parents=True, exist_ok=True)
@@ -781,6 +829,9 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("split_bottom.py: interrupted; continue with --resume DIR", file=sys.stderr)
         return 130
+    except OSError as e:  # disk full, permissions: the last complete checkpoint is kept
+        print(f"split_bottom.py: error: {e}", file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":
