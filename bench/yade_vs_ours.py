@@ -16,9 +16,11 @@ Speed measures
       YADE has more of them: side walls and the rotating ring outside the sector).
     Each run's averaging snapshots are inside its timed loop (ours: an engine; YADE: NumPy host).
 
-Default work (about 2000 mobile particles, 4000 shear steps; under ~10 min on 2 shared cores)
-    --preset smoke --wedge 60 --n-particles 2000 --t-end 0.02 --t-avg-start 0.01
-    --avg-interval 0.005 --settle-max-time 0.15 --threads 1
+Default work (1500 mobile particles, 4000 shear steps; about 6-9 min for 2 pairs on 2 shared cores)
+    --preset smoke --wedge 360 --r-inner 0.01 --r-split 0.025 --r-outer 0.035 --n-particles 1500
+    --t-end 0.02 --t-avg-start 0.01 --avg-interval 0.005 --settle-max-time 0.08 --threads 1
+    The full ring (wedge 360) in both engines: YADE has no periodic wedge and simulates the full
+    ring anyway, so this is the same scene in both (ours then runs without its periodic seam).
 
 Outputs
     bench/results/yade_vs_ours.json and .md: date, machine, nproc, CPU model, git commit, the
@@ -71,7 +73,8 @@ def git_commit() -> str:
 
 
 def scenario_flags(ns) -> list[str]:
-    flags = ["--preset", ns.preset, "--wedge", str(ns.wedge), "--n-particles", str(ns.n_particles),
+    flags = ["--preset", ns.preset, "--wedge", str(ns.wedge), "--r-inner", str(ns.r_inner), "--r-split",
+             str(ns.r_split), "--r-outer", str(ns.r_outer), "--n-particles", str(ns.n_particles),
              "--t-end", str(ns.t_end), "--t-avg-start", str(ns.t_avg_start), "--avg-interval",
              str(ns.avg_interval), "--settle-max-time", str(ns.settle_max_time), "--threads", str(ns.threads),
              "--seed", str(ns.seed), "--quiet"]
@@ -147,12 +150,17 @@ def markdown(res: dict) -> str:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="yade_vs_ours.py", description=__doc__.split("\n\n")[0])
     ap.add_argument("--preset", default="smoke")
-    ap.add_argument("--wedge", type=float, default=60.0)
-    ap.add_argument("--n-particles", type=int, default=2000)
+    ap.add_argument("--wedge", type=float, default=360.0,
+                    help="wedge [deg] (default 360; below 360 YADE simulates the full ring with "
+                         "N x 360/wedge particles: not the same work)")
+    ap.add_argument("--r-inner", type=float, default=0.01)
+    ap.add_argument("--r-split", type=float, default=0.025)
+    ap.add_argument("--r-outer", type=float, default=0.035)
+    ap.add_argument("--n-particles", type=int, default=1500)
     ap.add_argument("--t-end", type=float, default=0.02)
     ap.add_argument("--t-avg-start", type=float, default=0.01)
     ap.add_argument("--avg-interval", type=float, default=0.005)
-    ap.add_argument("--settle-max-time", type=float, default=0.15)
+    ap.add_argument("--settle-max-time", type=float, default=0.08)
     ap.add_argument("--threads", type=int, default=1, help="threads of both engines (default 1)")
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--repeats", type=int, default=2, help="interleaved pairs (default 2)")
@@ -160,6 +168,10 @@ def main(argv=None) -> int:
     ap.add_argument("--out", default=str(ROOT / "bench" / "results"), help="folder for the results")
     ap.add_argument("--keep", default=None, help="keep the run directories here (default: temporary)")
     ns = ap.parse_args(argv)
+    if ns.wedge < 360:
+        print(f"yade_vs_ours.py: warning: --wedge {ns.wedge:g} < 360: YADE runs the full ring with "
+              f"{360 / ns.wedge:.3g}x the particles; the mobile particle-steps/s still compare the "
+              "speed per particle, but the scenes differ", file=sys.stderr)
     if shutil.which("yade") is None:
         print("yade_vs_ours.py: error: 'yade' is not on PATH (apt-get install yade)", file=sys.stderr)
         return 2
