@@ -14,6 +14,8 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 # No -ffast-math: bitwise determinism and IEEE NaN checks (blow-up guard) rely on strict FP.
 add_compile_options(-Wall -Wextra)
+# Debug symbols cost nothing at run time and make perf/callgrind profiles readable.
+add_compile_options(-g)
 if(YADE_EXT_NATIVE)
   add_compile_options(-march=native)
 endif()

@@ -14,7 +14,9 @@ endif()
 vtk_module_autoinit(TARGETS yade_ext_core MODULES ${VTK_LIBRARIES})
 
 file(GLOB YADE_EXT_BINDINGS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/python/*.cpp)
-pybind11_add_module(_yade_ext ${YADE_EXT_BINDINGS})
+# NO_EXTRAS: no LTO (the core library is not LTO-built anyway) and no stripping, so profiles of
+# the module have symbols.
+pybind11_add_module(_yade_ext NO_EXTRAS ${YADE_EXT_BINDINGS})
 target_link_libraries(_yade_ext PRIVATE yade_ext_core)
 # The compiled module lands next to yade_ext/__init__.py, so `import yade_ext` works from the
 # repository root (the scenario scripts put the root on sys.path themselves).

@@ -18,35 +18,51 @@ void InteractionLoop::action(Scene& s) {
   const Real frac = s.max_overlap_fraction;
   long bad = std::numeric_limits<long>::max();
 
+  // Raw pointers: the pair slots are written in the loop, and with std::vector the compiler cannot
+  // prove that they do not alias the particle arrays, so it would reload every data pointer.
+  const Vec3* __restrict pos = s.pos.data();
+  const Vec3* __restrict vel = s.vel.data();
+  const Vec3* __restrict angvel = s.angvel.data();
+  const Real* __restrict radius = s.radius.data();
+  const int* __restrict material = s.material.data();
+  const Index* __restrict pair_i = I.pair_i.data();
+  const Index* __restrict pair_j = I.pair_j.data();
+  const std::int8_t* __restrict pair_image = I.pair_image.data();
+  HystereticAdhesiveHistory* __restrict history = I.pair_history.data();
+  Vec3* __restrict pair_force = I.pair_force.data();
+  Vec3* __restrict pair_torque_i = I.pair_torque_i.data();
+  Vec3* __restrict pair_torque_j = I.pair_torque_j.data();
+  Real* __restrict pair_energy = I.pair_energy.data();
+
 #pragma omp parallel for schedule(static) reduction(min : bad) if (np > s.parallel_min)
   for (long c = 0; c < np; ++c) {
-    const Index i = I.pair_i[c], j = I.pair_j[c];
-    const int img = I.pair_image[c];
+    const Index i = pair_i[c], j = pair_j[c];
+    const int img = pair_image[c];
     ContactGeometry g;
     bool touching;
     if (img == 0) {
-      touching = ig2_sphere_sphere(s.pos[i], s.radius[i], s.vel[i], s.angvel[i], s.pos[j],
-                                   s.radius[j], s.vel[j], s.angvel[j], g);
+      touching = ig2_sphere_sphere(pos[i], radius[i], vel[i], angvel[i], pos[j], radius[j], vel[j],
+                                   angvel[j], g);
     } else {
       const Mat3& R = s.image_rotation(img);
-      touching = ig2_sphere_sphere(s.pos[i], s.radius[i], s.vel[i], s.angvel[i], R * s.pos[j],
-                                   s.radius[j], R * s.vel[j], R * s.angvel[j], g);
+      touching = ig2_sphere_sphere(pos[i], radius[i], vel[i], angvel[i], R * pos[j], radius[j],
+                                   R * vel[j], R * angvel[j], g);
     }
     if (!touching) {
       // Contact open: all history is forgotten (physics.md §2.2, "contact breaks").
-      I.pair_history[c] = HystereticAdhesiveHistory{};
-      I.pair_force[c].setZero();
-      I.pair_torque_i[c].setZero();
-      I.pair_torque_j[c].setZero();
-      I.pair_energy[c] = 0;
+      history[c] = HystereticAdhesiveHistory{};
+      pair_force[c].setZero();
+      pair_torque_i[c].setZero();
+      pair_torque_j[c].setZero();
+      pair_energy[c] = 0;
       continue;
     }
-    if (g.overlap > frac * std::min(s.radius[i], s.radius[j])) bad = std::min(bad, c);
-    const ContactOutput out = Law2::go(s.phys(s.material[i], s.material[j]), I.pair_history[c], g, dt);
-    I.pair_force[c] = out.force;
-    I.pair_torque_i[c] = out.torque_i;
-    I.pair_torque_j[c] = out.torque_j;
-    I.pair_energy[c] = out.elastic_energy;
+    if (g.overlap > frac * std::min(radius[i], radius[j])) bad = std::min(bad, c);
+    const ContactOutput out = Law2::go(s.phys(material[i], material[j]), history[c], g, dt);
+    pair_force[c] = out.force;
+    pair_torque_i[c] = out.torque_i;
+    pair_torque_j[c] = out.torque_j;
+    pair_energy[c] = out.elastic_energy;
   }
 
   const long nw = static_cast<long>(I.wall_particle.size());
@@ -91,31 +107,38 @@ void InteractionLoop::action(Scene& s) {
 
   // Per-particle sums in the fixed incidence order.
   const long n = static_cast<long>(s.size());
+  const std::int32_t* __restrict inc_off = I.incidence_offset.data();
+  const std::int32_t* __restrict inc = I.incidence.data();
+  const std::int32_t* __restrict winc_off = I.wall_incidence_offset.data();
+  const std::int32_t* __restrict winc = I.wall_incidence.data();
+  const Vec3* __restrict wall_force = I.wall_force.data();
+  const Vec3* __restrict wall_torque = I.wall_torque.data();
+  Vec3* __restrict force = s.force.data();
+  Vec3* __restrict torque = s.torque.data();
 #pragma omp parallel for schedule(static) if (n > s.parallel_min)
   for (long p = 0; p < n; ++p) {
     Vec3 f = Vec3::Zero(), t = Vec3::Zero();
-    for (std::int32_t k = I.incidence_offset[p]; k < I.incidence_offset[p + 1]; ++k) {
-      const std::int32_t e = I.incidence[k];
+    for (std::int32_t k = inc_off[p]; k < inc_off[p + 1]; ++k) {
+      const std::int32_t e = inc[k];
       const std::int32_t c = e >> 1;
       if ((e & 1) == 0) {
-        f += I.pair_force[c];
-        t += I.pair_torque_i[c];
-      } else if (I.pair_image[c] == 0) {
-        f -= I.pair_force[c];
-        t += I.pair_torque_j[c];
+        f += pair_force[c];
+        t += pair_torque_i[c];
+      } else if (pair_image[c] == 0) {
+        f -= pair_force[c];
+        t += pair_torque_j[c];
       } else {
-        const Mat3 Rt = s.image_rotation(I.pair_image[c]).transpose();  // back to j's frame
-        f -= Rt * I.pair_force[c];
-        t += Rt * I.pair_torque_j[c];
+        const Mat3 Rt = s.image_rotation(pair_image[c]).transpose();  // back to j's frame
+        f -= Rt * pair_force[c];
+        t += Rt * pair_torque_j[c];
       }
     }
-    for (std::int32_t k = I.wall_incidence_offset[p]; k < I.wall_incidence_offset[p + 1]; ++k) {
-      const std::int32_t c = I.wall_incidence[k];
-      f += I.wall_force[c];
-      t += I.wall_torque[c];
+    for (std::int32_t k = winc_off[p]; k < winc_off[p + 1]; ++k) {
+      f += wall_force[winc[k]];
+      t += wall_torque[winc[k]];
     }
-    s.force[p] += f;
-    s.torque[p] += t;
+    force[p] += f;
+    torque[p] += t;
   }
 }
 
