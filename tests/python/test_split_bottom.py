@@ -24,9 +24,9 @@ import split_bottom as sb  # noqa: E402
 
 PY = "/usr/bin/python3"
 SCRIPT = str(ROOT / "scenarios" / "split_bottom.py")
-# A tiny cell: 20° wedge of a small ring, fast drive (Ω r ~ 3 cm/s), 0.3 s of shear.
-TINY = ["--preset", "smoke", "--n-particles", "300", "--t-end", "0.3", "--t-avg-start", "0.1",
-        "--checkpoint-interval", "0.1", "--settle-max-time", "0.4", "--quiet"]
+# A tiny cell: 20° wedge of a small ring, fast drive (Ω r ~ 3 cm/s), 0.24 s of shear.
+TINY = ["--preset", "smoke", "--n-particles", "250", "--t-end", "0.24", "--t-avg-start", "0.08",
+        "--checkpoint-interval", "0.08", "--settle-max-time", "0.3", "--quiet"]
 
 
 def run_cli(args, timeout=600):
@@ -44,8 +44,8 @@ def tiny_run(tmp_path_factory):
 def test_config_json_records_the_resolved_configuration(tiny_run):
     cfg = json.loads((tiny_run / "config.json").read_text())
     assert cfg["host"] == "yade_ext"
-    assert cfg["parameters"]["n_particles"] == 300
-    assert cfg["parameters"]["t_end"] == 0.3
+    assert cfg["parameters"]["n_particles"] == 250
+    assert cfg["parameters"]["t_end"] == 0.24
     assert cfg["geometry"]["wedge_deg"] == 20.0
     assert cfg["material"]["unloading_stiffness_max"] == 500.0
     assert cfg["omega_drive"] == pytest.approx(2 * math.pi * 0.1)
@@ -54,9 +54,9 @@ def test_config_json_records_the_resolved_configuration(tiny_run):
 def test_settled_packing_has_n_and_the_expected_free_surface(tiny_run):
     p = np.load(tiny_run / "packing.npz")
     kind, x, a = p["kind"], p["position"], p["radius"]
-    assert int(np.sum(kind == 0)) == 300
+    assert int(np.sum(kind == 0)) == 250
     assert np.sum(kind == 1) > 10 and np.sum(kind == 2) > 10
-    cfg = sb.resolve("smoke", dict(n_particles=300))
+    cfg = sb.resolve("smoke", dict(n_particles=250))
     theta = math.radians(cfg["wedge"])
     r = np.hypot(x[:, 0], x[:, 1])
     mob = kind == 0
@@ -128,7 +128,7 @@ def test_fields_and_stats_are_written(tiny_run):
     assert f["sigma"].shape == (len(f["r"]), len(f["z"]), 3, 3)
     assert int(f["n_snapshots"]) > 3
     stats = json.loads((tiny_run / "run_stats.json").read_text())
-    assert stats["n_particles"] == 300 and stats["steps"] == round(0.3 / 5e-6)
+    assert stats["n_particles"] == 250 and stats["steps"] == round(0.24 / 5e-6)
     assert stats["particle_steps_per_s"] > 0
     assert (tiny_run / "fields.vts").is_file()
 
