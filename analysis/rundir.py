@@ -29,7 +29,12 @@ METADATA_KEYS = ("t_start", "t_end", "n_snapshots", "kernel", "width", "cutoff",
 REQUIRED_CONFIG = ("kc_ratio", "material.density", "geometry.r_inner",
                    "geometry.r_split", "geometry.r_outer", "mean_radius",
                    "f_rotation")
+#: optional config.json geometry keys that must be numbers when present.
+OPTIONAL_GEOMETRY = ("wedge_deg", "wall_layer_thickness", "bottom_layer_height")
 REQUIRED_PARTICLES = ("position", "radius", "kind", "displacement_per_second")
+#: metadata keys that must be numbers when present (the others are text or flags).
+NUMERIC_METADATA = ("t_start", "t_end", "n_snapshots", "width", "cutoff", "wedge_angle",
+                    "n_blocks")
 
 #: reference drive of the paper: f_o = 0.01 1/s [physics.md §3.5].
 PAPER_F_ROTATION = 0.01
@@ -145,9 +150,13 @@ def _load_json(path, required):
     try:
         with open(path, encoding="utf-8") as fh:
             data = json.load(fh)
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+    except (OSError, ValueError) as exc:  # JSONDecodeError, UnicodeDecodeError, int digits
         raise AnalysisInputError(
             f"{os.path.basename(path)}: cannot be read as JSON ({exc}): {path}") from None
+    except RecursionError:
+        raise AnalysisInputError(
+            f"{os.path.basename(path)}: cannot be read as JSON (nested too deeply): "
+            f"{path}") from None
     if not isinstance(data, dict):
         raise AnalysisInputError(
             f"{os.path.basename(path)}: top level must be a JSON object: {path}")
@@ -163,6 +172,12 @@ def _dotted(cfg, key):
     return cur, True
 
 
+def _is_number(val):
+    """True for a real number (int or float, not a bool, not text)."""
+    return isinstance(val, (int, float, np.integer, np.floating)) and not isinstance(
+        val, (bool, np.bool_))
+
+
 def _check_config(cfg, path):
     problems = []
     for key in REQUIRED_CONFIG:
@@ -170,15 +185,29 @@ def _check_config(cfg, path):
         if not ok:
             problems.append(f"missing key '{key}'")
             continue
+        if not _is_number(val):
+            problems.append(f"key '{key}' = {val!r} is not a number")
+            continue
         try:
             fval = float(val)
-        except (TypeError, ValueError):
-            problems.append(f"key '{key}' = {val!r} is not a number")
+        except OverflowError:  # a huge JSON integer
+            problems.append(f"key '{key}' = {val!r} is not finite")
             continue
         if not math.isfinite(fval):
             problems.append(f"key '{key}' = {val!r} is not finite")
         elif key != "kc_ratio" and fval <= 0:
             problems.append(f"key '{key}' = {val!r} must be > 0")
+    averaging = cfg.get("averaging")
+    if averaging is not None and not isinstance(averaging, dict):
+        problems.append(f"key 'averaging' = {averaging!r} must be an object")
+    elif averaging is not None and averaging.get("width") is not None \
+            and not _is_number(averaging["width"]):
+        problems.append(f"key 'averaging.width' = {averaging['width']!r} is not a number")
+    geometry = cfg.get("geometry")
+    for key in OPTIONAL_GEOMETRY:
+        val = geometry.get(key) if isinstance(geometry, dict) else None
+        if val is not None and not _is_number(val):
+            problems.append(f"key 'geometry.{key}' = {val!r} is not a number")
     if not problems:
         g = cfg["geometry"]
         if not float(g["r_inner"]) < float(g["r_split"]) < float(g["r_outer"]):
@@ -195,6 +224,20 @@ def _scalar(value):
     if isinstance(item, bytes):
         item = item.decode("utf-8", "replace")
     return item
+
+
+def _as_float(value, key, problems):
+    """``value`` as a float array, or None with a problem naming ``key`` appended when it is
+    not numeric (text, bytes, ...)."""
+    arr = np.asarray(value)
+    if arr.dtype.kind not in "biuf":
+        problems.append(f"key '{key}' is not numeric (dtype {arr.dtype})")
+        return None
+    try:
+        return arr.astype(float)
+    except (TypeError, ValueError):
+        problems.append(f"key '{key}' is not numeric (dtype {arr.dtype})")
+        return None
 
 
 def _load_npz(path, required, what):
@@ -216,9 +259,11 @@ def _load_npz(path, required, what):
 
 
 def _check_fields(raw, path):
-    r = np.asarray(raw["r"], dtype=float)
-    z = np.asarray(raw["z"], dtype=float)
     problems = []
+    r = _as_float(raw["r"], "r", problems)
+    z = _as_float(raw["z"], "z", problems)
+    if problems:
+        raise AnalysisInputError(f"fields.npz: {'; '.join(problems)} in {path}")
     if r.ndim != 1 or r.size < 3:
         problems.append(f"key 'r' must have shape (nr,) with nr >= 3, got {r.shape}")
     if z.ndim != 1 or z.size < 3:
@@ -237,29 +282,38 @@ def _check_fields(raw, path):
         if arr.shape != shape:
             problems.append(f"key '{key}' has shape {arr.shape}, expected {shape}")
             continue
-        try:
-            fields[key] = arr.astype(float)
-        except (TypeError, ValueError):
-            problems.append(f"key '{key}' is not numeric")
+        val = _as_float(arr, key, problems)
+        if val is not None:
+            fields[key] = val
     if "sigma" in raw:
         arr = np.asarray(raw["sigma"])
         if arr.shape != shape + (3, 3):
             problems.append(f"key 'sigma' has shape {arr.shape}, expected {shape + (3, 3)}")
         else:
-            fields["sigma"] = arr.astype(float)
-    if problems:
-        raise AnalysisInputError(f"fields.npz: {'; '.join(problems)} in {path}")
+            val = _as_float(arr, "sigma", problems)
+            if val is not None:
+                fields["sigma"] = val
     metadata = {}
     for key in METADATA_KEYS:
         if key in raw:
-            metadata[key] = _scalar(raw[key])
+            val = _scalar(raw[key])
+            if key in NUMERIC_METADATA and val is not None and not _is_number(val):
+                problems.append(f"metadata key '{key}' = {val!r} is not a number")
+                continue
+            metadata[key] = val
+    if problems:
+        raise AnalysisInputError(f"fields.npz: {'; '.join(problems)} in {path}")
     return fields, metadata
 
 
 def _check_particles(raw, path):
-    pos = np.asarray(raw["position"], dtype=float)
-    n = pos.shape[0] if pos.ndim == 2 else -1
     problems = []
+    pos = _as_float(raw["position"], "position", problems)
+    for key in ("radius", "kind", "displacement_per_second"):
+        _as_float(raw[key], key, problems)
+    if problems:
+        raise AnalysisInputError(f"particles.npz: {'; '.join(problems)} in {path}")
+    n = pos.shape[0] if pos.ndim == 2 else -1
     if pos.ndim != 2 or pos.shape[1] != 3:
         problems.append(f"key 'position' must have shape (N, 3), got {pos.shape}")
     for key in ("radius", "kind", "displacement_per_second"):
