@@ -46,7 +46,7 @@ if str(ROOT) not in sys.path:
 import numpy as np  # noqa: E402
 
 CHECKPOINT_VERSION = 1
-PACKING_FORMAT = 3  # bump when the preparation protocol changes (old packing.npz files are redone)
+PACKING_FORMAT = 3  # (the shear-phase floor depth is not part of the packing)  # bump when the preparation protocol changes (old packing.npz files are redone)
 
 # ------------------------------------------------------------------------------------------------
 # Parameters: name, unit, type, allowed range, doc. Declared once; argparse, validation, --help and
@@ -249,11 +249,20 @@ def omega_drive(cfg: dict) -> float:
     return 2 * math.pi * cfg["f_rotation"]
 
 
-def build_scene(ye, cfg: dict, kc_ratio: float, damping_factor: float = 1.0):
-    """Scene with material 0 and the smooth backing walls (bottom plane, inner and outer cylinder)."""
+def basement_depth(cfg: dict) -> float:
+    """How far below the rough bottom layer the smooth floor lies during shear [m]: one largest
+    particle diameter plus a margin. A mobile particle that sinks through the layer (e.g. into the
+    split) then rests below every wall particle instead of being crushed against the floor by the
+    rotating ring; such particles are counted in run_stats.json (n_lost_below_floor)."""
+    return 2.1 * cfg["mean_radius"] * (1 + cfg["polydispersity"])
+
+
+def build_scene(ye, cfg: dict, kc_ratio: float, damping_factor: float = 1.0, floor_z: float = 0.0):
+    """Scene with material 0 and the smooth backing walls (bottom plane at floor_z, inner and outer
+    cylinder). Wall 0 is the floor."""
     scene = ye.Scene()
     mat = scene.add_material(make_material(ye, cfg, kc_ratio, damping_factor))
-    scene.add_wall(ye.Wall.plane_z(0.0, side=+1, material=mat))
+    scene.add_wall(ye.Wall.plane_z(floor_z, side=+1, material=mat))
     scene.add_wall(ye.Wall.cylinder(cfg["r_inner"], side=+1, material=mat))
     scene.add_wall(ye.Wall.cylinder(cfg["r_outer"], side=-1, material=mat, angular_velocity=omega_drive(cfg)))
     theta = math.radians(cfg["wedge"])
@@ -496,7 +505,7 @@ class Run:
 
     def setup(self, state: dict, averager_state: dict | None = None, resuming: bool = False):
         ye, cfg = self.ye, self.cfg
-        scene = build_scene(ye, cfg, self.kc)
+        scene = build_scene(ye, cfg, self.kc, floor_z=-basement_depth(cfg))
         scene.set_state(state)
         scene.dt = sim_dt(ye, scene, cfg)
         self.fill_height = float(state.get("fill_height", 0.0))
@@ -576,7 +585,11 @@ class Run:
         n_all = len(scene)
         mob = kinds == 0
         H = surface_height(pos[mob], scene.radii[mob], cfg)
+        n_lost = int(np.sum(mob & (pos[:, 2] < 0.0)))
+        if n_lost:
+            self.log(f"warning: {n_lost} mobile particle(s) sank through the rough bottom layer")
         stats = dict(host="yade_ext", n_particles=int(mob.sum()), n_wall_particles=int((~mob).sum()),
+                     n_lost_below_floor=n_lost,
                      steps=int(scene.step), wall_time_s=self.wall_time,
                      particle_steps_per_s=n_all * scene.step / max(self.wall_time, 1e-9),
                      threads=int(cfg["threads"]), fill_height=H, fill_height_settled=self.fill_height,
@@ -631,32 +644,44 @@ def resume_run(ye, run_dir: Path, quiet: bool, overrides: dict | None = None):
     try:
         saved = json.loads(cfg_path.read_text())
         cfg = dict(saved["parameters"])
-        kc = float(saved["kc_ratio"])
-    except (ValueError, KeyError) as e:
-        raise ConfigError(f"--resume {run_dir}: config.json is unreadable ({e})")
+        kc = saved["kc_ratio"]
+        if isinstance(kc, bool) or not isinstance(kc, (int, float)):
+            raise TypeError(f"kc_ratio = {kc!r} is not a number")
+        kc = float(kc)
+    except (ValueError, KeyError, TypeError, AttributeError, RecursionError) as e:
+        raise ConfigError(f"--resume {run_dir}: config.json is unreadable or incomplete "
+                          f"({type(e).__name__}: {e})")
     if overrides:
-        cfg.update({k: v for k, v in overrides.items() if v is not None and k in ("threads", "t_end")})
+        cfg.update({k: v for k, v in overrides.items() if v is not None and k == "threads"})
     validate(cfg)
     try:
         st = load_npz(ck)
     except Exception as e:  # noqa: BLE001 - corrupted or foreign file
         raise ConfigError(f"--resume {run_dir}: checkpoint/state.npz is unreadable ({e})")
-    version = int(st.get("checkpoint_version", -1))
+    try:
+        version = int(st.get("checkpoint_version", -1))
+    except (TypeError, ValueError) as e:
+        raise ConfigError(f"{ck}: checkpoint_version is unreadable ({e})")
     if version != CHECKPOINT_VERSION:
         raise ConfigError(f"checkpoint version {version} in {ck} is not supported: this build reads version "
                           f"{CHECKPOINT_VERSION}; rerun from the start")
     averager_state = {k[len("averager__"):]: v for k, v in st.items() if k.startswith("averager__")}
     scene_state = {k: v for k, v in st.items() if not k.startswith("averager__")}
-    for k in ("time", "dt", "wedge"):
-        scene_state[k] = float(scene_state[k])
-    scene_state["step"] = int(scene_state["step"])
-    scene_state["state_version"] = int(scene_state["state_version"])
+    try:
+        for k in ("time", "dt", "wedge"):
+            scene_state[k] = float(scene_state[k])
+        scene_state["step"] = int(scene_state["step"])
+        scene_state["state_version"] = int(scene_state["state_version"])
+        phi_start, t_phi_start = st["phi_start"], float(st["t_phi_start"])
+        wall_time = float(st["wall_time_s"])
+    except (KeyError, TypeError, ValueError) as e:
+        raise ConfigError(f"{ck}: checkpoint is incomplete or corrupted ({type(e).__name__}: {e})")
     log = make_logger(run_dir / "log.txt", quiet)
     r = Run(ye, cfg, kc, run_dir, log, quiet)
     r.setup(scene_state, averager_state, resuming=True)
     r.scene.dt = float(scene_state["dt"])
     log(f"resumed at t = {r.scene.time:.4g} s (step {r.scene.step})")
-    r.run(phi_start=st["phi_start"], t_phi_start=float(st["t_phi_start"]), wall_time=float(st["wall_time_s"]))
+    r.run(phi_start=phi_start, t_phi_start=t_phi_start, wall_time=wall_time)
     return run_dir
 
 
@@ -745,8 +770,8 @@ def read_config_file(path: str) -> dict:
         data = json.loads(Path(path).read_text())
     except OSError as e:
         raise ConfigError(f"--config {path}: cannot read it ({e.strerror or e})")
-    except ValueError as e:
-        raise ConfigError(f"--config {path}: not valid JSON ({e})")
+    except (ValueError, RecursionError) as e:
+        raise ConfigError(f"--config {path}: not valid JSON ({type(e).__name__}: {e})")
     if isinstance(data, dict) and isinstance(data.get("parameters"), dict):
         data = data["parameters"]
     if not isinstance(data, dict):
@@ -784,6 +809,9 @@ def parse_ratios(text: str) -> list[float]:
 def main(argv=None) -> int:
     ap = build_parser()
     ns = ap.parse_args(argv)
+    for key, value in vars(ns).items():  # Python 3.11 argparse turns "--flag=--" into []
+        if isinstance(value, list):
+            ap.error(f"argument --{key.replace('_', '-')}: expected one value, got {value!r}")
     try:
         over = parse_overrides(ns)
         preset = ns.preset
@@ -799,19 +827,23 @@ def main(argv=None) -> int:
             raise ConfigError(f"preset = {preset!r} is invalid: must be one of {', '.join(PRESETS)}")
         ye = import_engine()
         if ns.resume:
+            extra = sorted(k for k in over if k != "threads")
+            if extra or ns.kc_ratios is not None or ns.config:
+                raise ConfigError("with --resume only --threads (and --quiet) may be given; the run's parameters "
+                                  f"come from its config.json (got {', '.join(extra) or '--kc-ratios/--config'})")
             resume_run(ye, Path(ns.resume), ns.quiet, over)
             return 0
-        ratios = parse_ratios(ns.kc_ratios) if ns.kc_ratios else None
+        ratios = parse_ratios(ns.kc_ratios) if ns.kc_ratios is not None else None
         cfg = resolve(preset, over)
         ratios = ratios or [cfg["kc_ratio"]]
         out = Path(ns.out) if ns.out else ROOT / "results" / (
-            f"{preset}_sweep" if ns.kc_ratios else f"{preset}_kc{cfg['kc_ratio']:g}")
+            f"{preset}_sweep" if ns.kc_ratios is not None else f"{preset}_kc{cfg['kc_ratio']:g}")
         if out.exists() and not out.is_dir():
             raise ConfigError(f"--out {out} is invalid: exists and is not a directory")
         out.mkdir(parents=True, exist_ok=True)
         log = make_logger(out / "log.txt", ns.quiet)
         packing = packing_for(ye, cfg, out, log)
-        if ns.kc_ratios:
+        if ns.kc_ratios is not None:
             for kc in ratios:
                 start_run(ye, cfg, kc, out / f"kc_{kc:g}", packing, ns.quiet)
         else:
@@ -823,9 +855,12 @@ def main(argv=None) -> int:
     except ValueError as e:  # ParameterError from the engine
         print(f"split_bottom.py: error: {e}", file=sys.stderr)
         return 2
-    except RuntimeError as e:  # BlowUpError: the last good checkpoint is kept
-        print(f"split_bottom.py: run stopped: {e}", file=sys.stderr)
-        return 3
+    except RuntimeError as e:
+        if type(e).__name__ == "BlowUpError":  # the last good checkpoint is kept
+            print(f"split_bottom.py: run stopped: {e}", file=sys.stderr)
+            return 3
+        print(f"split_bottom.py: error: {e}", file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         print("split_bottom.py: interrupted; continue with --resume DIR", file=sys.stderr)
         return 130

@@ -35,7 +35,7 @@ inline Real cundall(Real f, Real v, Real damping) {
 
 void NewtonIntegrator::action(Scene& s) {
   if (!(damping >= 0 && damping < 1)) {
-    throw ParameterError("NewtonIntegrator.damping = " + std::to_string(damping) +
+    throw ParameterError("NewtonIntegrator.damping = " + num(damping) +
                          " is invalid: must be in [0, 1)");
   }
   const long n = static_cast<long>(s.size());
@@ -59,9 +59,9 @@ void NewtonIntegrator::action(Scene& s) {
   }
   if (bad != std::numeric_limits<long>::max()) {
     throw SimulationError("blow-up at step " + std::to_string(s.step) + " (t = " +
-                          std::to_string(s.time) + " s): particle id " + std::to_string(s.id[bad]) +
+                          num(s.time) + " s): particle id " + std::to_string(s.id[bad]) +
                           " has a non-finite position or velocity; reduce dt (critical_dt = " +
-                          std::to_string(s.critical_dt()) + " s)");
+                          num(s.critical_dt()) + " s)");
   }
 }
 
@@ -70,7 +70,8 @@ void KinematicMotion::action(Scene& s) {
   const Real t = s.time + s.dt;  // positions for the end of this step, like the integrator
   const Real dt = s.dt;
   const Real theta = s.wedge_angle();
-#pragma omp parallel for schedule(static) if (n > s.parallel_min)
+  long bad = std::numeric_limits<long>::max();
+#pragma omp parallel for schedule(static) reduction(min : bad) if (n > s.parallel_min)
   for (long p = 0; p < n; ++p) {
     if (s.kind[p] != BodyKind::Kinematic) continue;
     const Real w = s.kin_omega[p];
@@ -84,6 +85,11 @@ void KinematicMotion::action(Scene& s) {
     } else {
       s.pos[p] += s.vel[p] * dt;
     }
+    if (!(s.pos[p].allFinite() && s.vel[p].allFinite() && s.angvel[p].allFinite())) bad = std::min(bad, p);
+  }
+  if (bad != std::numeric_limits<long>::max()) {
+    throw SimulationError("blow-up at step " + std::to_string(s.step) + ": kinematic particle id " +
+                          std::to_string(s.id[bad]) + " has a non-finite prescribed position or velocity");
   }
 }
 

@@ -59,6 +59,7 @@ void InteractionLoop::action(Scene& s) {
     }
     if (g.overlap > frac * std::min(radius[i], radius[j])) bad = std::min(bad, c);
     const ContactOutput out = Law2::go(s.phys(material[i], material[j]), history[c], g, dt);
+    if (!(out.force.allFinite() && out.torque_i.allFinite() && out.torque_j.allFinite())) bad = std::min(bad, c);
     pair_force[c] = out.force;
     pair_torque_i[c] = out.torque_i;
     pair_torque_j[c] = out.torque_j;
@@ -85,6 +86,7 @@ void InteractionLoop::action(Scene& s) {
     }
     if (g.overlap > frac * s.radius[i]) bad_wall = std::min(bad_wall, c);
     const ContactOutput out = Law2::go(s.phys(s.material[i], w.material), I.wall_history[c], g, dt);
+    if (!(out.force.allFinite() && out.torque_i.allFinite())) bad_wall = std::min(bad_wall, c);
     I.wall_force[c] = out.force;
     I.wall_torque[c] = out.torque_i;
     I.wall_energy[c] = out.elastic_energy;
@@ -100,9 +102,9 @@ void InteractionLoop::action(Scene& s) {
              " with wall " + std::to_string(I.wall_index[bad_wall]);
     }
     throw SimulationError("blow-up at step " + std::to_string(s.step) + ": " + what +
-                          " overlaps by more than max_overlap_fraction = " + std::to_string(frac) +
-                          " of the radius; reduce dt (critical_dt = " + std::to_string(s.critical_dt()) +
-                          " s) or check the stiffness");
+                          " overlaps by more than max_overlap_fraction = " + num(frac) +
+                          " of the radius or has a non-finite force; reduce dt (critical_dt = " +
+                          num(s.critical_dt()) + " s) or check the stiffness");
   }
 
   // Per-particle sums in the fixed incidence order.

@@ -10,6 +10,14 @@
 
 namespace yade_ext {
 
+/// Formats a number for messages like %g (std::to_string prints 0.000006 or 500.000000).
+inline std::string num(double v) {
+  std::ostringstream s;
+  s.precision(6);
+  s << v;
+  return s.str();
+}
+
 /// Thrown for any invalid input. Becomes `yade_ext.ParameterError` (a ValueError) in Python.
 class ParameterError : public std::invalid_argument {
 public:

@@ -120,6 +120,9 @@ void Scene::set_wedge(Real angle) {
 }
 
 Real Scene::critical_dt(Real fraction) const {
+  if (!(fraction > 0) || !std::isfinite(fraction)) {
+    throw ParameterError("Scene.critical_dt: fraction = " + num(fraction) + " is invalid: must be > 0");
+  }
   // t_c = π / sqrt(kp / m12) with the lightest pair (m12 = m/2 for two smallest free particles,
   // m12 = m for a free particle on a wall); physics.md §3.4, MercuryDPM's rule.
   Real kp_max = 0;

@@ -65,7 +65,7 @@ Real VerletCollider::effective_skin(const Scene& s) const {
 
 void VerletCollider::action(Scene& s) {
   if (!(skin >= 0) || !std::isfinite(skin)) {
-    throw ParameterError("VerletCollider.skin = " + std::to_string(skin) + " is invalid: must be >= 0 (0 = automatic)");
+    throw ParameterError("VerletCollider.skin = " + num(skin) + " is invalid: must be >= 0 (0 = automatic)");
   }
   if (s.force_rebuild || s.interactions.incidence_offset.size() != s.size() + 1) {
     rebuild(s);

@@ -23,8 +23,17 @@ BodyKind parse_kind(const std::string& k) {
 }
 
 Vec3 to_vec3(const py::object& o, const char* what) {
-  auto a = py::cast<std::vector<double>>(o);
-  if (a.size() != 3) throw ParameterError(std::string(what) + " must have 3 components");
+  std::vector<double> a;
+  try {
+    a = py::cast<std::vector<double>>(o);
+  } catch (const py::cast_error&) {
+    throw ParameterError(std::string(what) + " = " + py::str(py::repr(o)).cast<std::string>() +
+                         " is invalid: must be 3 finite numbers");
+  }
+  if (a.size() != 3 || !std::isfinite(a[0]) || !std::isfinite(a[1]) || !std::isfinite(a[2])) {
+    throw ParameterError(std::string(what) + " = " + py::str(py::repr(o)).cast<std::string>() +
+                         " is invalid: must be 3 finite numbers");
+  }
   return Vec3(a[0], a[1], a[2]);
 }
 
@@ -139,7 +148,22 @@ py::dict get_state(const Scene& s) {
 
 /// Restores particles and contact history saved by get_state. Materials and walls must already be
 /// in the scene (the scenario rebuilds them from config.json); particles are replaced.
-void set_state(Scene& s, const py::dict& d) {
+void set_state_into(Scene& s, const py::dict& d);
+
+/// Transactional: the state is built in a copy of the scene and swapped in only when it is valid.
+void set_state(Scene& target, const py::dict& d) {
+  Scene s = target;
+  set_state_into(s, d);
+  target = std::move(s);
+}
+
+void set_state_into(Scene& s, const py::dict& d) {
+  for (const char* key : {"state_version", "time", "step", "dt", "wedge", "gravity", "position", "velocity",
+                          "angular_velocity", "kin_origin", "radius", "material", "kind", "kin_omega", "wrap",
+                          "history_id_i", "history_id_j", "history_image", "history_max_overlap",
+                          "history_tangential_spring", "history_rolling_spring", "history_torsion_spring"}) {
+    if (!d.contains(key)) throw ParameterError(std::string("state is invalid: key '") + key + "' is missing");
+  }
   const int version = py::cast<int>(d["state_version"]);
   if (version != kStateVersion) {
     throw ParameterError("checkpoint state_version = " + std::to_string(version) +
@@ -156,7 +180,6 @@ void set_state(Scene& s, const py::dict& d) {
   auto kind = from_numpy1<std::uint8_t>(d["kind"], n, "kind");
   auto om = from_numpy1<double>(d["kin_omega"], n, "kin_omega");
   auto wrap = from_numpy1<std::int32_t>(d["wrap"], n, "wrap");
-  Scene fresh_check;  // validate kinds before touching the scene
   for (auto k : kind) {
     if (k > 2) throw ParameterError("state.kind contains an invalid value (allowed 0, 1, 2)");
   }
@@ -232,7 +255,7 @@ void bind_core(py::module_& m) {
       "leapfrog integrator; damping = Cundall non-viscous damping in [0, 1)")
       .def(py::init([](double damping) {
              if (!(damping >= 0 && damping < 1))
-               throw ParameterError("NewtonIntegrator.damping = " + std::to_string(damping) + " is invalid: must be in [0, 1)");
+               throw ParameterError("NewtonIntegrator.damping = " + num(damping) + " is invalid: must be in [0, 1)");
              auto e = std::make_shared<NewtonIntegrator>();
              e->damping = damping;
              return e;
@@ -243,7 +266,7 @@ void bind_core(py::module_& m) {
       "linked cells + Verlet list; skin [m] (0 = 0.2 mean radius), spatial sort every sort_every rebuilds")
       .def(py::init([](double skin, int sort_every) {
              if (!(skin >= 0) || !std::isfinite(skin))
-               throw ParameterError("VerletCollider.skin = " + std::to_string(skin) + " is invalid: must be >= 0");
+               throw ParameterError("VerletCollider.skin = " + num(skin) + " is invalid: must be >= 0");
              if (sort_every < 0)
                throw ParameterError("VerletCollider.sort_every = " + std::to_string(sort_every) + " is invalid: must be >= 0");
              auto e = std::make_shared<VerletCollider>();
@@ -297,7 +320,7 @@ void bind_core(py::module_& m) {
              // Validate everything before adding anything (nothing half-done).
              for (py::ssize_t q = 0; q < R.shape(0); ++q) {
                if (!(R(q) > 0) || !std::isfinite(R(q)))
-                 throw ParameterError("Scene.add_spheres: radii[" + std::to_string(q) + "] = " + std::to_string(R(q)) + " is invalid: must be > 0");
+                 throw ParameterError("Scene.add_spheres: radii[" + std::to_string(q) + "] = " + num(R(q)) + " is invalid: must be > 0");
              }
              std::vector<Id> ids;
              for (py::ssize_t q = 0; q < P.shape(0); ++q)
@@ -324,18 +347,29 @@ void bind_core(py::module_& m) {
       .def("add_wall", &Scene::add_wall, py::arg("wall"))
       .def_readonly("walls", &Scene::walls)
       .def_property("wedge", &Scene::wedge_angle, &Scene::set_wedge, "periodic wedge angle [rad]; 0 = none")
-      .def_readwrite("time", &Scene::time)
+      .def_property("time", [](const Scene& s) { return s.time; },
+                    [](Scene& s, double t) {
+                      if (!std::isfinite(t)) throw ParameterError("Scene.time = " + num(t) + " is invalid: must be finite");
+                      s.time = t; })
       .def_readwrite("step", &Scene::step)
       .def_property("dt", [](const Scene& s) { return s.dt; },
                     [](Scene& s, double dt) {
                       if (!(dt > 0) || !std::isfinite(dt))
-                        throw ParameterError("Scene.dt = " + std::to_string(dt) + " is invalid: must be > 0");
+                        throw ParameterError("Scene.dt = " + num(dt) + " is invalid: must be > 0");
                       s.dt = dt; })
       .def_property("gravity", [](const Scene& s) { return std::vector<double>{s.gravity.x(), s.gravity.y(), s.gravity.z()}; },
                     [](Scene& s, py::object g) { s.gravity = to_vec3(g, "gravity"); })
-      .def_readwrite("threads", &Scene::threads)
+      .def_property("threads", [](const Scene& s) { return s.threads; },
+                    [](Scene& s, int t) {
+                      if (t < 0) throw ParameterError("Scene.threads = " + std::to_string(t) + " is invalid: must be >= 0 (0 = all cores)");
+                      s.threads = t; })
       .def_readwrite("parallel_min", &Scene::parallel_min, "loops shorter than this run serially")
-      .def_readwrite("max_overlap_fraction", &Scene::max_overlap_fraction)
+      .def_property("max_overlap_fraction", [](const Scene& s) { return s.max_overlap_fraction; },
+                    [](Scene& s, double f) {
+                      if (!(f > 0 && f <= 2))
+                        throw ParameterError("Scene.max_overlap_fraction = " + num(f) + " is invalid: must be in (0, 2]");
+                      s.max_overlap_fraction = f; },
+                    "blow-up guard: largest overlap as a fraction of the smaller radius")
       .def_readwrite("force_rebuild", &Scene::force_rebuild)
       .def_readwrite("engines", &Scene::engines)
       .def("critical_dt", &Scene::critical_dt, py::arg("fraction") = 1.0 / 50)

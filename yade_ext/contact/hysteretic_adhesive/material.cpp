@@ -61,7 +61,7 @@ void HystereticAdhesiveMat::validate() const {
       values[kLoadingStiffness] > values[kUnloadingStiffnessMax]) {
     errors.add("loading_stiffness", values[kLoadingStiffness],
                "must be <= unloading_stiffness_max = " +
-                   std::to_string(values[kUnloadingStiffnessMax]) + " (k1 <= kp)");
+                   num(values[kUnloadingStiffnessMax]) + " (k1 <= kp)");
   }
   errors.throw_if_any();
 }
