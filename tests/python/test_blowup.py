@@ -3,8 +3,11 @@
 RuntimeError) naming the particle or contact and the step; the scenario then exits with status 3,
 one line on stderr, and keeps its last good checkpoint.
 
-Cases the guard misses today are at the end, marked xfail(strict=True) (the C++ engine is the
-lead's; the report describes the fix).
+The setters (set_velocity, set_position, set_angular_velocity, add_sphere) refuse non-finite
+values, so a non-finite state is injected the way a numerical explosion or a corrupted checkpoint
+would leave it: through Scene.set_state, which checks shapes and keys but copies the values as
+given (see ``poison``). The gaps of the guard that were marked xfail(strict=True) are fixed and are
+regular tests at the end.
 """
 import json
 import math
@@ -49,6 +52,18 @@ def scene(gravity=(0.0, 0.0, 0.0), dt=1e-6, wall=False):
     s.dt = dt
     s.engines = engines()
     return s, m
+
+
+def poison(s, key, pid, value):
+    """Set row `pid` (particle id; get_state is in id order) of state array `key` to `value`
+    through Scene.set_state, the one way in for a non-finite state."""
+    st = s.get_state()
+    arr = np.array(st[key], dtype=float)
+    arr[pid] = value
+    st[key] = arr
+    s.set_state(st)
+    got = np.asarray(s.get_state()[key])[pid]
+    assert got.tobytes() == np.asarray(value, dtype=float).tobytes(), (key, got)  # copied as given
 
 
 def blow_up(s, steps):
@@ -107,7 +122,10 @@ def test_non_finite_state_of_a_free_particle_names_it_and_the_step(what, value):
     s.add_sphere((0.01, 0, 0), A, m)
     target = s.add_sphere((0, 0.01, 0), A, m)
     s.run(25)
-    getattr(s, "set_" + what)(target, (0.0, value, 0.0))
+    with pytest.raises(ye.ParameterError, match=rf"{what} = \(0\.0, {value}, 0\.0\) is invalid"):
+        getattr(s, "set_" + what)(target, (0.0, value, 0.0))  # the setter refuses it
+    assert np.all(np.isfinite(s.get_state()[what]))  # the refused value left nothing behind
+    poison(s, what, target, (0.0, value, 0.0))
     msg = blow_up(s, 10)
     assert f"particle id {target} has a non-finite position or velocity" in msg
     assert s.step == 25
@@ -148,10 +166,11 @@ TINY = ["--preset", "smoke", "--n-particles", "60", "--settle-max-time", "0.12",
 
 # Runs split_bottom.main in a real process; after the second checkpoint (inside the averaging
 # window, so fields.npz exists too) a NaN velocity is injected into one mobile particle (as a
-# numerical explosion would leave it), and a copy of that checkpoint is kept outside the run
-# directory for comparison.
+# numerical explosion would leave it) through Scene.set_state (set_velocity refuses NaN), and a
+# copy of that checkpoint is kept outside the run directory for comparison.
 INJECT = textwrap.dedent("""
     import json, math, shutil, sys
+    import numpy as np
     sys.path.insert(0, {scen!r})
     import split_bottom as sb
     original = sb.Run.save_checkpoint
@@ -164,7 +183,10 @@ INJECT = textwrap.dedent("""
         shutil.copy(self.out / "fields.npz", {copy!r} + ".fields")
         ids = self.scene.ids[self.scene.kinds == 0]
         victim = int(ids[len(ids) // 2])
-        self.scene.set_velocity(victim, (math.nan, 0.0, 0.0))
+        st = self.scene.get_state()  # id order; set_state copies the values as given
+        st["velocity"] = np.array(st["velocity"], dtype=float)
+        st["velocity"][victim] = (math.nan, 0.0, 0.0)
+        self.scene.set_state(st)
         json.dump(dict(victim=victim, step=int(self.scene.step)), open({copy!r} + ".json", "w"))
     sb.Run.save_checkpoint = save_checkpoint
     sys.exit(sb.main(sys.argv[1:]))
@@ -194,7 +216,11 @@ def test_scenario_blow_up_exits_3_with_one_line_and_keeps_the_last_checkpoint(tm
     assert len(lines) == 1, res.stderr
     line = lines[0]
     assert line.startswith("split_bottom.py: run stopped: blow-up at step"), line
-    assert f"step {info['step']}" in line and f"particle id {info['victim']}" in line, (line, info)
+    # It names the victim: alone (the integrator's check) or in a contact whose force it made
+    # non-finite (the InteractionLoop's check, which runs first).
+    v = info["victim"]
+    assert f"blow-up at step {info['step']}" in line, (line, info)
+    assert re.search(rf"particle (id {v}\b|ids (\d+ and {v}|{v} and \d+)\b)", line), (line, info)
     # The last good checkpoint is intact: the very bytes written before the blow-up, loadable,
     # at the step of the checkpoint; fields.npz is that checkpoint's too.
     ck = out / "checkpoint" / "state.npz"
@@ -233,39 +259,76 @@ def test_scenario_blow_up_during_settling_exits_3_and_writes_no_run_files(tmp_pa
     assert not (out / "packing.npz").exists() and not (out / "config.json").exists()
 
 
+def test_a_run_error_that_is_not_a_blow_up_exits_1(tmp_path, monkeypatch, capsys):
+    """Only BlowUpError means 'run stopped' (status 3); another RuntimeError is an error, status 1."""
+    def fail(*a, **k):
+        raise RuntimeError("Unable to cast Python instance to C++ type")
+
+    monkeypatch.setattr(sb, "packing_for", fail)
+    rc = sb.main(TINY + ["--out", str(tmp_path / "run")])
+    err = capsys.readouterr().err
+    assert rc == 1, err
+    assert err.strip().splitlines() == ["split_bottom.py: error: Unable to cast Python instance to C++ type"]
+
+
 # ------------------------------------------------------------------------------------------------
-# Gaps of the guard (xfail strict: when the engine is fixed these XPASS and fail; drop the mark)
+# Gaps of the guard that are now fixed (they were xfail strict)
 # ------------------------------------------------------------------------------------------------
-@pytest.mark.xfail(strict=True, reason="KinematicMotion never checks finiteness: a kinematic (or fixed) "
-                                       "particle with a NaN velocity or position runs on silently")
-def test_gap_non_finite_kinematic_particle_far_from_others():
+@pytest.mark.parametrize("what", ["velocity", "position", "angular_velocity"])
+def test_non_finite_kinematic_particle_far_from_others(what):
     s, m = scene()
     s.add_sphere((0, 0, 0), A, m)
     k = s.add_sphere((0.05, 0, 0), A, m, kind="kinematic")
-    s.set_velocity(k, (math.nan, 0.0, 0.0))
+    s.run(3)
+    poison(s, what, k, (math.nan, 0.0, 0.0))
     msg = blow_up(s, 100)
-    assert f"particle id {k}" in msg
+    assert f"kinematic particle id {k} has a non-finite prescribed position or velocity" in msg
+    assert s.step == 3
 
 
-@pytest.mark.xfail(strict=True, reason="a NaN kinematic particle in contact poisons its free neighbour, "
-                                       "and the message names the neighbour (id 0), not the culprit (id 1)")
-def test_gap_non_finite_kinematic_particle_in_contact_is_named():
+def test_non_finite_kinematic_particle_in_contact_is_named():
     s, m = scene()
     s.add_sphere((0, 0, 0), A, m)
     k = s.add_sphere((0, 0, 2.1 * A), A, m, kind="kinematic")
-    s.set_velocity(k, (0.0, 0.0, math.nan))
+    poison(s, "velocity", k, (0.0, 0.0, math.nan))
     msg = blow_up(s, 100)
     assert f"particle id {k}" in msg
 
 
-@pytest.mark.xfail(strict=True, reason="Scene.max_overlap_fraction is not validated: NaN switches the "
-                                       "overlap guard off silently")
-def test_gap_nan_max_overlap_fraction_disables_the_guard():
+@pytest.mark.parametrize("wall", [False, True])
+@pytest.mark.parametrize("how", ["huge-finite-velocity", "nan-velocity"])
+def test_a_non_finite_contact_force_names_the_contact(wall, how):
+    """A contact whose force is not finite stops the run in the InteractionLoop, naming the
+    contact, before the integrator would name a particle: with a finite but huge velocity (the
+    viscous force overflows to inf while every position and velocity is finite) or a NaN velocity
+    (injected through set_state)."""
+    s = ye.Scene()
+    m = s.add_material(material(normal_viscosity=10.0))
+    if wall:
+        s.add_wall(ye.Wall.plane_z(0.0, side=+1, material=m))
+    s.dt = 1e-6
+    s.engines = engines()
+    s.add_sphere((0, 0, 0.95 * A), A, m)
+    if not wall:
+        s.add_sphere((0, 0, -0.95 * A), A, m)
+    s.run(5)
+    if how == "nan-velocity":
+        poison(s, "velocity", 0, (0.0, 0.0, math.nan))
+    else:
+        s.set_velocity(0, (0.0, 0.0, -1e308))
+    msg = blow_up(s, 10)
+    assert s.step == 5
+    assert ("contact of particle id 0 with wall 0" if wall else "contact between particle ids 0 and 1") in msg
+    assert "non-finite force" in msg
+
+
+def test_nan_max_overlap_fraction_is_refused_and_the_guard_stays_on():
     s, m = scene(dt=1e-4)
     s.add_sphere((0, 0, 0), A, m)
     s.add_sphere((0, 0, 2.05 * A), A, m, velocity=(0, 0, -20.0))
-    try:
-        s.max_overlap_fraction = math.nan
-    except ye.ParameterError:
-        return  # fixed by validation: fine
-    blow_up(s, 10)
+    for bad in (math.nan, math.inf, 0.0, -0.5, 2.5):
+        with pytest.raises(ye.ParameterError, match=r"max_overlap_fraction = .* is invalid: must be in \(0, 2\]"):
+            s.max_overlap_fraction = bad
+    assert s.max_overlap_fraction == 0.5
+    msg = blow_up(s, 10)
+    assert "max_overlap_fraction = 0.5" in msg

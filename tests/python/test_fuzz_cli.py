@@ -20,7 +20,8 @@ are replaced by ones that fail the test. For every case:
 
 The CLIs are called in-process (fast); a sample of cases is rerun as real subprocesses to check
 the real exit status. Cases that show known robustness bugs are collected in ``KNOWN_BUGS`` and
-marked xfail(strict=True): when the bug is fixed they XPASS and fail, so move them to the cases.
+marked xfail(strict=True): when the bug is fixed they XPASS and fail, so move them to the cases
+(``fixed_bug_cases`` holds those already fixed).
 """
 from __future__ import annotations
 
@@ -135,7 +136,7 @@ def sb_flag_cases(rng):
         for text, _ in invalid_values(name, rng):
             preset = rng.choice(list(sb.PRESETS))
             form = rng.random()
-            if text != "--" and (form < 0.5 or text.startswith("-") and form < 0.8):  # "--x=--": KNOWN_BUGS
+            if form < 0.5 or text.startswith("-") and form < 0.8:  # "--x=--" too (was a known bug)
                 flag = [f"{FLAG[name]}={text}"]
             else:
                 flag = [FLAG[name], text]
@@ -511,62 +512,108 @@ def analysis_cases(rng):
 
 
 # ------------------------------------------------------------------------------------------------
-# Known robustness bugs (xfail strict): each documents a traceback or a wrong exit status.
+# Robustness bugs that were known (xfail strict) and are fixed: regular cases now (regressions).
 # ------------------------------------------------------------------------------------------------
 DEEP_JSON = b"[" * 100_000 + b"]" * 100_000
 
 
-def known_bug_cases():
+def fixed_bug_cases():
     R = ("--resume", f"{D}/run", "--quiet")
     smoke = sb.run_config_json(sb.resolve("smoke", {}), 0.0, {})
     return [
-        # split_bottom.resume_run: config.json decoding catches only ValueError/KeyError.
-        Case("split_bottom", "BUG-resume-config-top-level-list", R, groups("config.json"),
+        # split_bottom.resume_run: config.json decoding caught only ValueError/KeyError.
+        Case("split_bottom", "resume-config-top-level-list", R, groups("config.json"),
              run_dir_files(config=b"[1, 2]")),
-        Case("split_bottom", "BUG-resume-config-kc-null", R, groups("config.json"),
+        Case("split_bottom", "resume-config-kc-null", R, groups("config.json"),
              run_dir_files(config=js(dict(smoke, kc_ratio=None)))),
-        Case("split_bottom", "BUG-resume-config-parameters-list", R, groups("config.json"),
+        Case("split_bottom", "resume-config-kc-bool", R, groups("config.json", "kc_ratio"),
+             run_dir_files(config=js(dict(smoke, kc_ratio=True)))),
+        Case("split_bottom", "resume-config-parameters-list", R, groups("config.json"),
              run_dir_files(config=js(dict(smoke, parameters=[1, 2])))),
-        # split_bottom.resume_run: the checkpoint's arrays are decoded outside any try.
-        Case("split_bottom", "BUG-resume-checkpoint-missing-keys", R, groups("state.npz"),
+        Case("split_bottom", "resume-config-deeply-nested", R, groups("config.json"),
+             run_dir_files(config=DEEP_JSON)),
+        # split_bottom.resume_run: the checkpoint's arrays were decoded outside any try.
+        Case("split_bottom", "resume-checkpoint-missing-keys", R, groups("state.npz"),
              run_dir_files(checkpoint=npz_bytes(checkpoint_version=np.array(sb.CHECKPOINT_VERSION)))),
-        Case("split_bottom", "BUG-resume-checkpoint-version-array", R, groups("state.npz"),
+        Case("split_bottom", "resume-checkpoint-version-array", R, groups("state.npz"),
              run_dir_files(checkpoint=npz_bytes(checkpoint_version=np.arange(3)))),
-        Case("split_bottom", "BUG-resume-checkpoint-version-text", R, groups("state.npz"),
+        Case("split_bottom", "resume-checkpoint-version-text", R, groups("state.npz"),
              run_dir_files(checkpoint=npz_bytes(checkpoint_version=np.array("abc")))),
-        # split_bottom: RecursionError (a RuntimeError) is reported as a blow-up, exit 3.
-        cfg_case("BUG-config-deeply-nested", DEEP_JSON, groups("--config", "c.json")),
-        # split_bottom: --kc-ratios "" is ignored (a single run starts) instead of refused.
-        Case("split_bottom", "BUG-kc-ratios-empty", ("--preset", "smoke", "--kc-ratios", "") + sb_out(),
+        # split_bottom: RecursionError (a RuntimeError) was reported as a blow-up, exit 3.
+        cfg_case("config-deeply-nested", DEEP_JSON, groups("--config", "c.json")),
+        # split_bottom: --kc-ratios "" was ignored (a single run started) instead of refused.
+        Case("split_bottom", "kc-ratios-empty", ("--preset", "smoke", "--kc-ratios", "") + sb_out(),
              groups("--kc-ratios")),
         # argparse (Python 3.11) turns "--flag=--" into the value [] (not a string): split_bottom
-        # then fails with a TypeError traceback, contact_loop too (HystereticAdhesiveMat), and an
-        # empty list is falsy, so "--config=--" / "--resume=--" are silently ignored and a run of
-        # the default preset starts (and "--out=--" writes to the default results/ folder).
-        Case("split_bottom", "BUG-flag-equals-double-dash", ("--preset", "smoke", "--kp=--") + sb_out(),
+        # then failed with a TypeError traceback, and an empty list is falsy, so "--config=--" /
+        # "--resume=--" were silently ignored and a run of the default preset started (and
+        # "--out=--" wrote to the default results/ folder).
+        Case("split_bottom", "flag-equals-double-dash", ("--preset", "smoke", "--kp=--") + sb_out(),
              groups("--kp")),
-        Case("split_bottom", "BUG-config-equals-double-dash", ("--preset", "smoke", "--config=--") + sb_out(),
+        Case("split_bottom", "config-equals-double-dash", ("--preset", "smoke", "--config=--") + sb_out(),
              groups("--config")),
-        Case("contact_loop", "BUG-flag-equals-double-dash", ("--kp=--",) + cl_out(), groups("--kp")),
-        # analysis: non-numeric arrays and metadata, deep JSON escape as ValueError/RecursionError.
-        Case("analysis", "BUG-fields-r-text", (f"{D}/run",) + ana_out(), groups("fields.npz", "'r'"),
+        Case("split_bottom", "resume-equals-double-dash", ("--resume=--", "--quiet") + sb_out(),
+             groups("--resume")),
+        Case("split_bottom", "out-equals-double-dash", ("--preset", "smoke", "--out=--"), groups("--out")),
+        Case("split_bottom", "kc-ratios-equals-double-dash", ("--preset", "smoke", "--kc-ratios=--") + sb_out(),
+             groups("--kc-ratios")),
+        # analysis: non-numeric arrays and metadata, deep JSON escaped as ValueError/RecursionError.
+        Case("analysis", "fields-r-text", (f"{D}/run",) + ana_out(), groups("fields.npz", "'r'"),
              ana_run(fields=ana_fields(r=np.array(list("abcde"))))),
-        Case("analysis", "BUG-fields-sigma-text", (f"{D}/run",) + ana_out(), groups("fields.npz", "sigma"),
+        Case("analysis", "fields-sigma-text", (f"{D}/run",) + ana_out(), groups("fields.npz", "sigma"),
              ana_run(fields=ana_fields(sigma=np.full((5, 4, 3, 3), "x")))),
-        Case("analysis", "BUG-fields-width-text", (f"{D}/run",) + ana_out(), groups("fields.npz", "width"),
+        Case("analysis", "fields-width-text", (f"{D}/run",) + ana_out(), groups("fields.npz", "width"),
              ana_run(fields=ana_fields(width=np.array("abc")))),
-        Case("analysis", "BUG-particles-position-text", (f"{D}/run",) + ana_out(), groups("particles.npz", "position"),
+        Case("analysis", "particles-position-text", (f"{D}/run",) + ana_out(), groups("particles.npz", "position"),
              ana_run(extra=(("run/particles.npz", npz_bytes(position=np.full((3, 3), "x"), radius=np.ones(3),
                                                              kind=np.zeros(3), displacement_per_second=np.zeros(3))),))),
-        Case("analysis", "BUG-config-deeply-nested", (f"{D}/run",) + ana_out(), groups("config.json"),
+        Case("analysis", "config-deeply-nested", (f"{D}/run",) + ana_out(), groups("config.json"),
              ana_run(cfg=DEEP_JSON)),
+    ]
+
+
+def resume_extra_cases():
+    """With --resume the run's parameters come from its config.json: only --threads and --quiet
+    may be given; any other parameter flag, --kc-ratios or --config is refused, naming it."""
+    R = ("--resume", f"{D}/run", "--quiet")
+    cases = [
+        Case("split_bottom", "resume-with-t-end", R + ("--t-end", "0.5"), groups("t_end", "--resume"), run_dir_files()),
+        Case("split_bottom", "resume-with-kp", R + ("--kp=500",), groups("kp", "--resume"), run_dir_files()),
+        Case("split_bottom", "resume-with-two", R + ("--threads", "2", "--seed", "3", "--dt", "1e-6"),
+             groups("seed", "dt", "--resume"), run_dir_files()),
+        Case("split_bottom", "resume-with-kc-ratios", R + ("--kc-ratios", "0,0.1"), groups("--kc-ratios", "--resume"),
+             run_dir_files()),
+        Case("split_bottom", "resume-with-config", R + ("--config", f"{D}/c.json"), groups("--config", "--resume"),
+             run_dir_files(extra=(("c.json", js({"threads": 2})),))),
+    ]
+    for c in cases:  # every flag named exists
+        assert all(a.split("=")[0] in ALL_SB_FLAGS for a in c.argv if a.startswith("--")), c.argv
+    return cases
+
+
+# ------------------------------------------------------------------------------------------------
+# Known robustness bugs (xfail strict): each documents a traceback, a wrong exit status or an
+# input that is silently ignored.
+# ------------------------------------------------------------------------------------------------
+def known_bug_cases():
+    R = ("--resume", f"{D}/run", "--quiet")
+    return [
+        # argparse (Python 3.11) turns "--kp=--" into [] (not a string): contact_loop fails with a
+        # TypeError traceback (HystereticAdhesiveMat) instead of exit 2.
+        Case("contact_loop", "BUG-flag-equals-double-dash", ("--kp=--",) + cl_out(), groups("--kp")),
+        # split_bottom: with --resume only --threads/--quiet may be given, but --preset and --out
+        # are silently ignored (the run continues in the --resume directory with its own preset).
+        Case("split_bottom", "BUG-resume-with-preset", R + ("--preset", "quick"), groups("--preset"),
+             run_dir_files()),
+        Case("split_bottom", "BUG-resume-with-out", R + sb_out(), groups("--out"), run_dir_files()),
     ]
 
 
 def generate_cases():
     rng = random.Random(SEED)
     cases = (sb_flag_cases(rng) + sb_cross_cases(rng) + sb_argparse_cases(rng) + sb_misc_cases(rng)
-             + sb_config_cases(rng) + sb_resume_cases(rng) + contact_loop_cases(rng) + analysis_cases(rng))
+             + sb_config_cases(rng) + sb_resume_cases(rng) + contact_loop_cases(rng) + analysis_cases(rng)
+             + resume_extra_cases() + fixed_bug_cases())
     return cases
 
 

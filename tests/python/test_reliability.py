@@ -11,7 +11,8 @@ test_blowup.py:
 * a checkpoint holds the full contact history; config.json is written only once the run is
   validated and set up, and is itself a valid --config file.
 
-Gaps found (xfail strict: they XPASS and fail once fixed) are at the end.
+Gaps found (xfail strict: they XPASS and fail once fixed) are at the end, with the tests of the gaps
+already fixed.
 """
 import errno
 import json
@@ -83,12 +84,14 @@ API_CASES = [
     ("add_sphere material", lambda: scene().add_sphere((0, 0, 0), A, material=3), r"material = 3 is invalid: must be a material index in \[0, 0\]"),
     ("add_sphere material -1", lambda: scene().add_sphere((0, 0, 0), A, material=-1), r"material = -1 is invalid"),
     ("add_sphere without material", lambda: bare().add_sphere((0, 0, 0), A), r"material = 0 is invalid"),
-    ("add_sphere position inf", lambda: scene().add_sphere((0, math.inf, 0), A), r"position must be finite"),
-    ("add_sphere position 2 components", lambda: scene().add_sphere((0, 0), A), r"position must have 3 components"),
+    ("add_sphere position inf", lambda: scene().add_sphere((0, math.inf, 0), A), r"position = \(0, inf, 0\) is invalid: must be 3 finite numbers"),
+    ("add_sphere position 2 components", lambda: scene().add_sphere((0, 0), A), r"position = \(0, 0\) is invalid: must be 3 finite numbers"),
+    ("add_sphere position text", lambda: scene().add_sphere("abc", A), r"position = 'abc' is invalid: must be 3 finite numbers"),
     ("add_sphere kind", lambda: scene().add_sphere((0, 0, 0), A, kind="wall"), r"kind = 'wall' is invalid: must be 'free', 'fixed' or 'kinematic'"),
     ("add_sphere spin of a free sphere", lambda: scene().add_sphere((0, 0, 0), A, angular_velocity=1.0), r"angular_velocity = 1 is invalid: must be 0 unless kind is 'kinematic'"),
     ("add_sphere spin nan", lambda: scene().add_sphere((0, 0, 0), A, kind="kinematic", angular_velocity=math.nan), r"angular_velocity = nan is invalid: must be finite"),
-    ("add_sphere velocity 2 components", lambda: scene().add_sphere((0, 0, 0), A, velocity=(1, 2)), r"velocity must have 3 components"),
+    ("add_sphere velocity 2 components", lambda: scene().add_sphere((0, 0, 0), A, velocity=(1, 2)), r"velocity = \(1, 2\) is invalid: must be 3 finite numbers"),
+    ("add_sphere velocity nan", lambda: scene().add_sphere((0, 0, 0), A, velocity=(0, math.nan, 0)), r"velocity = \(0, nan, 0\) is invalid: must be 3 finite numbers"),
     ("add_spheres positions shape", lambda: scene().add_spheres(np.zeros((3, 2)), np.ones(3)), r"positions must have shape \(N, 3\)"),
     ("add_spheres radii length", lambda: scene().add_spheres(np.zeros((3, 3)), np.ones(2)), r"radii must have shape \(N,\) matching positions"),
     ("add_spheres radius 0", lambda: scene().add_spheres(np.zeros((3, 3)), np.array([A, 0.0, A])), r"radii\[1\] = .* is invalid: must be > 0"),
@@ -98,7 +101,14 @@ API_CASES = [
     ("set_velocity id -1", lambda: scene().set_velocity(-1, (0, 0, 0)), r"set_velocity: id out of range"),
     ("set_position id", lambda: scene().set_position(2, (0, 0, 0)), r"set_position: id out of range"),
     ("set_angular_velocity id", lambda: scene().set_angular_velocity(5, (0, 0, 0)), r"set_angular_velocity: id out of range"),
-    ("set_velocity 2 components", lambda: scene().set_velocity(0, (0, 0)), r"velocity must have 3 components"),
+    ("set_velocity 2 components", lambda: scene().set_velocity(0, (0, 0)), r"velocity = \(0, 0\) is invalid: must be 3 finite numbers"),
+    ("set_velocity nan", lambda: scene().set_velocity(0, (math.nan, 0, 0)), r"velocity = \(nan, 0, 0\) is invalid: must be 3 finite numbers"),
+    ("set_velocity inf", lambda: scene().set_velocity(1, (0, 0, -math.inf)), r"velocity = \(0, 0, -inf\) is invalid"),
+    ("set_velocity text", lambda: scene().set_velocity(0, "abc"), r"velocity = 'abc' is invalid: must be 3 finite numbers"),
+    ("set_velocity None", lambda: scene().set_velocity(0, None), r"velocity = None is invalid: must be 3 finite numbers"),
+    ("set_position inf", lambda: scene().set_position(0, (0, math.inf, 0)), r"position = \(0, inf, 0\) is invalid: must be 3 finite numbers"),
+    ("set_position 4 components", lambda: scene().set_position(0, (0, 0, 0, 0)), r"position = \(0, 0, 0, 0\) is invalid"),
+    ("set_angular_velocity nan", lambda: scene().set_angular_velocity(0, (0, 0, math.nan)), r"angular_velocity = \(0, 0, nan\) is invalid: must be 3 finite numbers"),
     ("set_material index", lambda: scene().set_material(4, material()), r"set_material\.index = 4 is invalid"),
     ("material density", lambda: scene().add_material(material(density=-1.0)), r"density = -1 is invalid: must be > 0"),
     # Scene properties and run
@@ -109,8 +119,20 @@ API_CASES = [
     ("wedge -1", lambda: setattr(scene(), "wedge", -1.0), r"wedge = -1 is invalid: must be in \[0, 2 pi\]"),
     ("wedge 7 rad", lambda: setattr(scene(), "wedge", 7.0), r"wedge = 7 is invalid"),
     ("wedge nan", lambda: setattr(scene(), "wedge", math.nan), r"wedge = nan is invalid"),
-    ("gravity 2 components", lambda: setattr(scene(), "gravity", (0, 1)), r"gravity must have 3 components"),
-    ("gravity nan", lambda: (lambda s: (setattr(s, "gravity", (0, 0, math.nan)), s.run(1)))(scene()), r"gravity must be finite"),
+    ("gravity 2 components", lambda: setattr(scene(), "gravity", (0, 1)), r"gravity = \(0, 1\) is invalid: must be 3 finite numbers"),
+    ("gravity nan", lambda: (lambda s: (setattr(s, "gravity", (0, 0, math.nan)), s.run(1)))(scene()), r"gravity = \(0, 0, nan\) is invalid: must be 3 finite numbers"),
+    ("gravity inf", lambda: setattr(scene(), "gravity", [math.inf, 0, 0]), r"gravity = \[inf, 0, 0\] is invalid"),
+    ("max_overlap_fraction nan", lambda: setattr(scene(), "max_overlap_fraction", math.nan), r"Scene\.max_overlap_fraction = nan is invalid: must be in \(0, 2\]"),
+    ("max_overlap_fraction -1", lambda: setattr(scene(), "max_overlap_fraction", -1.0), r"Scene\.max_overlap_fraction = -1 is invalid: must be in \(0, 2\]"),
+    ("max_overlap_fraction 0", lambda: setattr(scene(), "max_overlap_fraction", 0.0), r"Scene\.max_overlap_fraction = 0 is invalid"),
+    ("max_overlap_fraction 2.5", lambda: setattr(scene(), "max_overlap_fraction", 2.5), r"Scene\.max_overlap_fraction = 2\.5 is invalid"),
+    ("max_overlap_fraction inf", lambda: setattr(scene(), "max_overlap_fraction", math.inf), r"Scene\.max_overlap_fraction = inf is invalid"),
+    ("threads -3", lambda: (lambda s: (setattr(s, "threads", -3), s.run(1)))(scene()), r"Scene\.threads = -3 is invalid: must be >= 0"),
+    ("time nan", lambda: setattr(scene(), "time", math.nan), r"Scene\.time = nan is invalid: must be finite"),
+    ("time inf", lambda: setattr(scene(), "time", math.inf), r"Scene\.time = inf is invalid: must be finite"),
+    ("critical_dt -1", lambda: scene().critical_dt(-1.0), r"Scene\.critical_dt: fraction = -1 is invalid: must be > 0"),
+    ("critical_dt 0", lambda: scene().critical_dt(0.0), r"Scene\.critical_dt: fraction = 0 is invalid"),
+    ("critical_dt nan", lambda: scene().critical_dt(math.nan), r"Scene\.critical_dt: fraction = nan is invalid"),
     ("run -1 steps", lambda: scene().run(-1), r"run\.steps = -1 is invalid: must be >= 0"),
     ("run without dt", lambda: (lambda s: (s.add_material(material()), set_engines(s, engines())))(bare()), r"dt = 0 is invalid"),
     ("run without material", lambda: (lambda s: (setattr(s, "dt", 1e-6), set_engines(s, engines())))(bare()), r"no material: call add_material first"),
@@ -186,9 +208,12 @@ def test_api_refuses_bad_arguments_naming_the_parameter(label, call, pattern, tm
 def test_api_lists_every_problem_at_once_and_adds_nothing():
     s = scene()
     with pytest.raises(ye.ParameterError) as err:
-        s.add_sphere((math.nan, 0, 0), -1.0, material=4)
+        s.add_sphere((0, 0, 0), -1.0, material=4, angular_velocity=math.nan)
     msg = str(err.value)
-    assert "radius = -1" in msg and "material = 4" in msg and "position must be finite" in msg
+    assert "radius = -1" in msg and "material = 4" in msg and "angular_velocity = nan" in msg
+    assert len(s) == 2
+    with pytest.raises(ye.ParameterError, match=r"position = \(nan, 0, 0\) is invalid"):
+        s.add_sphere((math.nan, 0, 0), -1.0, material=4)
     assert len(s) == 2
     with pytest.raises(ye.ParameterError, match=r"radii\[2\]"):
         s.add_spheres(np.array([[0, 0.01, 0], [0, 0.02, 0], [0, 0.03, 0]]), np.array([A, A, -A]))
@@ -196,6 +221,27 @@ def test_api_lists_every_problem_at_once_and_adds_nothing():
     with pytest.raises(ye.ParameterError):
         s.add_wall(ye.Wall.plane_z(math.nan, side=0, material=7))
     assert len(s.walls) == 0
+
+
+def test_refused_setters_leave_the_particle_untouched_and_valid_limits_are_accepted():
+    s = scene()
+    before, threads = s.get_state(), s.threads
+    for call in (lambda: s.set_velocity(0, (math.nan, 0, 0)), lambda: s.set_position(1, (0, math.inf, 0)),
+                 lambda: s.set_angular_velocity(0, (0, 0, math.nan)), lambda: s.set_velocity(1, (1, 2)),
+                 lambda: setattr(s, "gravity", (0, 0, math.nan)), lambda: setattr(s, "time", math.nan),
+                 lambda: setattr(s, "max_overlap_fraction", 0.0), lambda: setattr(s, "threads", -1)):
+        with pytest.raises(ye.ParameterError):
+            call()
+    after = s.get_state()
+    for k in ("position", "velocity", "angular_velocity", "kin_origin", "gravity"):
+        assert np.asarray(after[k]).tobytes() == np.asarray(before[k]).tobytes(), k
+    assert s.time == before["time"] and s.max_overlap_fraction == 0.5 and s.threads == threads
+    # The edges of the allowed ranges.
+    s.max_overlap_fraction = 2.0
+    assert s.max_overlap_fraction == 2.0
+    s.threads = 0  # all cores
+    assert s.critical_dt(1e-9) > 0
+    s.run(1)
 
 
 # ------------------------------------------------------------------------------------------------
@@ -362,48 +408,81 @@ def test_an_out_directory_that_cannot_be_made_is_one_line_status_1(tmp_path, cap
 
 
 # ------------------------------------------------------------------------------------------------
-# Gaps (xfail strict: fixed => XPASS => fails; then drop the mark)
+# Fixed gaps (were xfail strict) and gaps still open (xfail strict: fixed => XPASS => fails; then
+# drop the mark). The refused setters (set_velocity & co., max_overlap_fraction, threads, time,
+# critical_dt) are in API_CASES above.
 # ------------------------------------------------------------------------------------------------
 def _gap(reason):
     return pytest.mark.xfail(strict=True, reason=reason)
 
 
-GAPS = [
-    pytest.param(lambda: scene().set_velocity(0, (math.nan, 0, 0)), id="set_velocity-nan",
-                 marks=_gap("Scene.set_velocity accepts non-finite values (add_sphere refuses them)")),
-    pytest.param(lambda: scene().set_position(0, (0, math.inf, 0)), id="set_position-inf",
-                 marks=_gap("Scene.set_position accepts non-finite values")),
-    pytest.param(lambda: scene().set_angular_velocity(0, (0, 0, math.nan)), id="set_angular_velocity-nan",
-                 marks=_gap("Scene.set_angular_velocity accepts non-finite values")),
-    pytest.param(lambda: setattr(scene(), "max_overlap_fraction", math.nan), id="max_overlap_fraction-nan",
-                 marks=_gap("Scene.max_overlap_fraction is not validated (NaN disables the overlap guard)")),
-    pytest.param(lambda: setattr(scene(), "max_overlap_fraction", -1.0), id="max_overlap_fraction-negative",
-                 marks=_gap("Scene.max_overlap_fraction is not validated (< 0 fails every contact)")),
-    pytest.param(lambda: (lambda s: (setattr(s, "threads", -3), s.run(1)))(scene()), id="threads-negative",
-                 marks=_gap("Scene.threads accepts negative values")),
-    pytest.param(lambda: setattr(scene(), "time", math.nan), id="time-nan",
-                 marks=_gap("Scene.time accepts NaN")),
-    pytest.param(lambda: scene().critical_dt(-1.0), id="critical_dt-negative-fraction",
-                 marks=_gap("Scene.critical_dt(fraction <= 0) returns a negative or NaN time step")),
-    pytest.param(lambda: scene().set_velocity(0, "abc"), id="set_velocity-text",
-                 marks=_gap("a non-numeric vector raises pybind11's RuntimeError('Unable to cast ...'), which "
-                            "the scenario would report as a blow-up (status 3)")),
-]
-
-
-@pytest.mark.parametrize("call", GAPS)
-def test_gap_api_should_refuse(call):
-    with pytest.raises(ye.ParameterError):
-        call()
-
-
-@pytest.mark.xfail(strict=True, reason="Scene.set_state is not transactional: particles (and time) are "
-                                       "replaced before the radii/materials/history are validated")
-def test_gap_a_refused_set_state_leaves_the_scene_untouched():
+def test_a_refused_set_state_leaves_the_scene_untouched():
     s = scene(3)
+    s.run(5)
     good = s.get_state()
-    bad = dict(good, radius=np.array([A, A, -1.0]), time=5.0, position=good["position"] + 1.0)
+    bad = dict(good, radius=np.array([A, A, -1.0]), time=5.0, position=good["position"] + 1.0,
+               velocity=good["velocity"] + 1.0)
     with pytest.raises(ye.ParameterError):
         s.set_state(bad)
-    assert len(s) == 3 and s.time == good["time"]
+    assert len(s) == 3 and s.time == good["time"] and s.step == good["step"]
     assert s.positions.tobytes() == good["position"].tobytes()
+    after = s.get_state()
+    for k in good:
+        assert np.asarray(after[k]).tobytes() == np.asarray(good[k]).tobytes(), k
+    bad_history = dict(good, history_id_i=np.array([9]), history_id_j=np.array([0]),
+                       history_image=np.zeros(1, np.int32), history_max_overlap=np.zeros(1),
+                       history_tangential_spring=np.zeros((1, 3)), history_rolling_spring=np.zeros((1, 3)),
+                       history_torsion_spring=np.zeros(1), time=7.0, position=good["position"] - 1.0)
+    with pytest.raises(ye.ParameterError, match="history"):
+        s.set_state(bad_history)
+    assert s.time == good["time"] and s.positions.tobytes() == good["position"].tobytes()
+    s.run(1)  # and it still runs
+
+
+@_gap("Scene.add_sphere adds the sphere before it converts velocity=: a refused velocity leaves the "
+      "sphere half-added (position, radius, material and kind set, velocity 0)")
+def test_gap_a_refused_add_sphere_velocity_adds_nothing():
+    s = scene()
+    with pytest.raises(ye.ParameterError, match=r"velocity = \(1, 2\) is invalid"):
+        s.add_sphere((0, 0.01, 0), A, velocity=(1, 2))
+    assert len(s) == 2
+
+
+@_gap("Scene.add_sphere converts position= (to_vec3) before the other arguments are checked, so a "
+      "non-finite position hides the radius and material problems: not every problem is listed at once")
+def test_gap_add_sphere_lists_a_bad_position_with_the_other_problems():
+    s = scene()
+    with pytest.raises(ye.ParameterError) as err:
+        s.add_sphere((math.nan, 0, 0), -1.0, material=4)
+    msg = str(err.value)
+    assert "radius = -1" in msg and "material = 4" in msg and "position = (nan, 0, 0)" in msg
+
+
+# ------------------------------------------------------------------------------------------------
+# The shear-phase basement under the rough bottom (mobile particles that sink through the layer
+# are not crushed against the floor by the ring) and its count in run_stats.json
+# ------------------------------------------------------------------------------------------------
+def test_the_shear_floor_lies_2_1_largest_radii_below_the_rough_bottom(tiny, tmp_path):
+    cfg = json.loads((tiny / "config.json").read_text())["parameters"]
+    a_max = cfg["mean_radius"] * (1 + cfg["polydispersity"])
+    assert sb.basement_depth(cfg) == pytest.approx(2.1 * a_max)
+    st = {k: v for k, v in sb.load_npz(tiny / "checkpoint" / "state.npz").items() if not k.startswith("averager__")}
+    for k in ("time", "dt", "wedge"):
+        st[k] = float(st[k])
+    st["step"], st["state_version"] = int(st["step"]), int(st["state_version"])
+    r = sb.Run(ye, cfg, 0.0, tmp_path, lambda *a, **k: None, True)
+    r.setup(st, resuming=True)
+    floor = r.scene.walls[0]
+    assert floor.position == pytest.approx(-2.1 * a_max) and floor.side == 1
+    # The rough bottom layer itself stays where the packing put it, on z = 0.
+    kind, z, rad = st["kind"], st["position"][:, 2], st["radius"]
+    bottom = (kind != 0) & (z < 3 * a_max)
+    assert np.any(bottom) and np.all(z[bottom] - rad[bottom] > -0.1 * a_max)  # (settling overlaps of ~1%)
+    assert sb.build_scene(ye, cfg, 0.0).walls[0].position == 0.0  # settling: floor at z = 0
+
+
+def test_run_stats_counts_the_particles_lost_below_the_rough_bottom(tiny):
+    stats = json.loads((tiny / "run_stats.json").read_text())
+    p = np.load(tiny / "particles.npz")
+    lost = int(np.sum((p["kind"] == 0) & (p["position"][:, 2] < 0.0)))
+    assert isinstance(stats["n_lost_below_floor"], int) and stats["n_lost_below_floor"] == lost
