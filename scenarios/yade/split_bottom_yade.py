@@ -632,7 +632,9 @@ def run(cfg, out: Path, log, quiet):
     log(f"shear run kc/kp = {cfg['kc_ratio']} into {out}: {len(ids)} spheres, dt = {dt:g} s, {n_end} steps, "
         f"snapshot every {every} steps, ring wrap check every {wrap_every} steps")
 
-    phi_start = None
+    # Unwrapped phi of the mobile spheres over the averaging window (the full ring crosses the
+    # atan2 cut at phi = pi): increments per chunk (< 1 rad) wrapped into [-pi, pi).
+    phi_last, phi_turned = None, None
     t_phi_start = 0.0
     wall = engine = snap_s = 0.0
     n_wrapped = 0
@@ -648,9 +650,16 @@ def run(cfg, out: Path, log, quiet):
         s = cell.step
         if s % wrap_every == 0:
             n_wrapped += cell.wrap_ring()
+        if phi_last is not None:
+            for i, last in phi_last.items():
+                p = O.bodies[i].state.pos
+                now = math.atan2(p[1], p[0])
+                phi_turned[i] += (now - last + math.pi) % (2 * math.pi) - math.pi
+                phi_last[i] = now
         if s == n_avg_start:
-            phi_start = {i: math.atan2(O.bodies[i].state.pos[1], O.bodies[i].state.pos[0])
-                         for i in cell.sphere_ids((MOBILE,))}
+            phi_last = {i: math.atan2(O.bodies[i].state.pos[1], O.bodies[i].state.pos[0])
+                        for i in cell.sphere_ids((MOBILE,))}
+            phi_turned = dict.fromkeys(phi_last, 0.0)
             t_phi_start = cell.time
         if s % every == 0 and n_avg_start <= s <= n_end:
             t2 = time.time()
@@ -678,10 +687,10 @@ def run(cfg, out: Path, log, quiet):
     phi = np.arctan2(P[:, 1], P[:, 0])
     span = max(cell.time - t_phi_start, 1e-30)
     disp = np.where(kinds == ROTATING, r * omega, 0.0)
-    if phi_start is not None:
+    if phi_turned is not None:
         for q, i in enumerate(ids):
             if kinds[q] == MOBILE:
-                disp[q] = r[q] * (phi[q] - phi_start[i]) / span
+                disp[q] = r[q] * phi_turned[i] / span
     sb.atomic_npz(out / "particles.npz", dict(id=np.asarray(ids, np.int64), position=P, velocity=V,
                                               angular_velocity=W, radius=R, mass=M, kind=kinds,
                                               displacement_per_second=disp))

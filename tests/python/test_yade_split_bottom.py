@@ -115,6 +115,11 @@ def test_particles_mobile_count_and_prescribed_rotation(yade_run):
     period = math.radians(cfg["geometry"]["ring_period_deg"])
     err = np.minimum(np.abs(dphi - turn), np.abs(dphi - turn + period))
     assert err.max() < 1e-9
+    # r dphi/dt of the mobile spheres is unwrapped across phi = pi: a jump of 2 pi would give
+    # >= 2 pi R_i / 0.06 s = 0.5 m/s; the unsettled tiny bed moves at up to ~2 Omega R_o
+    mob = kind == 0
+    r_o = cfg["geometry"]["r_outer"]
+    assert np.all(np.abs(z["displacement_per_second"][mob]) < 5 * cfg["omega_drive"] * r_o)
     # the static walls did not move
     st = np.flatnonzero(kind == 1)
     a = pk["position"][[start[int(z["id"][q])] for q in st]]
