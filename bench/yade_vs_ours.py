@@ -16,9 +16,10 @@ Speed measures
       YADE has more of them: side walls and the rotating ring outside the sector).
     Each run's averaging snapshots are inside its timed loop (ours: an engine; YADE: NumPy host).
 
-Default work (1500 mobile particles, 4000 shear steps; about 6-9 min for 2 pairs on 2 shared cores)
-    --preset smoke --wedge 360 --r-inner 0.01 --r-split 0.025 --r-outer 0.035 --n-particles 1500
-    --t-end 0.02 --t-avg-start 0.01 --avg-interval 0.005 --settle-max-time 0.08 --threads 1
+Default work (3000 mobile + ~1800 wall spheres, 0.2 s of settling, 10000 shear steps; 3 pairs in
+about 6-8 min on 2 shared cores)
+    --preset smoke --wedge 360 --r-inner 0.01 --r-split 0.025 --r-outer 0.035 --n-particles 3000
+    --t-end 0.05 --t-avg-start 0.025 --avg-interval 0.005 --settle-max-time 0.2 --threads 1
     The full ring (wedge 360) in both engines: YADE has no periodic wedge and simulates the full
     ring anyway, so this is the same scene in both (ours then runs without its periodic seam).
 
@@ -27,7 +28,7 @@ Outputs
     flags, every run and the medians and ratio.
 
 Usage
-    /usr/bin/python3 bench/yade_vs_ours.py                 # defaults above, 2 pairs
+    /usr/bin/python3 bench/yade_vs_ours.py                 # defaults above, 3 pairs
     /usr/bin/python3 bench/yade_vs_ours.py --repeats 3 --threads 2 --n-particles 4000
 """
 from __future__ import annotations
@@ -156,14 +157,14 @@ def main(argv=None) -> int:
     ap.add_argument("--r-inner", type=float, default=0.01)
     ap.add_argument("--r-split", type=float, default=0.025)
     ap.add_argument("--r-outer", type=float, default=0.035)
-    ap.add_argument("--n-particles", type=int, default=1500)
-    ap.add_argument("--t-end", type=float, default=0.02)
-    ap.add_argument("--t-avg-start", type=float, default=0.01)
+    ap.add_argument("--n-particles", type=int, default=3000)
+    ap.add_argument("--t-end", type=float, default=0.05)
+    ap.add_argument("--t-avg-start", type=float, default=0.025)
     ap.add_argument("--avg-interval", type=float, default=0.005)
-    ap.add_argument("--settle-max-time", type=float, default=0.08)
+    ap.add_argument("--settle-max-time", type=float, default=0.2)
     ap.add_argument("--threads", type=int, default=1, help="threads of both engines (default 1)")
     ap.add_argument("--seed", type=int, default=1)
-    ap.add_argument("--repeats", type=int, default=2, help="interleaved pairs (default 2)")
+    ap.add_argument("--repeats", type=int, default=3, help="interleaved pairs (default 3)")
     ap.add_argument("--timeout", type=float, default=600.0, help="limit per run [s]")
     ap.add_argument("--out", default=str(ROOT / "bench" / "results"), help="folder for the results")
     ap.add_argument("--keep", default=None, help="keep the run directories here (default: temporary)")
