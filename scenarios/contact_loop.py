@@ -282,7 +282,11 @@ def main(argv=None):
     import yade_ext as ye
 
     specs = {s["name"]: s for s in ye.HystereticAdhesiveMat.parameters()}
-    args = build_parser(specs).parse_args(argv)
+    parser = build_parser(specs)
+    args = parser.parse_args(argv)
+    for key, value in vars(args).items():  # Python 3.11 argparse turns "--kp=--" into []
+        if isinstance(value, list):
+            parser.error(f"argument --{key.replace('_', '-')}: expected one value, got {value!r}")
     try:
         path = check_inputs(args)
         mat = make_material(ye, args)

@@ -46,7 +46,7 @@ if str(ROOT) not in sys.path:
 import numpy as np  # noqa: E402
 
 CHECKPOINT_VERSION = 1
-PACKING_FORMAT = 3  # (the shear-phase floor depth is not part of the packing)  # bump when the preparation protocol changes (old packing.npz files are redone)
+PACKING_FORMAT = 3  # bump when the preparation protocol changes (old packing.npz files are redone)
 
 # ------------------------------------------------------------------------------------------------
 # Parameters: name, unit, type, allowed range, doc. Declared once; argparse, validation, --help and
@@ -828,6 +828,10 @@ def main(argv=None) -> int:
         ye = import_engine()
         if ns.resume:
             extra = sorted(k for k in over if k != "threads")
+            given = argv if argv is not None else sys.argv[1:]
+            for flag in ("--preset", "--out"):
+                if any(a == flag or a.startswith(flag + "=") for a in given):
+                    extra.append(flag)
             if extra or ns.kc_ratios is not None or ns.config:
                 raise ConfigError("with --resume only --threads (and --quiet) may be given; the run's parameters "
                                   f"come from its config.json (got {', '.join(extra) or '--kc-ratios/--config'})")

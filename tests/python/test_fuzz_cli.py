@@ -585,6 +585,10 @@ def resume_extra_cases():
              run_dir_files()),
         Case("split_bottom", "resume-with-config", R + ("--config", f"{D}/c.json"), groups("--config", "--resume"),
              run_dir_files(extra=(("c.json", js({"threads": 2})),))),
+        # were silently ignored with --resume (fixed): --preset and --out are refused too
+        Case("split_bottom", "resume-with-preset", R + ("--preset", "quick"), groups("--preset"),
+             run_dir_files()),
+        Case("split_bottom", "resume-with-out", R + sb_out(), groups("--out"), run_dir_files()),
     ]
     for c in cases:  # every flag named exists
         assert all(a.split("=")[0] in ALL_SB_FLAGS for a in c.argv if a.startswith("--")), c.argv
@@ -598,14 +602,6 @@ def resume_extra_cases():
 def known_bug_cases():
     R = ("--resume", f"{D}/run", "--quiet")
     return [
-        # argparse (Python 3.11) turns "--kp=--" into [] (not a string): contact_loop fails with a
-        # TypeError traceback (HystereticAdhesiveMat) instead of exit 2.
-        Case("contact_loop", "BUG-flag-equals-double-dash", ("--kp=--",) + cl_out(), groups("--kp")),
-        # split_bottom: with --resume only --threads/--quiet may be given, but --preset and --out
-        # are silently ignored (the run continues in the --resume directory with its own preset).
-        Case("split_bottom", "BUG-resume-with-preset", R + ("--preset", "quick"), groups("--preset"),
-             run_dir_files()),
-        Case("split_bottom", "BUG-resume-with-out", R + sb_out(), groups("--out"), run_dir_files()),
     ]
 
 
@@ -613,7 +609,9 @@ def generate_cases():
     rng = random.Random(SEED)
     cases = (sb_flag_cases(rng) + sb_cross_cases(rng) + sb_argparse_cases(rng) + sb_misc_cases(rng)
              + sb_config_cases(rng) + sb_resume_cases(rng) + contact_loop_cases(rng) + analysis_cases(rng)
-             + resume_extra_cases() + fixed_bug_cases())
+             + resume_extra_cases() + fixed_bug_cases()
+             # argparse (Python 3.11) turns "--kp=--" into []: refused with exit 2 (fixed)
+             + [Case("contact_loop", "flag-equals-double-dash", ("--kp=--",) + cl_out(), groups("--kp"))])
     return cases
 
 

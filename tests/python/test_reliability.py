@@ -439,18 +439,14 @@ def test_a_refused_set_state_leaves_the_scene_untouched():
     s.run(1)  # and it still runs
 
 
-@_gap("Scene.add_sphere adds the sphere before it converts velocity=: a refused velocity leaves the "
-      "sphere half-added (position, radius, material and kind set, velocity 0)")
-def test_gap_a_refused_add_sphere_velocity_adds_nothing():
+def test_a_refused_add_sphere_velocity_adds_nothing():
     s = scene()
     with pytest.raises(ye.ParameterError, match=r"velocity = \(1, 2\) is invalid"):
         s.add_sphere((0, 0.01, 0), A, velocity=(1, 2))
     assert len(s) == 2
 
 
-@_gap("Scene.add_sphere converts position= (to_vec3) before the other arguments are checked, so a "
-      "non-finite position hides the radius and material problems: not every problem is listed at once")
-def test_gap_add_sphere_lists_a_bad_position_with_the_other_problems():
+def test_add_sphere_lists_a_bad_position_with_the_other_problems():
     s = scene()
     with pytest.raises(ye.ParameterError) as err:
         s.add_sphere((math.nan, 0, 0), -1.0, material=4)

@@ -14,6 +14,13 @@ Scene::Scene() { set_wedge(0.0); }
 
 Id Scene::add_sphere(const Vec3& position, Real r, int mat, BodyKind k, Real angular_velocity) {
   Violations errors("Scene.add_sphere");
+  check_sphere(errors, position, r, mat, k, angular_velocity);
+  errors.throw_if_any();
+  return add_sphere_unchecked(position, r, mat, k, angular_velocity);
+}
+
+void Scene::check_sphere(Violations& errors, const Vec3& position, Real r, int mat, BodyKind k,
+                         Real angular_velocity) const {
   if (!(r > 0) || !std::isfinite(r)) errors.add("radius", r, "must be > 0");
   if (mat < 0 || mat >= static_cast<int>(materials.size())) {
     errors.add("material", mat, "must be a material index in [0, " +
@@ -24,7 +31,9 @@ Id Scene::add_sphere(const Vec3& position, Real r, int mat, BodyKind k, Real ang
   if (k != BodyKind::Kinematic && angular_velocity != 0) {
     errors.add("angular_velocity", angular_velocity, "must be 0 unless kind is 'kinematic'");
   }
-  errors.throw_if_any();
+}
+
+Id Scene::add_sphere_unchecked(const Vec3& position, Real r, int mat, BodyKind k, Real angular_velocity) {
   const Real m = materials[mat].density() * 4.0 / 3.0 * M_PI * r * r * r;
   pos.push_back(position);
   vel.push_back(Vec3::Zero());

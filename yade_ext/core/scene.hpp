@@ -40,6 +40,9 @@ public:
   /// Adds a sphere; returns its id. Mass and moment of inertia from the material density.
   Id add_sphere(const Vec3& position, Real radius, int material, BodyKind kind,
                 Real angular_velocity = 0);
+  /// The checks of add_sphere, added to `errors` (so a caller can report more problems at once).
+  void check_sphere(Violations& errors, const Vec3& position, Real radius, int material,
+                    BodyKind kind, Real angular_velocity) const;
 
   // ---- materials, walls, periodicity -----------------------------------------------------------
   std::vector<HystereticAdhesiveMat> materials;
@@ -98,6 +101,8 @@ public:
   void refresh_phys_table();
 
 private:
+  Id add_sphere_unchecked(const Vec3& position, Real radius, int material, BodyKind kind,
+                          Real angular_velocity);
   Real wedge_ = 0;
   Mat3 image_rot_[7];
   int n_materials_ = 0;

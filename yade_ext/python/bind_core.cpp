@@ -301,9 +301,20 @@ void bind_core(py::module_& m) {
       .def("add_sphere",
            [](Scene& s, py::object position, double radius, int material, const std::string& kind,
               py::object velocity, double angular_velocity) {
-             const Id i = s.add_sphere(to_vec3(position, "position"), radius, material,
-                                       parse_kind(kind), angular_velocity);
-             if (!velocity.is_none()) s.vel[s.index_of_id[i]] = to_vec3(velocity, "velocity");
+             // Convert and check everything before adding anything (no half-added sphere), and
+             // report every problem at once.
+             Violations errors("Scene.add_sphere");
+             Vec3 x = Vec3::Zero(), v = Vec3::Zero();
+             try { x = to_vec3(position, "position"); } catch (const ParameterError& e) { errors.add_message(e.what()); }
+             if (!velocity.is_none()) {
+               try { v = to_vec3(velocity, "velocity"); } catch (const ParameterError& e) { errors.add_message(e.what()); }
+             }
+             BodyKind k = BodyKind::Free;
+             try { k = parse_kind(kind); } catch (const ParameterError& e) { errors.add_message(e.what()); }
+             s.check_sphere(errors, x, radius, material, k, angular_velocity);
+             errors.throw_if_any();
+             const Id i = s.add_sphere(x, radius, material, k, angular_velocity);
+             if (!velocity.is_none()) s.vel[s.index_of_id[i]] = v;
              return i;
            },
            py::arg("position"), py::arg("radius"), py::arg("material") = 0, py::arg("kind") = "free",
