@@ -16,10 +16,10 @@ Speed measures
       YADE has more of them: side walls and the rotating ring outside the sector).
     Each run's averaging snapshots are inside its timed loop (ours: an engine; YADE: NumPy host).
 
-Default work (3000 mobile + ~1800 wall spheres, 0.2 s of settling, 10000 shear steps; 3 pairs in
-about 6-8 min on 2 shared cores)
-    --preset smoke --wedge 360 --r-inner 0.01 --r-split 0.025 --r-outer 0.035 --n-particles 3000
-    --t-end 0.05 --t-avg-start 0.025 --avg-interval 0.005 --settle-max-time 0.2 --threads 1
+Default work (2000 mobile + ~1200 wall spheres, 0.1 s of settling, 10000 shear steps; 3 pairs in
+about 5-8 min on 2 shared cores, most of it YADE)
+    --preset smoke --wedge 360 --r-inner 0.01 --r-split 0.025 --r-outer 0.035 --n-particles 2000
+    --t-end 0.05 --t-avg-start 0.025 --avg-interval 0.005 --settle-max-time 0.1 --threads 1
     The full ring (wedge 360) in both engines: YADE has no periodic wedge and simulates the full
     ring anyway, so this is the same scene in both (ours then runs without its periodic seam).
 
@@ -142,9 +142,9 @@ def markdown(res: dict) -> str:
         f"with each host's own particle count: {s['ratio_host_definition']:.2f}. Settling (not in the "
         f"ratio) median wall: ours {s['ours_settle_wall_s']:.1f} s, YADE {s['yade_settle_wall_s']:.1f} s.", "",
         "Mobile particle-steps/s = N_mobile x steps / wall time of the shear loop (averaging snapshots "
-        "included); N and the steps are the same in both engines. YADE's scene has more wall spheres "
-        "(rough side walls, rotating ring outside the sector) and smooth facets; its particle-steps/s "
-        "counts all its spheres.", ""]
+        "included); N and the steps are the same in both engines. The wall spheres differ a little "
+        "(each engine cuts its own settled packing); YADE also has the smooth facets as bodies. The "
+        "machine is shared: the load average is in the .json.", ""]
     return "\n".join(lines)
 
 
@@ -157,11 +157,11 @@ def main(argv=None) -> int:
     ap.add_argument("--r-inner", type=float, default=0.01)
     ap.add_argument("--r-split", type=float, default=0.025)
     ap.add_argument("--r-outer", type=float, default=0.035)
-    ap.add_argument("--n-particles", type=int, default=3000)
+    ap.add_argument("--n-particles", type=int, default=2000)
     ap.add_argument("--t-end", type=float, default=0.05)
     ap.add_argument("--t-avg-start", type=float, default=0.025)
     ap.add_argument("--avg-interval", type=float, default=0.005)
-    ap.add_argument("--settle-max-time", type=float, default=0.2)
+    ap.add_argument("--settle-max-time", type=float, default=0.1)
     ap.add_argument("--threads", type=int, default=1, help="threads of both engines (default 1)")
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--repeats", type=int, default=3, help="interleaved pairs (default 3)")
