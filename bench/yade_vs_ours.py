@@ -16,7 +16,7 @@ Speed measures
       YADE has more of them: side walls and the rotating ring outside the sector).
     Each run's averaging snapshots are inside its timed loop (ours: an engine; YADE: NumPy host).
 
-Default work (2000 mobile + ~1200 wall spheres, 0.1 s of settling, 10000 shear steps; 3 pairs in
+Default work (2000 mobile + ~1100 wall spheres, 0.1 s of settling, 10000 shear steps; 3 pairs in
 about 5-8 min on 2 shared cores, most of it YADE)
     --preset smoke --wedge 360 --r-inner 0.01 --r-split 0.025 --r-outer 0.035 --n-particles 2000
     --t-end 0.05 --t-avg-start 0.025 --avg-interval 0.005 --settle-max-time 0.1 --threads 1
