@@ -10,12 +10,13 @@ Protocol (the same as ours, step for step)
     random non-overlapping insertion (split_bottom.insert_particles, same seed) -> settling with
     kc = 0 and 10x damping (G0 = 10 gamma_n, Newton damping 0.2, dt = min(5 dt, t_c/10)) until
     E_kin/E_el < settle_ratio (after 0.1 s) -> the "mold": every particle within a_i + <a>/2 of a
-    cylinder or a side plane, and every particle with centre z < a_i + 1.2 <a>, becomes a fixed
+    cylinder (or side plane), and every particle with centre z < a_i + 1.2 <a>, becomes a fixed
     wall sphere (dynamic=False); bottom particles straddling the split (|r - R_s| < a_i) are
     removed; the N lowest remaining particles stay mobile, the surplus above is removed ->
     kc and the nominal damping are switched on for the existing contacts (their DeltMax history
-    is kept) -> shear until t_end with the outer parts rotating (RotationEngine), averaging with
-    our ToroidalAverager (NumPy host) in [t_avg_start, t_end].
+    is kept) -> shear until t_end with the outer wall spheres and the smooth outer cylinder
+    rotating (RotationEngine), averaging with our ToroidalAverager (NumPy host) every
+    avg_interval in [t_avg_start, t_end].
 
 Differences to our engine (see scenarios/yade/README.md)
     * YADE has no periodic boundary in phi. Default (--phi-boundary ring): the FULL ring is
@@ -32,14 +33,15 @@ Differences to our engine (see scenarios/yade/README.md)
       (coulomb_reference "absolute"); no tangential viscosity while sliding.
     * Smooth walls (bottom plane, cylinder and side facets) are Luding contacts with a2 = 0: YADE
       gives them DeltPMax = 0, i.e. no plasticity and no adhesion (linear spring kp). They only
-      back the rough layers. The smooth outer cylinder does not rotate here (ours does).
+      back the rough layers. (In walls mode the smooth outer cylinder does not rotate.)
 
 Run (YADE uses /usr/bin/python3; the threads are YADE's OpenMP threads, the script re-executes
 yade with -j when --threads asks for another number)::
 
     yade -x -n scenarios/yade/split_bottom_yade.py --preset smoke --out results/yade_smoke
-    yade -x -n scenarios/yade/split_bottom_yade.py --preset smoke --n-particles 200 --t-end 0.1 \\
-        --t-avg-start 0.04 --settle-max-time 0.25 --threads 1 --out /tmp/yade_tiny
+    yade -x -n scenarios/yade/split_bottom_yade.py --preset smoke --wedge 360 --r-inner 0.005 \\
+        --r-split 0.015 --r-outer 0.025 --n-particles 1000 --settle-max-time 0.15 --dt 2e-5 \\
+        --t-end 0.1 --t-avg-start 0.04 --avg-interval 0.01 --threads 1 --out /tmp/yade_tiny
     yade -x -n scenarios/yade/split_bottom_yade.py --sign-check      # 2-sphere stress sign test
 
 Outputs
@@ -47,7 +49,9 @@ Outputs
     inspection), fields.npz + fields.vts, particles.npz, run_stats.json (host "yade"), log.txt.
     No checkpoints and no --resume.
 
-Run time (2 cores, shared): the tiny run above about a minute; smoke several minutes.
+Run time (one thread, 2 shared cores; YADE does ~0.3-0.9 M particle-steps/s): the tiny run
+above 15-40 s; the comparison cell of scenarios/yade/README.md (N = 3000 in the ring) 40 min;
+--preset smoke becomes the full ring with N = 9000: a few hours.
 """
 from __future__ import annotations
 
@@ -278,7 +282,8 @@ class YadeCell:
         z_top = float(np.max(pos[:, 2]) + 3 * a)
         edge = 2 * a
         phi0, phi1 = (0.0, self.theta) if self.sector else (0.0, 2 * math.pi)
-        # Cylinders: one facet pair per segment over the full height (chord sagitta < 1e-3 <a>).
+        # Cylinders: one facet pair per segment of arc 2<a> over the full height (the chords bulge
+        # inwards by (2<a>)^2 / 8R, 0.016 <a> at R = 35 mm).
         inner = facet_mesh_cylinder(cfg["r_inner"], phi0, phi1, 0.0, z_top, edge, nz=1)
         outer = facet_mesh_cylinder(cfg["r_outer"], phi0, phi1, 0.0, z_top, edge, nz=1)
         sides = []
