@@ -46,7 +46,7 @@ if str(ROOT) not in sys.path:
 import numpy as np  # noqa: E402
 
 CHECKPOINT_VERSION = 1
-PACKING_FORMAT = 3  # bump when the preparation protocol changes (old packing.npz files are redone)
+PACKING_FORMAT = 4  # bump when the preparation protocol changes (old packing.npz files are redone)
 
 # ------------------------------------------------------------------------------------------------
 # Parameters: name, unit, type, allowed range, doc. Declared once; argparse, validation, --help and
@@ -249,14 +249,6 @@ def omega_drive(cfg: dict) -> float:
     return 2 * math.pi * cfg["f_rotation"]
 
 
-def basement_depth(cfg: dict) -> float:
-    """How far below the rough bottom layer the smooth floor lies during shear [m]: one largest
-    particle diameter plus a margin. A mobile particle that sinks through the layer (e.g. into the
-    split) then rests below every wall particle instead of being crushed against the floor by the
-    rotating ring; such particles are counted in run_stats.json (n_lost_below_floor)."""
-    return 2.1 * cfg["mean_radius"] * (1 + cfg["polydispersity"])
-
-
 def build_scene(ye, cfg: dict, kc_ratio: float, damping_factor: float = 1.0, floor_z: float = 0.0):
     """Scene with material 0 and the smooth backing walls (bottom plane at floor_z, inner and outer
     cylinder). Wall 0 is the floor."""
@@ -388,13 +380,25 @@ def prepare_packing(ye, cfg: dict, out: Path, log) -> dict:
     bottom = P[:, 2] < R + 1.2 * a
     inner = r - cfg["r_inner"] < reach
     outer = cfg["r_outer"] - r < reach
-    # Bottom particles that straddle the split are removed: a static and a rotating wall particle
-    # never overlap each other then, so the split is a clean slot and no mobile particle can be
-    # scissored between the two halves (and crushed on the floor by the infinitely heavy ring).
-    straddle = bottom & (np.abs(r - cfg["r_split"]) < R)
-    wall = (bottom | inner | outer) & ~straddle
-    rotating = (bottom & (r > cfg["r_split"])) | outer
-    mobile_idx = np.flatnonzero(~wall & ~straddle)
+    # Bottom particles that straddle the split are moved radially to the side of their centre until
+    # they touch the cylinder r = R_s: a static and a rotating wall particle then never overlap
+    # each other, and the two halves close the split without a slot, so that no mobile particle
+    # reaches the floor there and is scissored between the halves (wall particles do not interact,
+    # so the moved ones may overlap their wall neighbours). Mobile particles they would overlap are
+    # dropped before the N mobile particles are chosen.
+    R_s = cfg["r_split"]
+    straddle = bottom & (np.abs(r - R_s) < R)
+    if straddle.any():
+        r_new = np.where(r[straddle] < R_s, R_s - R[straddle], R_s + R[straddle])
+        P[straddle, :2] *= (r_new / r[straddle])[:, None]
+        r = np.hypot(P[:, 0], P[:, 1])
+    wall = bottom | inner | outer
+    rotating = (bottom & (r > R_s)) | outer
+    moved = P[straddle]
+    clash = np.zeros(len(P), bool)
+    for x, rad in zip(moved, R[straddle]):
+        clash |= np.linalg.norm(P - x, axis=1) < rad + R
+    mobile_idx = np.flatnonzero(~wall & ~clash)
     if len(mobile_idx) < n_mobile:
         raise RuntimeError(f"settling left only {len(mobile_idx)} mobile particles, {n_mobile} wanted; "
                            "increase the insertion surplus")
@@ -505,7 +509,7 @@ class Run:
 
     def setup(self, state: dict, averager_state: dict | None = None, resuming: bool = False):
         ye, cfg = self.ye, self.cfg
-        scene = build_scene(ye, cfg, self.kc, floor_z=-basement_depth(cfg))
+        scene = build_scene(ye, cfg, self.kc)
         scene.set_state(state)
         scene.dt = sim_dt(ye, scene, cfg)
         self.fill_height = float(state.get("fill_height", 0.0))
@@ -585,7 +589,7 @@ class Run:
         n_all = len(scene)
         mob = kinds == 0
         H = surface_height(pos[mob], scene.radii[mob], cfg)
-        n_lost = int(np.sum(mob & (pos[:, 2] < 0.0)))
+        n_lost = int(np.sum(mob & (pos[:, 2] < 0.0)))  # 0 with the floor at z = 0; kept as a check
         if n_lost:
             self.log(f"warning: {n_lost} mobile particle(s) sank through the rough bottom layer")
         stats = dict(host="yade_ext", n_particles=int(mob.sum()), n_wall_particles=int((~mob).sum()),

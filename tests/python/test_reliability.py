@@ -455,26 +455,23 @@ def test_add_sphere_lists_a_bad_position_with_the_other_problems():
 
 
 # ------------------------------------------------------------------------------------------------
-# The shear-phase basement under the rough bottom (mobile particles that sink through the layer
-# are not crushed against the floor by the ring) and its count in run_stats.json
+# The split: no bottom wall particle straddles R_s (a static and a rotating wall particle never
+# overlap), the floor stays at z = 0 (a basement below the layer let 17 % of the quick preset's
+# particles sink through it), and lost particles are counted in run_stats.json
 # ------------------------------------------------------------------------------------------------
-def test_the_shear_floor_lies_2_1_largest_radii_below_the_rough_bottom(tiny, tmp_path):
+def test_no_bottom_wall_particle_straddles_the_split_and_the_floor_is_at_zero(tiny, tmp_path):
     cfg = json.loads((tiny / "config.json").read_text())["parameters"]
-    a_max = cfg["mean_radius"] * (1 + cfg["polydispersity"])
-    assert sb.basement_depth(cfg) == pytest.approx(2.1 * a_max)
-    st = {k: v for k, v in sb.load_npz(tiny / "checkpoint" / "state.npz").items() if not k.startswith("averager__")}
-    for k in ("time", "dt", "wedge"):
-        st[k] = float(st[k])
-    st["step"], st["state_version"] = int(st["step"]), int(st["state_version"])
-    r = sb.Run(ye, cfg, 0.0, tmp_path, lambda *a, **k: None, True)
-    r.setup(st, resuming=True)
-    floor = r.scene.walls[0]
-    assert floor.position == pytest.approx(-2.1 * a_max) and floor.side == 1
-    # The rough bottom layer itself stays where the packing put it, on z = 0.
-    kind, z, rad = st["kind"], st["position"][:, 2], st["radius"]
-    bottom = (kind != 0) & (z < 3 * a_max)
-    assert np.any(bottom) and np.all(z[bottom] - rad[bottom] > -0.1 * a_max)  # (settling overlaps of ~1%)
-    assert sb.build_scene(ye, cfg, 0.0).walls[0].position == 0.0  # settling: floor at z = 0
+    p = np.load(tiny / "packing.npz")
+    kind, x, rad = p["kind"], p["position"], p["radius"]
+    r = np.hypot(x[:, 0], x[:, 1])
+    bottom = (kind != 0) & (x[:, 2] < rad + 1.2 * cfg["mean_radius"])
+    assert np.any(bottom)
+    gap = np.abs(r[bottom] - cfg["r_split"]) - rad[bottom]
+    assert np.all(gap > -1e-12)
+    # Static ones inside, rotating ones outside the split.
+    assert np.all(kind[bottom & (r < cfg["r_split"])] == 1)
+    assert np.all(kind[bottom & (r > cfg["r_split"])] == 2)
+    assert sb.build_scene(ye, cfg, 0.0).walls[0].position == 0.0
 
 
 def test_run_stats_counts_the_particles_lost_below_the_rough_bottom(tiny):

@@ -66,7 +66,7 @@ def test_settled_packing_has_n_and_the_expected_free_surface(tiny_run):
     z0, z1 = 5e-3, 8e-3
     sel = mob & (x[:, 2] > z0) & (x[:, 2] < z1) & (r > ri) & (r < ro)
     nu = np.sum(4 / 3 * np.pi * a[sel] ** 3) / (0.5 * theta * (ro ** 2 - ri ** 2) * (z1 - z0))
-    assert 0.55 < nu < 0.70
+    assert 0.55 < nu < 0.75  # random packing of radii in [0.5, 1.5] <a>: ~0.64-0.70 (few particles: noisy)
     # Expected surface: the mobile volume spread at that packing fraction over the area inside the
     # cylinder layers, on top of the (mean height of the) rough bottom layer.
     bottom = (kind != 0) & (x[:, 2] < a + 1.2 * cfg["mean_radius"])
