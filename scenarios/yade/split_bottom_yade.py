@@ -11,8 +11,9 @@ Protocol (the same as ours, step for step)
     kc = 0 and 10x damping (G0 = 10 gamma_n, Newton damping 0.2, dt = min(5 dt, t_c/10)) until
     E_kin/E_el < settle_ratio (after 0.1 s) -> the "mold": every particle within a_i + <a>/2 of a
     cylinder (or side plane), and every particle with centre z < a_i + 1.2 <a>, becomes a fixed
-    wall sphere (dynamic=False); bottom particles straddling the split (|r - R_s| < a_i) are
-    removed; the N lowest remaining particles stay mobile, the surplus above is removed ->
+    wall sphere (dynamic=False); bottom particles straddling the split (|r - R_s| < a_i) are moved
+    radially to their side of R_s until they touch it, mobile particles they would overlap are
+    dropped; the N lowest remaining particles stay mobile, the surplus above is removed ->
     kc and the nominal damping are switched on for the existing contacts (their DeltMax history
     is kept) -> shear until t_end with the outer wall spheres and the smooth outer cylinder
     rotating (RotationEngine), averaging with our ToroidalAverager (NumPy host) every
@@ -388,10 +389,23 @@ class YadeCell:
             side = (r * np.sin(phi) < reach) | (r * np.sin(self.theta - phi) < reach)
         else:
             side = np.zeros(len(ids), bool)
-        straddle = bottom & (np.abs(r - cfg["r_split"]) < R)
-        wall = (bottom | inner | outer | side) & ~straddle
-        rotating = ((bottom & (r > cfg["r_split"])) | outer) & wall
-        mobile_idx = np.flatnonzero(~wall & ~straddle)
+        # Bottom particles straddling the split move radially to the side of their centre until they
+        # touch r = R_s (split_bottom.prepare_packing since dcb10e0): no slot, and a static and a
+        # rotating wall sphere never overlap; mobile particles they would overlap are dropped.
+        R_s = cfg["r_split"]
+        straddle = bottom & (np.abs(r - R_s) < R)
+        if straddle.any():
+            r_new = np.where(r[straddle] < R_s, R_s - R[straddle], R_s + R[straddle])
+            P[straddle, :2] *= (r_new / r[straddle])[:, None]
+            r = np.hypot(P[:, 0], P[:, 1])
+            for q in np.flatnonzero(straddle):
+                O.bodies[int(ids[q])].state.pos = tuple(map(float, P[q]))
+        wall = bottom | inner | outer | side
+        rotating = ((bottom & (r > R_s)) | outer) & wall
+        clash = np.zeros(len(P), bool)
+        for x, rad in zip(P[straddle], R[straddle]):
+            clash |= np.linalg.norm(P - x, axis=1) < rad + R
+        mobile_idx = np.flatnonzero(~wall & ~clash)
         if len(mobile_idx) < n_mobile:
             raise RuntimeError(f"settling left only {len(mobile_idx)} mobile particles, {n_mobile} wanted; "
                                "increase the insertion surplus")
@@ -418,6 +432,7 @@ class YadeCell:
                 if self.kind.get(i.id1, SMOOTH) != MOBILE and self.kind.get(i.id2, SMOOTH) != MOBILE]
         for i1, i2 in gone:
             O.interactions.erase(i1, i2)
+        self.collider.doSort = True  # the moved straddlers: fresh bounds and a full sort next step
         # layer geometry, as ours
         kk = keep & wall
         Pk, Rk, rk = P[kk], R[kk], r[kk]
@@ -430,7 +445,8 @@ class YadeCell:
         geo["wall_layer_thickness"] = float(max(t_in, t_out))
         sidek = side[kk] & ~bot & ~(inner | outer)[kk]
         geo["n_side_wall"] = int(sidek.sum())
-        geo["n_removed_straddle"] = int(straddle.sum())
+        geo["n_moved_straddle"] = int(straddle.sum())
+        geo["n_dropped_clash"] = int((clash & ~wall).sum())
         return geo
 
     def add_ring_copies(self):
@@ -602,7 +618,8 @@ def run(cfg, out: Path, log, quiet):
                   rotating_wall=int((kinds == ROTATING).sum()), rotating_ring_copies=n_copies,
                   side_wall=geo["n_side_wall"])
     log(f"packing: {counts}, fill height H = {H * 1e3:.2f} mm; rough layers: bottom up to z = "
-        f"{geo['bottom_layer_height'] * 1e3:.2f} mm, cylinders {geo['wall_layer_thickness'] * 1e3:.2f} mm")
+        f"{geo['bottom_layer_height'] * 1e3:.2f} mm, cylinders {geo['wall_layer_thickness'] * 1e3:.2f} mm; "
+        f"{geo['n_moved_straddle']} bottom particles moved off the split, {geo['n_dropped_clash']} mobile dropped")
     sb.atomic_npz(out / "packing.npz", dict(id=np.asarray(ids), position=P, radius=R, kind=kinds,
                                             fill_height=np.array(H), **{k: np.array(v) for k, v in geo.items()}))
 
