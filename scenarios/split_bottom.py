@@ -81,6 +81,9 @@ PARAMETERS = [
     ("avg_interval", "s", float, (0, INF, True, False), "time between averaging snapshots"),
     ("cg_width", "m", float, (0, INF, False, False), "coarse-graining width w (0 = <a>)"),
     ("cg_kernel", "", str, ("gauss", "lucy", "bin"), "coarse-graining kernel"),
+    ("sensitivity", "1", int, (0, 1, False, False),
+     "1 = also average with w/2 and 2w and over each half of the window (sensitivity/<name>/, "
+     "issue 11); costs < 1 %"),
     ("checkpoint_interval", "s", float, (0, INF, True, False), "simulated time between checkpoints"),
     ("vtk_interval", "s", float, (0, INF, False, False), "simulated time between VTK files (0 = none)"),
     ("settle_ratio", "1", float, (0, INF, True, False), "settling ends when E_kin/E_el < this"),
@@ -98,7 +101,7 @@ PAPER = dict(
     gamma_t=5e-4, density=2000.0, n_particles=34518, fill_height=0.0, mean_radius=1.1e-3,
     polydispersity=0.5, wedge=90.0, r_inner=0.01466667, r_split=0.085, r_outer=0.110,
     f_rotation=0.01, dt=2e-6, t_end=60.0, t_avg_start=20.0, avg_interval=0.1, cg_width=0.0,
-    cg_kernel="gauss", checkpoint_interval=2.0, vtk_interval=0.0, settle_ratio=1e-4,
+    cg_kernel="gauss", sensitivity=0, checkpoint_interval=2.0, vtk_interval=0.0, settle_ratio=1e-4,
     settle_max_time=3.0, coulomb_reference="shifted", seed=1, threads=0,
 )
 PRESETS = {
@@ -113,7 +116,8 @@ PRESETS = {
                   checkpoint_interval=1.0, settle_max_time=1.0),
     # physics.md §3.6: 30° wedge, full height, 2× drive.
     "reduced": dict(PAPER, n_particles=11506, wedge=30.0, f_rotation=0.02, dt=4e-6, t_end=30.0,
-                    t_avg_start=10.0, avg_interval=0.1, checkpoint_interval=1.0),
+                    t_avg_start=10.0, avg_interval=0.1, checkpoint_interval=1.0,
+                    sensitivity=1),
     # The paper: 90° wedge, N = 34518, f_o = 0.01/s, 60 s.
     "paper": dict(PAPER),
 }
@@ -476,6 +480,18 @@ def make_averager(ye, cfg: dict, steps_per_snapshot: int, fill_height: float):
                                every_steps=steps_per_snapshot)
 
 
+def sensitivity_variants(cfg: dict) -> dict:
+    """The extra averagers of the sensitivity checks (issue 11): name → configuration overrides.
+    Each sees the same run; only the coarse-graining width or the averaging window differs."""
+    if not cfg.get("sensitivity", 0):
+        return {}
+    w = cfg["cg_width"] if cfg["cg_width"] > 0 else cfg["mean_radius"]
+    # The halves split between two snapshots, so that every snapshot lands in exactly one half.
+    mid = 0.5 * (cfg["t_avg_start"] + cfg["t_end"]) - 0.5 * cfg["avg_interval"]
+    return {"w0.5": dict(cg_width=0.5 * w), "w2": dict(cg_width=2.0 * w),
+            "first_half": dict(t_end=mid), "second_half": dict(t_avg_start=mid)}
+
+
 def averaging_meta(cfg, averager):
     w = cfg["cg_width"] if cfg["cg_width"] > 0 else cfg["mean_radius"]
     return dict(kernel=cfg["cg_kernel"], width=w, dr=cfg["mean_radius"], dz=cfg["mean_radius"],
@@ -507,7 +523,8 @@ class Run:
     def __init__(self, ye, cfg: dict, kc_ratio: float, out: Path, log, quiet: bool = False):
         self.ye, self.cfg, self.kc, self.out, self.log, self.quiet = ye, cfg, kc_ratio, Path(out), log, quiet
 
-    def setup(self, state: dict, averager_state: dict | None = None, resuming: bool = False):
+    def setup(self, state: dict, averager_state: dict | None = None, resuming: bool = False,
+              sensitivity_state: dict | None = None):
         ye, cfg = self.ye, self.cfg
         scene = build_scene(ye, cfg, self.kc)
         scene.set_state(state)
@@ -517,7 +534,16 @@ class Run:
         self.averager = make_averager(ye, cfg, every, self.fill_height)
         if averager_state is not None:
             self.averager.set_state(averager_state)
-        engines = standard_engines(ye, scene, cfg) + [self.averager]
+        # Sensitivity averagers: same snapshots, other width or window (written to sensitivity/).
+        self.variants = {}
+        for name, over in sensitivity_variants(cfg).items():
+            vcfg = dict(cfg, **over)
+            av = make_averager(ye, vcfg, every, self.fill_height)
+            key = f"sensitivity__{name}__"
+            if averager_state is not None and sensitivity_state is not None:
+                av.set_state({k[len(key):]: v for k, v in sensitivity_state.items() if k.startswith(key)})
+            self.variants[name] = (vcfg, av)
+        engines = standard_engines(ye, scene, cfg) + [self.averager] + [av for _, av in self.variants.values()]
         if cfg["vtk_interval"] > 0:
             vtk_every = max(1, int(round(cfg["vtk_interval"] / scene.dt)))
             engines.append(ye.VTKRecorder(str(self.out / "vtk"), every_steps=vtk_every, append=resuming))
@@ -537,6 +563,9 @@ class Run:
         state["wall_time_s"] = np.array(self.wall_time)
         for k, v in self.averager.get_state().items():
             state["averager__" + k] = np.asarray(v)
+        for name, (_, av) in self.variants.items():
+            for k, v in av.get_state().items():
+                state[f"sensitivity__{name}__{k}"] = np.asarray(v)
         atomic_npz(ck / "state.npz", state)
         # The same state for an uninterrupted run: the next step rebuilds the neighbour list, as
         # after a restart (bitwise-identical continuation).
@@ -548,6 +577,20 @@ class Run:
             fields = self.averager.fields()
             atomic_npz(self.out / "fields.npz", {k: np.asarray(v) for k, v in fields.items()})
             self.averager.write_vts(str(self.out / "fields.vts"))
+        for name, (vcfg, av) in self.variants.items():
+            if av.n_snapshots == 0:
+                continue
+            d = self.out / "sensitivity" / name
+            d.mkdir(parents=True, exist_ok=True)
+            # A run directory of its own (docs/RUN_DIRECTORY.md): python3 -m analysis DIR reads it.
+            main_cfg = self.out / "config.json"
+            if main_cfg.is_file():
+                c = json.loads(main_cfg.read_text())
+                c.update(t_end=vcfg["t_end"], t_avg_start=vcfg["t_avg_start"],
+                         averaging=averaging_meta(vcfg, av), sensitivity_of=str(self.out.name),
+                         sensitivity_variant=name)
+                atomic_json(d / "config.json", c)
+            atomic_npz(d / "fields.npz", {k: np.asarray(v) for k, v in av.fields().items()})
 
     def run(self, phi_start=None, t_phi_start=0.0, wall_time=0.0):
         scene, cfg = self.scene, self.cfg
@@ -670,7 +713,8 @@ def resume_run(ye, run_dir: Path, quiet: bool, overrides: dict | None = None):
         raise ConfigError(f"checkpoint version {version} in {ck} is not supported: this build reads version "
                           f"{CHECKPOINT_VERSION}; rerun from the start")
     averager_state = {k[len("averager__"):]: v for k, v in st.items() if k.startswith("averager__")}
-    scene_state = {k: v for k, v in st.items() if not k.startswith("averager__")}
+    sensitivity_state = {k: v for k, v in st.items() if k.startswith("sensitivity__")}
+    scene_state = {k: v for k, v in st.items() if not k.startswith(("averager__", "sensitivity__"))}
     try:
         for k in ("time", "dt", "wedge"):
             scene_state[k] = float(scene_state[k])
@@ -682,7 +726,7 @@ def resume_run(ye, run_dir: Path, quiet: bool, overrides: dict | None = None):
         raise ConfigError(f"{ck}: checkpoint is incomplete or corrupted ({type(e).__name__}: {e})")
     log = make_logger(run_dir / "log.txt", quiet)
     r = Run(ye, cfg, kc, run_dir, log, quiet)
-    r.setup(scene_state, averager_state, resuming=True)
+    r.setup(scene_state, averager_state, resuming=True, sensitivity_state=sensitivity_state)
     r.scene.dt = float(scene_state["dt"])
     log(f"resumed at t = {r.scene.time:.4g} s (step {r.scene.step})")
     r.run(phi_start=phi_start, t_phi_start=t_phi_start, wall_time=wall_time)

@@ -26,7 +26,7 @@ PY = "/usr/bin/python3"
 SCRIPT = str(ROOT / "scenarios" / "split_bottom.py")
 # A tiny cell: 20° wedge of a small ring, fast drive (Ω r ~ 3 cm/s), 0.24 s of shear.
 TINY = ["--preset", "smoke", "--n-particles", "250", "--t-end", "0.24", "--t-avg-start", "0.08",
-        "--checkpoint-interval", "0.08", "--settle-max-time", "0.3", "--quiet"]
+        "--checkpoint-interval", "0.08", "--settle-max-time", "0.3", "--sensitivity", "1", "--quiet"]
 
 
 def run_cli(args, timeout=600):
@@ -163,6 +163,34 @@ def test_sigkill_then_resume_is_bitwise_identical(tiny_run, tmp_path):
     fa, fb = np.load(tiny_run / "fields.npz"), np.load(out / "fields.npz")
     assert fa["sigma"].tobytes() == fb["sigma"].tobytes()
     assert fa["v_phi"].tobytes() == fb["v_phi"].tobytes()
+    for name in ("w0.5", "w2", "first_half", "second_half"):  # the sensitivity averagers resume too
+        sa = np.load(tiny_run / "sensitivity" / name / "fields.npz")
+        sb = np.load(out / "sensitivity" / name / "fields.npz")
+        assert sa["sigma"].tobytes() == sb["sigma"].tobytes(), name
+
+
+def test_sensitivity_averagers_partition_the_window_and_change_only_the_width(tiny_run):
+    """The two half-window averagers see every snapshot of the main window exactly once (so the
+    snapshot-weighted mean of their volume fractions is the main one); w/2 and 2w coarse-grain the
+    same particles (same total solid volume) with another width."""
+    main = np.load(tiny_run / "fields.npz")
+    s = {n: np.load(tiny_run / "sensitivity" / n / "fields.npz")
+         for n in ("w0.5", "w2", "first_half", "second_half")}
+    n1, n2, n = (int(s["first_half"]["n_snapshots"]), int(s["second_half"]["n_snapshots"]),
+                 int(main["n_snapshots"]))
+    assert n1 > 0 and n2 > 0 and n1 + n2 == n
+    mix = (n1 * s["first_half"]["volume_fraction"] + n2 * s["second_half"]["volume_fraction"]) / n
+    np.testing.assert_allclose(mix, main["volume_fraction"], rtol=1e-10, atol=1e-14)
+    assert float(s["first_half"]["t_last"]) < float(s["second_half"]["t_first"])
+    w = float(main["width"])
+    assert float(s["w0.5"]["width"]) == pytest.approx(0.5 * w) and float(s["w2"]["width"]) == pytest.approx(2 * w)
+    # Solid volume seen by each: sum of nu over the grid (same cells) — equal within edge losses.
+    tot = main["volume_fraction"].sum()
+    assert s["w0.5"]["volume_fraction"].sum() == pytest.approx(tot, rel=0.15)
+    assert not np.allclose(s["w2"]["volume_fraction"], main["volume_fraction"])
+    for n_ in s:
+        cfg = json.loads((tiny_run / "sensitivity" / n_ / "config.json").read_text())
+        assert cfg["sensitivity_variant"] == n_ and cfg["averaging"]["width"] == pytest.approx(float(s[n_]["width"]))
 
 
 @pytest.mark.parametrize("args, words", [
