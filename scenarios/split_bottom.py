@@ -643,6 +643,9 @@ class Run:
                      dt=scene.dt, t_end=scene.time, n_snapshots=int(self.averager.n_snapshots),
                      engine_seconds=scene.engine_seconds(), n_rebuilds=int(scene.n_rebuilds))
         atomic_json(self.out / "run_stats.json", stats)
+        for name in self.variants:  # the same run seen by the sensitivity averagers
+            if (self.out / "sensitivity" / name).is_dir():
+                atomic_json(self.out / "sensitivity" / name / "run_stats.json", stats)
         self.log(f"done: {stats['steps']} steps, {stats['wall_time_s']:.1f} s, "
                  f"{stats['particle_steps_per_s']:.3g} particle-steps/s, H = {H * 1e3:.2f} mm")
 

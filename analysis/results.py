@@ -1,0 +1,190 @@
+"""Publish a kc sweep: ``/usr/bin/python3 -m analysis.results SWEEP_DIR --out docs/results/NAME``.
+
+SWEEP_DIR is what ``scenarios/split_bottom.py --kc-ratios ...`` writes: one run directory per kc
+value (``kc_*``), each possibly with ``sensitivity/<variant>/`` (``--sensitivity 1``). Written to
+``--out`` (small files only, no particle dumps; issue 11):
+
+* ``kc_<x>/``: summary.json, yield_locus.csv, report.md and the figures of each run;
+* ``comparison/``: comparison.md/json and the overlay of all loci and bands;
+* ``sweep.json`` and ``tables.md``: the headline numbers of every run side by side, and the
+  sensitivity tables — coarse-graining width (w/2, w, 2w), strain-rate threshold (γ̇_c × 0.5, 1,
+  2, 4) and averaging window (each half against the whole).
+
+Everything is computed by the same :func:`analysis.analyse` as ``python3 -m analysis``; the tables
+are machine-written so that docs/RESULTS.md can quote them without copying numbers by hand.
+"""
+
+import argparse
+import glob
+import math
+import os
+import shutil
+import sys
+
+from .compare import write_comparison
+from .errors import AnalysisInputError
+from .output import dumps_json, write_files
+from .pipeline import AnalysisOptions, analyse
+from .report import run_outputs
+from .rundir import load_run
+
+VARIANTS = ("w0.5", "w2", "first_half", "second_half")
+THRESHOLD_FACTORS = (0.5, 1.0, 2.0, 4.0)
+KEEP = ("summary.json", "yield_locus.csv", "report.md", "yield_locus.png", "band_profile.png",
+        "field_maps.png", "surface_profile.png", "particles_front.png")
+
+
+def _num(x, fmt=".3g"):
+    return "–" if x is None or (isinstance(x, float) and not math.isfinite(x)) else format(x, fmt)
+
+
+def _pm(x, e, fmt=".3g"):
+    if x is None or not math.isfinite(x):
+        return "–"
+    return f"{x:{fmt}} ± {e:.1g}" if e is not None and math.isfinite(e) else f"{x:{fmt}}"
+
+
+def row_of(summary, stats=None):
+    """The numbers of one analysed run that the tables show (SI)."""
+    s = summary
+    row = {k: s.get(k) for k in (
+        "kc_ratio", "mu_macro", "mu_macro_err", "linear_slope", "linear_slope_err",
+        "linear_intercept", "linear_intercept_err", "nonlinear_mu", "nonlinear_b",
+        "nonlinear_b_err", "n_locus_points", "inertial_number_max", "R_c_surface",
+        "R_c_surface_err", "W_surface", "W_surface_err", "R_c_fenistein", "R_c_fenistein_rel_diff",
+        "fill_height", "gamma_dot_c", "coarse_graining_width", "rst_sigma1", "rst_sigma_c",
+        "rst_ffc", "rst_phi_e_deg", "rst_cohesion", "rst_bulk_density")}
+    slabs = [b for b in s.get("band_slabs", []) if b.get("ok")]
+    if slabs:
+        low = min(slabs, key=lambda b: b["z"])
+        row.update(R_c_bottom=low["R_c"], W_bottom=low["W"], z_bottom_slab=low["z"])
+    if stats:
+        row.update(wall_time_s=stats.get("wall_time_s"), particle_steps_per_s=stats.get("particle_steps_per_s"),
+                   threads=stats.get("threads"), n_particles=stats.get("n_particles"),
+                   n_wall_particles=stats.get("n_wall_particles"))
+    return row
+
+
+def _load_variant(run_dir, name):
+    d = os.path.join(run_dir, "sensitivity", name)
+    if not os.path.isfile(os.path.join(d, "fields.npz")):
+        return None
+    # The variant has the main run's particles and statistics (same run, other averager): copy
+    # run_stats.json so that the band analysis uses the same measured fill height.
+    src = os.path.join(run_dir, "run_stats.json")
+    if os.path.isfile(src) and not os.path.isfile(os.path.join(d, "run_stats.json")):
+        shutil.copyfile(src, os.path.join(d, "run_stats.json"))
+    return load_run(d)
+
+
+def publish(sweep_dir, out_dir, figures=True, say=print):
+    """Analyse every kc_* run of ``sweep_dir`` and write the published files to ``out_dir``.
+    Returns the sweep dictionary (also written to sweep.json)."""
+    run_dirs = [d for d in glob.glob(os.path.join(sweep_dir, "kc_*")) if os.path.isfile(os.path.join(d, "fields.npz"))]
+    if not run_dirs:
+        raise AnalysisInputError(f"{sweep_dir}: no finished kc_* run directory (with fields.npz) inside")
+    runs = sorted((load_run(d) for d in run_dirs), key=lambda r: r.kc_ratio)
+    opts = AnalysisOptions(figures=figures)
+    analyses = [analyse(r, opts) for r in runs]
+    sweep = {"sweep_dir": os.path.abspath(sweep_dir), "runs": [], "width": [], "threshold": [], "window": []}
+    for r, a in zip(runs, analyses):
+        files = {k: v for k, v in run_outputs(a).items() if k in KEEP}
+        sub = os.path.join(out_dir, os.path.basename(r.path.rstrip("/")))
+        write_files(sub, files)
+        base = row_of(a.summary, r.run_stats)
+        sweep["runs"].append(base)
+        say(f"kc/kp = {r.kc_ratio:g}: mu_macro = {_num(base['mu_macro'], '.4g')}, R_c = {_num(base['R_c_surface'])} m")
+        # Strain-rate threshold classes: the same fields, other γ̇_c.
+        g0 = a.summary["gamma_dot_c"]
+        for f in THRESHOLD_FACTORS:
+            af = analyse(r, AnalysisOptions(gamma_dot_c=f * g0, figures=False))
+            sweep["threshold"].append(dict(row_of(af.summary), factor=f))
+        # Coarse-graining width and averaging window: the sensitivity averagers of the same run.
+        for name in VARIANTS:
+            vr = _load_variant(r.path, name)
+            if vr is None:
+                continue
+            av = analyse(vr, AnalysisOptions(figures=False))
+            row = dict(row_of(av.summary), variant=name, t_avg_start=float(vr.config["t_avg_start"]),
+                       t_end=float(vr.config["t_end"]))
+            row["kc_ratio"] = r.kc_ratio
+            sweep["width" if name.startswith("w") else "window"].append(row)
+    write_comparison(analyses, os.path.join(out_dir, "comparison"),
+                     [f"kc/kp = {r.kc_ratio:g}" for r in runs], figures=figures)
+    write_files(out_dir, {"sweep.json": dumps_json(sweep), "tables.md": tables_markdown(sweep)})
+    return sweep
+
+
+def _rel(x, ref):
+    if x is None or ref is None or not math.isfinite(x) or not math.isfinite(ref) or ref == 0:
+        return "–"
+    return f"{100 * (x / ref - 1):+.1f} %"
+
+
+def tables_markdown(sweep):
+    """tables.md: the sweep and the three sensitivity tables."""
+    L = ["# Sweep tables (written by `python3 -m analysis.results`)", "",
+         f"Source: `{sweep['sweep_dir']}`. μ_macro is the origin fit |τ| = μ p over the bins with "
+         "γ̇ > γ̇_c (errors: block averages × correlation factor); c and m are the linear fit |τ| = c + m p; "
+         "b is the quadratic term of |τ| = μ p + b p²; R_c, W: erf fit of the surface band; "
+         "FvH: Fenistein–van Hecke R_c at the measured filling height H.", "",
+         "## Runs", "",
+         "| kc/kp | μ_macro | m | c [Pa] | b [1/Pa] | points | I_max | R_c surface [mm] | W surface [mm] | "
+         "R_c bottom [mm] | W bottom [mm] | FvH R_c [mm] | H [mm] | σ1 [Pa] | σc [Pa] | ffc | φe [°] | wall time [s] |",
+         "|" + "---|" * 18]
+    mm = lambda x: None if x is None else 1e3 * x  # noqa: E731
+    for r in sweep["runs"]:
+        ffc = r.get("rst_ffc")
+        L.append(
+            f"| {r['kc_ratio']:g} | {_pm(r['mu_macro'], r['mu_macro_err'], '.4f')} | "
+            f"{_pm(r['linear_slope'], r['linear_slope_err'], '.4f')} | {_pm(r['linear_intercept'], r['linear_intercept_err'])} | "
+            f"{_pm(r['nonlinear_b'], r['nonlinear_b_err'])} | {r['n_locus_points']} | {_num(r['inertial_number_max'])} | "
+            f"{_pm(mm(r['R_c_surface']), mm(r['R_c_surface_err']), '.1f')} | {_pm(mm(r['W_surface']), mm(r['W_surface_err']), '.1f')} | "
+            f"{_num(mm(r.get('R_c_bottom')), '.1f')} | {_num(mm(r.get('W_bottom')), '.1f')} | "
+            f"{_num(mm(r['R_c_fenistein']), '.1f')} | {_num(mm(r['fill_height']), '.1f')} | "
+            f"{_num(r['rst_sigma1'])} | {_num(r['rst_sigma_c'])} | {'∞' if ffc is None else _num(ffc)} | "
+            f"{_num(r['rst_phi_e_deg'], '.1f')} | {_num(r.get('wall_time_s'), '.0f')} |")
+    by_kc = {r["kc_ratio"]: r for r in sweep["runs"]}
+    L += ["", "## Coarse-graining width (same run, averagers with w/2 and 2w)", "",
+          "| kc/kp | w [mm] | μ_macro | Δμ vs w = ⟨a⟩ | points | R_c surface [mm] | W surface [mm] |", "|" + "---|" * 7]
+    for r in sorted(sweep["width"] + [dict(b, variant="w1") for b in sweep["runs"]],
+                    key=lambda x: (x["kc_ratio"], x["coarse_graining_width"])):
+        ref = by_kc[r["kc_ratio"]]["mu_macro"]
+        L.append(f"| {r['kc_ratio']:g} | {_num(mm(r['coarse_graining_width']), '.2f')} | "
+                 f"{_pm(r['mu_macro'], r['mu_macro_err'], '.4f')} | {_rel(r['mu_macro'], ref)} | {r['n_locus_points']} | "
+                 f"{_num(mm(r['R_c_surface']), '.1f')} | {_num(mm(r['W_surface']), '.1f')} |")
+    L += ["", "## Strain-rate threshold (same fields, γ̇_c × factor)", "",
+          "| kc/kp | factor | γ̇_c [1/s] | μ_macro | Δμ vs factor 1 | points | m | c [Pa] |", "|" + "---|" * 8]
+    for r in sweep["threshold"]:
+        ref = by_kc[r["kc_ratio"]]["mu_macro"]
+        L.append(f"| {r['kc_ratio']:g} | {r['factor']:g} | {_num(r['gamma_dot_c'])} | "
+                 f"{_pm(r['mu_macro'], r['mu_macro_err'], '.4f')} | {_rel(r['mu_macro'], ref)} | {r['n_locus_points']} | "
+                 f"{_num(r['linear_slope'], '.4f')} | {_num(r['linear_intercept'])} |")
+    L += ["", "## Averaging window (same run, each half of [t_a, t_end])", "",
+          "| kc/kp | window [s] | μ_macro | Δμ vs whole window | points | R_c surface [mm] | W surface [mm] |", "|" + "---|" * 7]
+    for r in sweep["window"]:
+        ref = by_kc[r["kc_ratio"]]["mu_macro"]
+        L.append(f"| {r['kc_ratio']:g} | [{r['t_avg_start']:.3g}, {r['t_end']:.3g}] | "
+                 f"{_pm(r['mu_macro'], r['mu_macro_err'], '.4f')} | {_rel(r['mu_macro'], ref)} | {r['n_locus_points']} | "
+                 f"{_num(mm(r['R_c_surface']), '.1f')} | {_num(mm(r['W_surface']), '.1f')} |")
+    return "\n".join(L) + "\n"
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(prog="python3 -m analysis.results", description=__doc__.split("\n")[0])
+    ap.add_argument("sweep_dir", help="directory with the kc_* run directories of one sweep")
+    ap.add_argument("--out", required=True, help="where to write the published files (e.g. docs/results/quick)")
+    ap.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    ap.add_argument("-q", "--quiet", action="store_true")
+    args = ap.parse_args(argv)
+    try:
+        publish(args.sweep_dir, args.out, figures=not args.no_figures,
+                say=(lambda *a: None) if args.quiet else print)
+    except AnalysisInputError as exc:
+        print(f"analysis.results: error: {exc}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

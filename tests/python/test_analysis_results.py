@@ -1,0 +1,71 @@
+"""analysis.results: publishing a kc sweep (issue 11) from synthetic runs with known answers."""
+import json
+import os
+import numpy as np
+
+import pytest
+
+from analysis import results
+from analysis.testing import make_synthetic_run
+
+
+@pytest.fixture(scope="module")
+def sweep(tmp_path_factory):
+    root = tmp_path_factory.mktemp("sweep")
+    truth = {}
+    for kc, mu, b in ((0.0, 0.15, 0.0), (1.0, 0.15, 2e-4)):
+        d = root / f"kc_{kc:g}"
+        truth[kc] = make_synthetic_run(str(d), mu=mu, b=b, kc_ratio=kc, noise=0.0)
+        # Sensitivity variants: synthetic fields with a known μ shift, in the layout the scenario writes.
+        for name, dmu in (("w0.5", 0.003), ("w2", -0.003), ("first_half", 0.0015), ("second_half", -0.0015)):
+            v = d / "sensitivity" / name
+            make_synthetic_run(str(v), mu=mu + dmu, b=b, kc_ratio=kc, noise=0.0, with_particles=False,
+                               with_run_stats=False)
+            if name.startswith("w"):
+                f = dict(np.load(v / "fields.npz"))
+                f["width"] = np.asarray(float(f["width"]) * (0.5 if name == "w0.5" else 2.0))
+                np.savez(v / "fields.npz", **f)
+    (root / "kc_0.4").mkdir()  # an unfinished run (no fields.npz) is skipped
+    out = root / "published"
+    sw = results.publish(str(root), str(out), figures=False, say=lambda *a: None)
+    return root, out, sw, truth
+
+
+def test_every_finished_run_is_published_in_kc_order(sweep):
+    root, out, sw, _ = sweep
+    assert [r["kc_ratio"] for r in sw["runs"]] == [0.0, 1.0]
+    for kc in ("kc_0", "kc_1"):
+        assert (out / kc / "summary.json").is_file() and (out / kc / "yield_locus.csv").is_file()
+        assert not (out / kc / "particles.npz").exists()
+    assert (out / "comparison" / "comparison.md").is_file()
+    assert json.loads((out / "sweep.json").read_text())["runs"][0]["kc_ratio"] == 0.0
+
+
+def test_the_kc0_locus_slope_is_recovered(sweep):
+    _, _, sw, _ = sweep
+    assert sw["runs"][0]["mu_macro"] == pytest.approx(0.15, rel=0.01)
+    assert sw["runs"][1]["nonlinear_b"] > 0  # the kc = 1 locus curves upward
+
+
+def test_sensitivity_tables_hold_the_variants_with_their_shifts(sweep):
+    _, out, sw, _ = sweep
+    by = {(r["kc_ratio"], r["variant"]): r for r in sw["width"] + sw["window"]}
+    assert set(by) == {(kc, v) for kc in (0.0, 1.0) for v in results.VARIANTS}
+    assert by[(0.0, "w0.5")]["mu_macro"] == pytest.approx(0.153, rel=0.01)
+    assert by[(0.0, "w2")]["mu_macro"] == pytest.approx(0.147, rel=0.01)
+    assert by[(0.0, "w2")]["coarse_graining_width"] == pytest.approx(4 * by[(0.0, "w0.5")]["coarse_graining_width"])
+    # Threshold rows: one per factor and run, γ̇_c scaled.
+    th = [r for r in sw["threshold"] if r["kc_ratio"] == 0.0]
+    assert [r["factor"] for r in th] == list(results.THRESHOLD_FACTORS)
+    g1 = next(r["gamma_dot_c"] for r in th if r["factor"] == 1.0)
+    assert next(r["gamma_dot_c"] for r in th if r["factor"] == 4.0) == pytest.approx(4 * g1)
+    md = (out / "tables.md").read_text()
+    for head in ("## Runs", "## Coarse-graining width", "## Strain-rate threshold", "## Averaging window"):
+        assert head in md
+    assert "+2.0 %" in md and "-2.0 %" in md  # w0.5 / w2 rows relative to w = <a>
+
+
+def test_a_directory_without_runs_is_refused(tmp_path, capsys):
+    assert results.main([str(tmp_path), "--out", str(tmp_path / "o")]) == 2
+    assert "no finished kc_* run" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()
