@@ -46,7 +46,7 @@ if str(ROOT) not in sys.path:
 import numpy as np  # noqa: E402
 
 CHECKPOINT_VERSION = 1
-PACKING_FORMAT = 4  # bump when the preparation protocol changes (old packing.npz files are redone)
+PACKING_FORMAT = 5  # bump when the preparation protocol changes (old packing.npz files are redone)
 
 # ------------------------------------------------------------------------------------------------
 # Parameters: name, unit, type, allowed range, doc. Declared once; argparse, validation, --help and
@@ -267,6 +267,32 @@ def build_scene(ye, cfg: dict, kc_ratio: float, damping_factor: float = 1.0, flo
     return scene
 
 
+def shear_floor_height(cfg: dict) -> float:
+    """Height z_f of the smooth floor behind the rough bottom during the shear run: 1.2 <a>.
+
+    The packing settles on z = 0; the mold cut then keeps as mobile only particles with
+    z - a_i >= 1.2 <a> (the bottom layer takes the rest), so none of them touches a floor at z_f. A
+    mobile particle that later falls into a hole of the rough bottom rests on this floor with its
+    centre at z >= z_f + a_min; near the split the bottom keeps only wall particles with centres
+    below that height (`split_zone_drop`), so every contact of such a particle with the static and
+    the rotating half pushes it upward and it is squeezed out of the split. On the floor at z = 0 it
+    sat below the wall particles' centres, was pressed into the floor by the rotating ring and
+    crushed (blow-up of the quick kc/kp = 0.2 run, 2026-12-15). Wall particles do not interact with
+    the smooth walls, so the floor may cut through them."""
+    return 1.2 * cfg["mean_radius"]
+
+
+def split_zone_drop(P: np.ndarray, R: np.ndarray, bottom: np.ndarray, cfg: dict) -> np.ndarray:
+    """Bottom particles within 4 a_max of R_s (the reach of a particle that touches a static and a
+    rotating wall particle at once) whose centre is above z_f + a_min: removed from the packing, so
+    that a mobile particle on the shear floor there is always above the wall particles it touches
+    (see `shear_floor_height`)."""
+    a, p = cfg["mean_radius"], cfg["polydispersity"]
+    a_min, a_max = (1 - p) * a, (1 + p) * a
+    r = np.hypot(P[:, 0], P[:, 1])
+    return bottom & (np.abs(r - cfg["r_split"]) < 4 * a_max) & (P[:, 2] > shear_floor_height(cfg) + a_min)
+
+
 def standard_engines(ye, scene, cfg: dict, damping: float = 0.0):
     return [ye.ForceResetter(), ye.VerletCollider(skin=0.2 * cfg["mean_radius"], sort_every=10),
             ye.InteractionLoop(), ye.GravityEngine(), ye.NewtonIntegrator(damping=damping),
@@ -396,10 +422,12 @@ def prepare_packing(ye, cfg: dict, out: Path, log) -> dict:
         r_new = np.where(r[straddle] < R_s, R_s - R[straddle], R_s + R[straddle])
         P[straddle, :2] *= (r_new / r[straddle])[:, None]
         r = np.hypot(P[:, 0], P[:, 1])
+    drop = split_zone_drop(P, R, bottom, cfg)  # high bottom particles at the split (see there)
+    bottom &= ~drop
     wall = bottom | inner | outer
     rotating = (bottom & (r > R_s)) | outer
     moved = P[straddle]
-    clash = np.zeros(len(P), bool)
+    clash = drop.copy()
     for x, rad in zip(moved, R[straddle]):
         clash |= np.linalg.norm(P - x, axis=1) < rad + R
     mobile_idx = np.flatnonzero(~wall & ~clash)
@@ -508,7 +536,8 @@ def run_config_json(cfg: dict, kc_ratio: float, extra: dict) -> dict:
     geom = dict(r_inner=cfg["r_inner"], r_split=cfg["r_split"], r_outer=cfg["r_outer"], wedge_deg=cfg["wedge"],
                 wall_layer="one layer of fixed particles cut from the settled packing (centres within a_i + <a>/2 of a backing wall)",
                 wall_layer_thickness=float(extra.get("wall_layer_thickness", 0.0)),
-                bottom_layer_height=float(extra.get("bottom_layer_height", 0.0)))
+                bottom_layer_height=float(extra.get("bottom_layer_height", 0.0)),
+                floor_height=shear_floor_height(cfg))
     out = dict(host="yade_ext", preset=cfg["preset"], kc_ratio=kc_ratio, material=mat, geometry=geom,
                mean_radius=cfg["mean_radius"], f_rotation=cfg["f_rotation"], omega_drive=omega_drive(cfg),
                dt=cfg["dt"], t_end=cfg["t_end"], t_avg_start=cfg["t_avg_start"], parameters=dict(cfg))
@@ -526,7 +555,7 @@ class Run:
     def setup(self, state: dict, averager_state: dict | None = None, resuming: bool = False,
               sensitivity_state: dict | None = None):
         ye, cfg = self.ye, self.cfg
-        scene = build_scene(ye, cfg, self.kc)
+        scene = build_scene(ye, cfg, self.kc, floor_z=shear_floor_height(cfg))
         scene.set_state(state)
         scene.dt = sim_dt(ye, scene, cfg)
         self.fill_height = float(state.get("fill_height", 0.0))
@@ -632,7 +661,7 @@ class Run:
         n_all = len(scene)
         mob = kinds == 0
         H = surface_height(pos[mob], scene.radii[mob], cfg)
-        n_lost = int(np.sum(mob & (pos[:, 2] < 0.0)))  # 0 with the floor at z = 0; kept as a check
+        n_lost = int(np.sum(mob & (pos[:, 2] < shear_floor_height(cfg))))  # 0 unless the floor leaks
         if n_lost:
             self.log(f"warning: {n_lost} mobile particle(s) sank through the rough bottom layer")
         stats = dict(host="yade_ext", n_particles=int(mob.sum()), n_wall_particles=int((~mob).sum()),

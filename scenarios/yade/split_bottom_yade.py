@@ -13,7 +13,9 @@ Protocol (the same as ours, step for step)
     cylinder (or side plane), and every particle with centre z < a_i + 1.2 <a>, becomes a fixed
     wall sphere (dynamic=False); bottom particles straddling the split (|r - R_s| < a_i) are moved
     radially to their side of R_s until they touch it, mobile particles they would overlap are
-    dropped; the N lowest remaining particles stay mobile, the surplus above is removed ->
+    dropped; bottom particles within 4 a_max of R_s with centres above 1.2 <a> + a_min are removed
+    and the smooth floor moves up to z = 1.2 <a> (split_bottom.shear_floor_height); the N lowest
+    remaining particles stay mobile, the surplus above is removed ->
     kc and the nominal damping are switched on for the existing contacts (their DeltMax history
     is kept) -> shear until t_end with the outer wall spheres and the smooth outer cylinder
     rotating (RotationEngine), averaging with our ToroidalAverager (NumPy host) every
@@ -291,7 +293,8 @@ class YadeCell:
         if self.sector:  # small facets: a large slanted one would pair with every sphere
             sides += facet_mesh_plane(0.0, cfg["r_inner"], cfg["r_outer"], 0.0, z_top, edge)
             sides += facet_mesh_plane(self.theta, cfg["r_inner"], cfg["r_outer"], 0.0, z_top, edge)
-        self.kind[O.bodies.append(utils.wall(0.0, axis=2, sense=0, material=self.mat, mask=WALL_MASK))] = SMOOTH
+        self.floor_id = O.bodies.append(utils.wall(0.0, axis=2, sense=0, material=self.mat, mask=WALL_MASK))
+        self.kind[self.floor_id] = SMOOTH
         self.outer_facet_ids = []
         for group, tris in (("inner", inner), ("outer", outer), ("sides", sides)):
             for t in tris:
@@ -400,9 +403,17 @@ class YadeCell:
             r = np.hypot(P[:, 0], P[:, 1])
             for q in np.flatnonzero(straddle):
                 O.bodies[int(ids[q])].state.pos = tuple(map(float, P[q]))
+        # High bottom particles at the split are removed and the smooth floor is raised to
+        # z_f = 1.2 <a> for the shear run (split_bottom.shear_floor_height: a mobile particle on the
+        # floor at the split is always above the wall particles it touches, so it is squeezed out).
+        drop = sb.split_zone_drop(P, R, bottom, cfg)
+        bottom &= ~drop
+        floor = O.bodies[self.floor_id]
+        floor.state.pos = (0.0, 0.0, sb.shear_floor_height(cfg))
+        floor.state.refPos = floor.state.pos
         wall = bottom | inner | outer | side
         rotating = ((bottom & (r > R_s)) | outer) & wall
-        clash = np.zeros(len(P), bool)
+        clash = drop.copy()
         for x, rad in zip(P[straddle], R[straddle]):
             clash |= np.linalg.norm(P - x, axis=1) < rad + R
         mobile_idx = np.flatnonzero(~wall & ~clash)

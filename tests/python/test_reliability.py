@@ -479,3 +479,60 @@ def test_run_stats_counts_the_particles_lost_below_the_rough_bottom(tiny):
     p = np.load(tiny / "particles.npz")
     lost = int(np.sum((p["kind"] == 0) & (p["position"][:, 2] < 0.0)))
     assert isinstance(stats["n_lost_below_floor"], int) and stats["n_lost_below_floor"] == lost
+
+
+# --- The split: a mobile particle that reaches the smooth floor between the static and the rotating
+# half (blow-up of the quick kc/kp = 0.2 run, 2026-12-15) -------------------------------------------
+def test_shear_floor_is_raised_and_no_wall_particle_near_the_split_stands_above_its_level(tiny):
+    cfg = json.loads((tiny / "config.json").read_text())["parameters"]
+    z_f = sb.shear_floor_height(cfg)
+    assert z_f == pytest.approx(1.2 * cfg["mean_radius"])
+    assert json.loads((tiny / "config.json").read_text())["geometry"]["floor_height"] == pytest.approx(z_f)
+    p = np.load(tiny / "packing.npz")
+    kind, x, rad = p["kind"], p["position"], p["radius"]
+    mob = kind == 0
+    assert np.all(x[mob, 2] - rad[mob] >= z_f - 1e-12)  # no mobile particle touches the raised floor
+    a_min = (1 - cfg["polydispersity"]) * cfg["mean_radius"]
+    a_max = (1 + cfg["polydispersity"]) * cfg["mean_radius"]
+    r = np.hypot(x[:, 0], x[:, 1])
+    bottom = (kind != 0) & (x[:, 2] < rad + 1.2 * cfg["mean_radius"])
+    near = bottom & (np.abs(r - cfg["r_split"]) < 4 * a_max)
+    assert near.any()
+    assert np.all(x[near, 2] <= z_f + a_min + 1e-12)
+    # The run's scene has the floor at z_f; the run lost nothing below it.
+    st = json.loads((tiny / "run_stats.json").read_text())
+    assert st["n_lost_below_floor"] == 0
+
+
+@pytest.mark.parametrize("floor_z, crushed", [(0.0, True), (1.0, False)])
+def test_a_particle_between_a_static_and_a_moving_wall_particle_is_squeezed_out_only_from_above(floor_z, crushed):
+    """A small free sphere on the smooth floor between a fixed sphere and a kinematic one that
+    moves towards it at 2 cm/s (the rotating ring at the split, seen locally). With its centre below
+    theirs (floor at z = 0, the old cell) every contact presses it into the floor and the guard stops
+    the run; with the floor at the wall spheres' centre height (the shear floor z_f) the contacts push
+    it up and it escapes."""
+    A, a = 1.1e-3, 0.55e-3
+    mat = ye.HystereticAdhesiveMat(density=2000.0, loading_stiffness=100.0, unloading_stiffness_max=500.0,
+                                   adhesion_stiffness=0.0, plasticity_depth=0.05, tangential_stiffness=20.0,
+                                   static_friction=0.01, dynamic_friction=0.01, normal_viscosity=2e-3,
+                                   tangential_viscosity=5e-4)
+    s = ye.Scene()
+    m = s.add_material(mat)
+    z_c = A  # centres of the wall spheres
+    s.add_wall(ye.Wall.plane_z(floor_z * z_c, side=+1, material=m))
+    s.gravity = (0.0, 0.0, -9.81)
+    s.dt = 4e-6
+    s.engines = [ye.ForceResetter(), ye.VerletCollider(skin=0.2 * A, sort_every=0), ye.InteractionLoop(),
+                 ye.GravityEngine(), ye.NewtonIntegrator(), ye.KinematicMotion()]
+    gap = 2 * a * 0.999  # the free sphere just fits between them
+    s.add_sphere((-A - 0.5 * gap, 0, z_c), A, m, kind="fixed")
+    k = s.add_sphere((A + 0.5 * gap, 0, z_c), A, m, kind="kinematic")
+    free = s.add_sphere((0, 0, floor_z * z_c + a), a, m)
+    s.set_velocity(k, (-0.02, 0, 0))
+    steps = int(round(1.2 * A / 0.02 / s.dt))  # the gap at the centres' height closes to 0
+    if crushed:
+        with pytest.raises(ye.BlowUpError):
+            s.run(steps)
+    else:
+        s.run(steps)
+        assert s.positions[free][2] > z_c + A  # pushed up and out over the two wall spheres' tops
