@@ -33,6 +33,12 @@ void InteractionLoop::action(Scene& s) {
   Vec3* __restrict pair_torque_i = I.pair_torque_i.data();
   Vec3* __restrict pair_torque_j = I.pair_torque_j.data();
   Real* __restrict pair_energy = I.pair_energy.data();
+  // Only pairs that were touching at their last evaluation have non-zero history and slots: an
+  // open pair's slots are zeroed once, when it opens, and the sums below skip it (adding +0 to a
+  // sum that starts at +0 changes no bit, so skipping is exact).
+  if (I.pair_active.size() != I.pairs()) I.pair_active.assign(I.pairs(), 1);
+  if (I.wall_active.size() != I.wall_particle.size()) I.wall_active.assign(I.wall_particle.size(), 1);
+  std::uint8_t* __restrict pair_active = I.pair_active.data();
 
 #pragma omp parallel for schedule(static) reduction(min : bad) if (np > s.parallel_min)
   for (long c = 0; c < np; ++c) {
@@ -50,13 +56,17 @@ void InteractionLoop::action(Scene& s) {
     }
     if (!touching) {
       // Contact open: all history is forgotten (physics.md §2.2, "contact breaks").
-      history[c] = HystereticAdhesiveHistory{};
-      pair_force[c].setZero();
-      pair_torque_i[c].setZero();
-      pair_torque_j[c].setZero();
-      pair_energy[c] = 0;
+      if (pair_active[c]) {
+        history[c] = HystereticAdhesiveHistory{};
+        pair_force[c].setZero();
+        pair_torque_i[c].setZero();
+        pair_torque_j[c].setZero();
+        pair_energy[c] = 0;
+        pair_active[c] = 0;
+      }
       continue;
     }
+    pair_active[c] = 1;
     if (g.overlap > frac * std::min(radius[i], radius[j])) bad = std::min(bad, c);
     const ContactOutput out = Law2::go(s.phys(material[i], material[j]), history[c], g, dt);
     if (!(out.force.allFinite() && out.torque_i.allFinite() && out.torque_j.allFinite())) bad = std::min(bad, c);
@@ -78,12 +88,16 @@ void InteractionLoop::action(Scene& s) {
     const Vec3 surface = s.pos[i] - dist * nrm;
     if (!ig2_wall_sphere(s.pos[i], s.radius[i], s.vel[i], s.angvel[i], dist, nrm,
                          w.surface_velocity(surface), g)) {
-      I.wall_history[c] = HystereticAdhesiveHistory{};
-      I.wall_force[c].setZero();
-      I.wall_torque[c].setZero();
-      I.wall_energy[c] = 0;
+      if (I.wall_active[c]) {
+        I.wall_history[c] = HystereticAdhesiveHistory{};
+        I.wall_force[c].setZero();
+        I.wall_torque[c].setZero();
+        I.wall_energy[c] = 0;
+        I.wall_active[c] = 0;
+      }
       continue;
     }
+    I.wall_active[c] = 1;
     if (g.overlap > frac * s.radius[i]) bad_wall = std::min(bad_wall, c);
     const ContactOutput out = Law2::go(s.phys(s.material[i], w.material), I.wall_history[c], g, dt);
     if (!(out.force.allFinite() && out.torque_i.allFinite())) bad_wall = std::min(bad_wall, c);
@@ -115,6 +129,7 @@ void InteractionLoop::action(Scene& s) {
   const std::int32_t* __restrict winc = I.wall_incidence.data();
   const Vec3* __restrict wall_force = I.wall_force.data();
   const Vec3* __restrict wall_torque = I.wall_torque.data();
+  const std::uint8_t* __restrict wall_active = I.wall_active.data();
   Vec3* __restrict force = s.force.data();
   Vec3* __restrict torque = s.torque.data();
 #pragma omp parallel for schedule(static) if (n > s.parallel_min)
@@ -123,6 +138,7 @@ void InteractionLoop::action(Scene& s) {
     for (std::int32_t k = inc_off[p]; k < inc_off[p + 1]; ++k) {
       const std::int32_t e = inc[k];
       const std::int32_t c = e >> 1;
+      if (!pair_active[c]) continue;
       if ((e & 1) == 0) {
         f += pair_force[c];
         t += pair_torque_i[c];
@@ -136,6 +152,7 @@ void InteractionLoop::action(Scene& s) {
       }
     }
     for (std::int32_t k = winc_off[p]; k < winc_off[p + 1]; ++k) {
+      if (!wall_active[winc[k]]) continue;
       f += wall_force[winc[k]];
       t += wall_torque[winc[k]];
     }

@@ -19,6 +19,9 @@ struct Interactions {
   std::vector<Vec3> pair_torque_i;  ///< [N m]
   std::vector<Vec3> pair_torque_j;  ///< in i's frame [N m]
   std::vector<Real> pair_energy;    ///< elastic energy [J]
+  /// 0: the pair was open at its last evaluation, so its history and slots above are zero and the
+  /// per-particle sums skip it; 1: touching (or not evaluated yet since the build).
+  std::vector<std::uint8_t> pair_active;
 
   // ---- incidence: for each particle, its pairs (index, side) in a fixed order -----------------
   std::vector<std::int32_t> incidence_offset;  ///< size N+1
@@ -30,6 +33,7 @@ struct Interactions {
   std::vector<HystereticAdhesiveHistory> wall_history;
   std::vector<Vec3> wall_force, wall_torque;
   std::vector<Real> wall_energy;
+  std::vector<std::uint8_t> wall_active;  ///< as pair_active
   std::vector<std::int32_t> wall_incidence_offset, wall_incidence;
 
   std::size_t pairs() const { return pair_i.size(); }

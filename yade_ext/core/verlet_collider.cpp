@@ -270,6 +270,7 @@ void VerletCollider::rebuild(Scene& s) {
   I.pair_history.assign(np, HystereticAdhesiveHistory{});
   I.pair_force.assign(np, Vec3::Zero()); I.pair_torque_i.assign(np, Vec3::Zero());
   I.pair_torque_j.assign(np, Vec3::Zero()); I.pair_energy.assign(np, 0.0);
+  I.pair_active.assign(np, 1);
 #pragma omp parallel for schedule(dynamic, 256) if (nl > s.parallel_min)
   for (long i = 0; i < nl; ++i) {
     std::int32_t k = count[i];
@@ -302,6 +303,7 @@ void VerletCollider::rebuild(Scene& s) {
   I.wall_force.assign(nw, Vec3::Zero());
   I.wall_torque.assign(nw, Vec3::Zero());
   I.wall_energy.assign(nw, 0.0);
+  I.wall_active.assign(nw, 1);
 
   // 8. Incidence lists (fixed order: pair index) for the per-particle force sums.
   I.incidence_offset.assign(n + 1, 0);
