@@ -10,6 +10,14 @@
 #include "yade_ext/contact/geometry.hpp"
 #include "yade_ext/contact/hysteretic_adhesive/physics.hpp"
 
+// The engine's pair loop inlines the whole kernel, so that outputs it does not use (normal and
+// tangential force, sliding flag) and the rolling/torsion parts that are off cost nothing.
+#if defined(__GNUC__)
+#define YADE_EXT_INLINE inline __attribute__((always_inline))
+#else
+#define YADE_EXT_INLINE inline
+#endif
+
 namespace yade_ext {
 
 struct ContactOutput {
@@ -28,14 +36,14 @@ struct HystereticBranch {
   Real plastic_overlap; ///< δ0 [m]
 };
 
-inline Real plastic_flow_overlap(const HystereticAdhesivePhys& p, Real contact_radius) {
+YADE_EXT_INLINE Real plastic_flow_overlap(const HystereticAdhesivePhys& p, Real contact_radius) {
   // δ* = kp/(kp − k1) · φf · a12 (L08 eq. 7). For kp = k1 (elastic) δ* = ∞.
   const Real dk = p.unloading_stiffness_max - p.loading_stiffness;
   if (dk <= 0) return std::numeric_limits<Real>::infinity();
   return p.unloading_stiffness_max / dk * p.plasticity_depth * contact_radius;
 }
 
-inline HystereticBranch hysteretic_branch(const HystereticAdhesivePhys& p, Real max_overlap,
+YADE_EXT_INLINE HystereticBranch hysteretic_branch(const HystereticAdhesivePhys& p, Real max_overlap,
                                           Real flow_overlap) {
   const Real k1 = p.loading_stiffness, kp = p.unloading_stiffness_max;
   if (!(flow_overlap < std::numeric_limits<Real>::infinity())) return {kp, 0.0};  // elastic
@@ -47,7 +55,7 @@ inline HystereticBranch hysteretic_branch(const HystereticAdhesivePhys& p, Real 
 
 /// Normal force of §2.3 steps 2–6; updates history.max_overlap. Returns f_n (repulsive > 0) and
 /// writes the hysteretic (non-viscous) part to f_hys.
-inline Real hysteretic_normal_force(const HystereticAdhesivePhys& p, HystereticAdhesiveHistory& h,
+YADE_EXT_INLINE Real hysteretic_normal_force(const HystereticAdhesivePhys& p, HystereticAdhesiveHistory& h,
                                     Real overlap, Real approach_rate, Real contact_radius,
                                     Real& f_hys, Real& k2_out) {
   const Real k1 = p.loading_stiffness, kc = p.adhesion_stiffness;
@@ -69,7 +77,7 @@ inline Real hysteretic_normal_force(const HystereticAdhesivePhys& p, HystereticA
 
 /// One spring–dashpot–slider (tangential, rolling): projects the spring into the tangent plane,
 /// forms the trial force, applies the Coulomb limit, updates the spring. Returns the force.
-inline Vec3 spring_slider(Vec3& spring, const Vec3& n, const Vec3& slip_velocity, Real stiffness,
+YADE_EXT_INLINE Vec3 spring_slider(Vec3& spring, const Vec3& n, const Vec3& slip_velocity, Real stiffness,
                           Real viscosity, Real mu_s, Real mu_d, Real reference_force, Real dt,
                           bool& sliding) {
   spring -= spring.dot(n) * n;                            // objectivity: project (§2.6 step 1)
@@ -88,7 +96,7 @@ inline Vec3 spring_slider(Vec3& spring, const Vec3& n, const Vec3& slip_velocity
 }
 
 /// The full contact: normal, tangential, rolling and torsion (§2.3 steps 1–8).
-inline ContactOutput hysteretic_adhesive_force(const HystereticAdhesivePhys& p,
+YADE_EXT_INLINE ContactOutput hysteretic_adhesive_force(const HystereticAdhesivePhys& p,
                                                HystereticAdhesiveHistory& h,
                                                const ContactGeometry& g, Real dt) {
   ContactOutput out;

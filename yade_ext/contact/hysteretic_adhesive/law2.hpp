@@ -8,7 +8,7 @@ namespace yade_ext {
 struct Law2_ScGeom_HystereticAdhesivePhys_Basic {
   using Phys = HystereticAdhesivePhys;
   using History = HystereticAdhesiveHistory;
-  static ContactOutput go(const Phys& phys, History& history, const ContactGeometry& geom, Real dt) {
+  static YADE_EXT_INLINE ContactOutput go(const Phys& phys, History& history, const ContactGeometry& geom, Real dt) {
     return hysteretic_adhesive_force(phys, history, geom, dt);
   }
 };
