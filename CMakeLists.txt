@@ -14,6 +14,8 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 # No -ffast-math: bitwise determinism and IEEE NaN checks (blow-up guard) rely on strict FP.
 add_compile_options(-Wall -Wextra)
+# std::sqrt without the errno branch (and libm call) for negative arguments. IEEE results unchanged.
+add_compile_options(-fno-math-errno)
 # Debug symbols cost nothing at run time and make perf/callgrind profiles readable.
 add_compile_options(-g)
 if(YADE_EXT_NATIVE)

@@ -22,8 +22,11 @@ struct ContactGeometry {
 
 /// Ig2_Sphere_Sphere_ScGeom: geometry of sphere i and sphere (or periodic image) j.
 /// Returns false (and leaves g untouched) if the spheres do not overlap.
+/// `rolling_radius` false: g.rolling_radius is left untouched (a division saved; only rolling and
+/// torsion resistance read it).
 inline bool ig2_sphere_sphere(const Vec3& xi, Real ai, const Vec3& vi, const Vec3& wi, const Vec3& xj,
-                              Real aj, const Vec3& vj, const Vec3& wj, ContactGeometry& g) {
+                              Real aj, const Vec3& vj, const Vec3& wj, ContactGeometry& g,
+                              bool rolling_radius = true) {
   const Vec3 rij = xi - xj;
   const Real d2 = rij.squaredNorm();
   const Real sum = ai + aj;
@@ -34,7 +37,7 @@ inline bool ig2_sphere_sphere(const Vec3& xi, Real ai, const Vec3& vi, const Vec
   g.contact_radius = 2 * ai * aj / sum;
   g.branch_i = ai - 0.5 * g.overlap;
   g.branch_j = aj - 0.5 * g.overlap;
-  g.rolling_radius = g.branch_i * g.branch_j / (g.branch_i + g.branch_j);
+  if (rolling_radius) g.rolling_radius = g.branch_i * g.branch_j / (g.branch_i + g.branch_j);
   g.relative_velocity = vi - vj;
   g.angular_velocity_i = wi;
   g.angular_velocity_j = wj;

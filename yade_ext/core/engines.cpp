@@ -21,9 +21,12 @@ void ForceResetter::action(Scene& s) {
 void GravityEngine::action(Scene& s) {
   const long n = static_cast<long>(s.size());
   const Vec3 g = s.gravity;
+  const BodyKind* __restrict kind = s.kind.data();
+  const Real* __restrict mass = s.mass.data();
+  Vec3* __restrict force = s.force.data();
 #pragma omp parallel for schedule(static) if (n > s.parallel_min)
   for (long p = 0; p < n; ++p) {
-    if (s.kind[p] == BodyKind::Free) s.force[p] += s.mass[p] * g;
+    if (kind[p] == BodyKind::Free) force[p] += mass[p] * g;
   }
 }
 
@@ -41,21 +44,34 @@ void NewtonIntegrator::action(Scene& s) {
   const long n = static_cast<long>(s.size());
   const Real dt = s.dt;
   long bad = std::numeric_limits<long>::max();
+  // Raw pointers: with std::vector the compiler reloads every data pointer after each store.
+  const BodyKind* __restrict kind = s.kind.data();
+  const Vec3* __restrict force = s.force.data();
+  const Vec3* __restrict torque = s.torque.data();
+  const Real* __restrict inv_mass = s.inv_mass.data();
+  const Real* __restrict inv_inertia = s.inv_inertia.data();
+  Vec3* __restrict pos = s.pos.data();
+  Vec3* __restrict vel = s.vel.data();
+  Vec3* __restrict angvel = s.angvel.data();
+  const Real damp = damping;
 #pragma omp parallel for schedule(static) reduction(min : bad) if (n > s.parallel_min)
   for (long p = 0; p < n; ++p) {
-    if (s.kind[p] != BodyKind::Free) continue;
-    Vec3 f = s.force[p];
-    Vec3 t = s.torque[p];
-    if (damping > 0) {
+    if (kind[p] != BodyKind::Free) continue;
+    Vec3 f = force[p];
+    Vec3 t = torque[p];
+    if (damp > 0) {
       for (int k = 0; k < 3; ++k) {
-        f[k] = cundall(f[k], s.vel[p][k], damping);
-        t[k] = cundall(t[k], s.angvel[p][k], damping);
+        f[k] = cundall(f[k], vel[p][k], damp);
+        t[k] = cundall(t[k], angvel[p][k], damp);
       }
     }
-    s.vel[p] += f * (s.inv_mass[p] * dt);
-    s.angvel[p] += t * (s.inv_inertia[p] * dt);
-    s.pos[p] += s.vel[p] * dt;
-    if (!(s.pos[p].allFinite() && s.vel[p].allFinite() && s.angvel[p].allFinite())) bad = std::min(bad, p);
+    const Vec3 v = vel[p] + f * (inv_mass[p] * dt);
+    const Vec3 w = angvel[p] + t * (inv_inertia[p] * dt);
+    const Vec3 x = pos[p] + v * dt;
+    vel[p] = v;
+    angvel[p] = w;
+    pos[p] = x;
+    if (!all_finite(x, v, w)) bad = std::min(bad, p);
   }
   if (bad != std::numeric_limits<long>::max()) {
     throw SimulationError("blow-up at step " + std::to_string(s.step) + " (t = " +

@@ -44,16 +44,18 @@ void InteractionLoop::action(Scene& s) {
   for (long c = 0; c < np; ++c) {
     const Index i = pair_i[c], j = pair_j[c];
     const int img = pair_image[c];
-    ContactGeometry g;
-    bool touching;
-    if (img == 0) {
-      touching = ig2_sphere_sphere(pos[i], radius[i], vel[i], angvel[i], pos[j], radius[j], vel[j],
-                                   angvel[j], g);
-    } else {
+    // Partner j as seen by i: through its periodic image for a seam pair.
+    Vec3 xj = pos[j], vj = vel[j], wj = angvel[j];
+    if (img != 0) {
       const Mat3& R = s.image_rotation(img);
-      touching = ig2_sphere_sphere(pos[i], radius[i], vel[i], angvel[i], R * pos[j], radius[j],
-                                   R * vel[j], R * angvel[j], g);
+      xj = R * pos[j];
+      vj = R * vel[j];
+      wj = R * angvel[j];
     }
+    const HystereticAdhesivePhys& phys = s.phys(material[i], material[j]);
+    ContactGeometry g;
+    const bool touching = ig2_sphere_sphere(pos[i], radius[i], vel[i], angvel[i], xj, radius[j], vj,
+                                            wj, g, phys.rolling_stiffness > 0 || phys.torsion_stiffness > 0);
     if (!touching) {
       // Contact open: all history is forgotten (physics.md §2.2, "contact breaks").
       if (pair_active[c]) {
@@ -68,8 +70,8 @@ void InteractionLoop::action(Scene& s) {
     }
     pair_active[c] = 1;
     if (g.overlap > frac * std::min(radius[i], radius[j])) bad = std::min(bad, c);
-    const ContactOutput out = Law2::go(s.phys(material[i], material[j]), history[c], g, dt);
-    if (!(out.force.allFinite() && out.torque_i.allFinite() && out.torque_j.allFinite())) bad = std::min(bad, c);
+    const ContactOutput out = Law2::go(phys, history[c], g, dt);
+    if (!all_finite(out.force, out.torque_i, out.torque_j)) bad = std::min(bad, c);
     pair_force[c] = out.force;
     pair_torque_i[c] = out.torque_i;
     pair_torque_j[c] = out.torque_j;
@@ -100,7 +102,7 @@ void InteractionLoop::action(Scene& s) {
     I.wall_active[c] = 1;
     if (g.overlap > frac * s.radius[i]) bad_wall = std::min(bad_wall, c);
     const ContactOutput out = Law2::go(s.phys(s.material[i], w.material), I.wall_history[c], g, dt);
-    if (!(out.force.allFinite() && out.torque_i.allFinite())) bad_wall = std::min(bad_wall, c);
+    if (!all_finite(out.force, out.torque_i, out.torque_i)) bad_wall = std::min(bad_wall, c);
     I.wall_force[c] = out.force;
     I.wall_torque[c] = out.torque_i;
     I.wall_energy[c] = out.elastic_energy;

@@ -128,33 +128,35 @@ YADE_EXT_INLINE ContactOutput hysteretic_adhesive_force(const HystereticAdhesive
   out.torque_j = -g.branch_j * nxft;  // (c − r_j) × (−f_t)
   out.elastic_energy += 0.5 * p.tangential_stiffness * h.tangential_spring.squaredNorm();
 
-  // Rolling resistance (L08 eq. 15), off unless kr > 0.
-  if (p.rolling_stiffness > 0) {
+  if (p.rolling_stiffness > 0 || p.torsion_stiffness > 0) {
+    // One block for both, so that a'_i a'_j/(a'_i + a'_j) is not computed when both are off.
     const Real ar = g.rolling_radius;
-    const Vec3 vr = -ar * (n.cross(g.angular_velocity_i) - n.cross(g.angular_velocity_j));
-    bool rs = false;
-    const Vec3 fr = spring_slider(h.rolling_spring, n, vr, p.rolling_stiffness, p.rolling_viscosity,
-                                  p.rolling_friction, p.rolling_friction, reference, dt, rs);
-    const Vec3 tr = ar * n.cross(fr);
-    out.torque_i += tr;
-    out.torque_j -= tr;
-    out.elastic_energy += 0.5 * p.rolling_stiffness * h.rolling_spring.squaredNorm();
-  }
-  // Torsion resistance (L08 eq. 16), off unless ko > 0. 1-D spring along n.
-  if (p.torsion_stiffness > 0) {
-    const Real ar = g.rolling_radius;
-    const Real vo = ar * n.dot(g.angular_velocity_i - g.angular_velocity_j);
-    Real fo = -p.torsion_stiffness * h.torsion_spring - p.torsion_viscosity * vo;
-    const Real limit = p.torsion_friction * reference;
-    if (std::abs(fo) <= limit) {
-      h.torsion_spring += vo * dt;
-    } else {
-      fo = std::copysign(limit, fo);
-      h.torsion_spring = -(fo + p.torsion_viscosity * vo) / p.torsion_stiffness;
+    // Rolling resistance (L08 eq. 15), off unless kr > 0.
+    if (p.rolling_stiffness > 0) {
+      const Vec3 vr = -ar * (n.cross(g.angular_velocity_i) - n.cross(g.angular_velocity_j));
+      bool rs = false;
+      const Vec3 fr = spring_slider(h.rolling_spring, n, vr, p.rolling_stiffness, p.rolling_viscosity,
+                                    p.rolling_friction, p.rolling_friction, reference, dt, rs);
+      const Vec3 tr = ar * n.cross(fr);
+      out.torque_i += tr;
+      out.torque_j -= tr;
+      out.elastic_energy += 0.5 * p.rolling_stiffness * h.rolling_spring.squaredNorm();
     }
-    out.torque_i += ar * fo * n;
-    out.torque_j -= ar * fo * n;
-    out.elastic_energy += 0.5 * p.torsion_stiffness * h.torsion_spring * h.torsion_spring;
+    // Torsion resistance (L08 eq. 16), off unless ko > 0. 1-D spring along n.
+    if (p.torsion_stiffness > 0) {
+      const Real vo = ar * n.dot(g.angular_velocity_i - g.angular_velocity_j);
+      Real fo = -p.torsion_stiffness * h.torsion_spring - p.torsion_viscosity * vo;
+      const Real limit = p.torsion_friction * reference;
+      if (std::abs(fo) <= limit) {
+        h.torsion_spring += vo * dt;
+      } else {
+        fo = std::copysign(limit, fo);
+        h.torsion_spring = -(fo + p.torsion_viscosity * vo) / p.torsion_stiffness;
+      }
+      out.torque_i += ar * fo * n;
+      out.torque_j -= ar * fo * n;
+      out.elastic_energy += 0.5 * p.torsion_stiffness * h.torsion_spring * h.torsion_spring;
+    }
   }
   return out;
 }
