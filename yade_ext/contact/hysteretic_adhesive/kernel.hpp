@@ -10,6 +10,14 @@
 #include "yade_ext/contact/geometry.hpp"
 #include "yade_ext/contact/hysteretic_adhesive/physics.hpp"
 
+// The engine's pair loop inlines the whole kernel, so that outputs it does not use (normal and
+// tangential force, sliding flag) and the rolling/torsion parts that are off cost nothing.
+#if defined(__GNUC__)
+#define YADE_EXT_INLINE inline __attribute__((always_inline))
+#else
+#define YADE_EXT_INLINE inline
+#endif
+
 namespace yade_ext {
 
 struct ContactOutput {
@@ -28,14 +36,14 @@ struct HystereticBranch {
   Real plastic_overlap; ///< δ0 [m]
 };
 
-inline Real plastic_flow_overlap(const HystereticAdhesivePhys& p, Real contact_radius) {
+YADE_EXT_INLINE Real plastic_flow_overlap(const HystereticAdhesivePhys& p, Real contact_radius) {
   // δ* = kp/(kp − k1) · φf · a12 (L08 eq. 7). For kp = k1 (elastic) δ* = ∞.
   const Real dk = p.unloading_stiffness_max - p.loading_stiffness;
   if (dk <= 0) return std::numeric_limits<Real>::infinity();
   return p.unloading_stiffness_max / dk * p.plasticity_depth * contact_radius;
 }
 
-inline HystereticBranch hysteretic_branch(const HystereticAdhesivePhys& p, Real max_overlap,
+YADE_EXT_INLINE HystereticBranch hysteretic_branch(const HystereticAdhesivePhys& p, Real max_overlap,
                                           Real flow_overlap) {
   const Real k1 = p.loading_stiffness, kp = p.unloading_stiffness_max;
   if (!(flow_overlap < std::numeric_limits<Real>::infinity())) return {kp, 0.0};  // elastic
@@ -47,7 +55,7 @@ inline HystereticBranch hysteretic_branch(const HystereticAdhesivePhys& p, Real 
 
 /// Normal force of §2.3 steps 2–6; updates history.max_overlap. Returns f_n (repulsive > 0) and
 /// writes the hysteretic (non-viscous) part to f_hys.
-inline Real hysteretic_normal_force(const HystereticAdhesivePhys& p, HystereticAdhesiveHistory& h,
+YADE_EXT_INLINE Real hysteretic_normal_force(const HystereticAdhesivePhys& p, HystereticAdhesiveHistory& h,
                                     Real overlap, Real approach_rate, Real contact_radius,
                                     Real& f_hys, Real& k2_out) {
   const Real k1 = p.loading_stiffness, kc = p.adhesion_stiffness;
@@ -69,7 +77,7 @@ inline Real hysteretic_normal_force(const HystereticAdhesivePhys& p, HystereticA
 
 /// One spring–dashpot–slider (tangential, rolling): projects the spring into the tangent plane,
 /// forms the trial force, applies the Coulomb limit, updates the spring. Returns the force.
-inline Vec3 spring_slider(Vec3& spring, const Vec3& n, const Vec3& slip_velocity, Real stiffness,
+YADE_EXT_INLINE Vec3 spring_slider(Vec3& spring, const Vec3& n, const Vec3& slip_velocity, Real stiffness,
                           Real viscosity, Real mu_s, Real mu_d, Real reference_force, Real dt,
                           bool& sliding) {
   spring -= spring.dot(n) * n;                            // objectivity: project (§2.6 step 1)
@@ -88,7 +96,7 @@ inline Vec3 spring_slider(Vec3& spring, const Vec3& n, const Vec3& slip_velocity
 }
 
 /// The full contact: normal, tangential, rolling and torsion (§2.3 steps 1–8).
-inline ContactOutput hysteretic_adhesive_force(const HystereticAdhesivePhys& p,
+YADE_EXT_INLINE ContactOutput hysteretic_adhesive_force(const HystereticAdhesivePhys& p,
                                                HystereticAdhesiveHistory& h,
                                                const ContactGeometry& g, Real dt) {
   ContactOutput out;
@@ -120,33 +128,35 @@ inline ContactOutput hysteretic_adhesive_force(const HystereticAdhesivePhys& p,
   out.torque_j = -g.branch_j * nxft;  // (c − r_j) × (−f_t)
   out.elastic_energy += 0.5 * p.tangential_stiffness * h.tangential_spring.squaredNorm();
 
-  // Rolling resistance (L08 eq. 15), off unless kr > 0.
-  if (p.rolling_stiffness > 0) {
+  if (p.rolling_stiffness > 0 || p.torsion_stiffness > 0) {
+    // One block for both, so that a'_i a'_j/(a'_i + a'_j) is not computed when both are off.
     const Real ar = g.rolling_radius;
-    const Vec3 vr = -ar * (n.cross(g.angular_velocity_i) - n.cross(g.angular_velocity_j));
-    bool rs = false;
-    const Vec3 fr = spring_slider(h.rolling_spring, n, vr, p.rolling_stiffness, p.rolling_viscosity,
-                                  p.rolling_friction, p.rolling_friction, reference, dt, rs);
-    const Vec3 tr = ar * n.cross(fr);
-    out.torque_i += tr;
-    out.torque_j -= tr;
-    out.elastic_energy += 0.5 * p.rolling_stiffness * h.rolling_spring.squaredNorm();
-  }
-  // Torsion resistance (L08 eq. 16), off unless ko > 0. 1-D spring along n.
-  if (p.torsion_stiffness > 0) {
-    const Real ar = g.rolling_radius;
-    const Real vo = ar * n.dot(g.angular_velocity_i - g.angular_velocity_j);
-    Real fo = -p.torsion_stiffness * h.torsion_spring - p.torsion_viscosity * vo;
-    const Real limit = p.torsion_friction * reference;
-    if (std::abs(fo) <= limit) {
-      h.torsion_spring += vo * dt;
-    } else {
-      fo = std::copysign(limit, fo);
-      h.torsion_spring = -(fo + p.torsion_viscosity * vo) / p.torsion_stiffness;
+    // Rolling resistance (L08 eq. 15), off unless kr > 0.
+    if (p.rolling_stiffness > 0) {
+      const Vec3 vr = -ar * (n.cross(g.angular_velocity_i) - n.cross(g.angular_velocity_j));
+      bool rs = false;
+      const Vec3 fr = spring_slider(h.rolling_spring, n, vr, p.rolling_stiffness, p.rolling_viscosity,
+                                    p.rolling_friction, p.rolling_friction, reference, dt, rs);
+      const Vec3 tr = ar * n.cross(fr);
+      out.torque_i += tr;
+      out.torque_j -= tr;
+      out.elastic_energy += 0.5 * p.rolling_stiffness * h.rolling_spring.squaredNorm();
     }
-    out.torque_i += ar * fo * n;
-    out.torque_j -= ar * fo * n;
-    out.elastic_energy += 0.5 * p.torsion_stiffness * h.torsion_spring * h.torsion_spring;
+    // Torsion resistance (L08 eq. 16), off unless ko > 0. 1-D spring along n.
+    if (p.torsion_stiffness > 0) {
+      const Real vo = ar * n.dot(g.angular_velocity_i - g.angular_velocity_j);
+      Real fo = -p.torsion_stiffness * h.torsion_spring - p.torsion_viscosity * vo;
+      const Real limit = p.torsion_friction * reference;
+      if (std::abs(fo) <= limit) {
+        h.torsion_spring += vo * dt;
+      } else {
+        fo = std::copysign(limit, fo);
+        h.torsion_spring = -(fo + p.torsion_viscosity * vo) / p.torsion_stiffness;
+      }
+      out.torque_i += ar * fo * n;
+      out.torque_j -= ar * fo * n;
+      out.elastic_energy += 0.5 * p.torsion_stiffness * h.torsion_spring * h.torsion_spring;
+    }
   }
   return out;
 }
