@@ -90,7 +90,10 @@ def tile(state: dict, wedge: float, k: int) -> tuple[dict, float]:
                                                        state["history_torsion_spring"]))
     for key, parts in cols.items():
         out[key] = np.concatenate(parts)
-    return out, (0.0 if full else k * wedge)
+    # The scene's periodic opening comes from the state (set_state): without this the copies would
+    # be each other's periodic images and overlap completely (blow-up at step 0).
+    out["wedge"] = 0.0 if full else k * wedge
+    return out, out["wedge"]
 
 
 def sb_rotation(angle: float) -> np.ndarray:
