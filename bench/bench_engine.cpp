@@ -33,14 +33,19 @@ std::shared_ptr<Scene> settled_packing(int n) {
   s->add_wall(Wall{Wall::Type::Cylinder, r1, -1, 0, 0});
   std::mt19937_64 rng(1);
   std::uniform_real_distribution<double> u(0, 1);
-  const double h = 3.4e-3;
+  // Lattice sites 3.4 mm apart (> the largest diameter 3.3 mm), odd layers shifted by half a site
+  // and every site jittered by up to ±0.04 mm horizontally, so that the grains do not settle in
+  // columns (an unshifted grid gave ≈ 1 Verlet pair per particle, unlike a real packing).
+  const double h = 3.4e-3, jitter = 0.04e-3;
   int placed = 0;
   for (int layer = 0; placed < n; ++layer) {
-    for (double x = 0; x < r1 && placed < n; x += h)
-      for (double y = 0; y < r1 && placed < n; y += h) {
+    const double shift = (layer % 2) * 0.5 * h;
+    for (double x = shift; x < r1 && placed < n; x += h)
+      for (double y = shift; y < r1 && placed < n; y += h) {
         const double r = std::hypot(x, y), phi = std::atan2(y, x);
         if (r < r0 + h || r > r1 - h || phi < 0.05 || phi > theta - 0.05) continue;
-        s->add_sphere(Vec3(x, y, 2e-3 + layer * h), 1.1e-3 * (0.5 + u(rng)), 0, BodyKind::Free);
+        const double dx = jitter * (2 * u(rng) - 1), dy = jitter * (2 * u(rng) - 1);
+        s->add_sphere(Vec3(x + dx, y + dy, 2e-3 + layer * h), 1.1e-3 * (0.5 + u(rng)), 0, BodyKind::Free);
         ++placed;
       }
   }
