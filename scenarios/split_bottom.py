@@ -46,7 +46,7 @@ if str(ROOT) not in sys.path:
 import numpy as np  # noqa: E402
 
 CHECKPOINT_VERSION = 1
-PACKING_FORMAT = 5  # bump when the preparation protocol changes (old packing.npz files are redone)
+PACKING_FORMAT = 6  # bump when the preparation protocol changes (old packing.npz files are redone)
 
 # ------------------------------------------------------------------------------------------------
 # Parameters: name, unit, type, allowed range, doc. Declared once; argparse, validation, --help and
@@ -274,7 +274,7 @@ def shear_floor_height(cfg: dict) -> float:
     z - a_i >= 1.2 <a> (the bottom layer takes the rest), so none of them touches a floor at z_f. A
     mobile particle that later falls into a hole of the rough bottom rests on this floor with its
     centre at z >= z_f + a_min; near the split the bottom keeps only wall particles with centres
-    below that height (`split_zone_drop`), so every contact of such a particle with the static and
+    below that height (`split_zone_high`), so every contact of such a particle with the static and
     the rotating half pushes it upward and it is squeezed out of the split. On the floor at z = 0 it
     sat below the wall particles' centres, was pressed into the floor by the rotating ring and
     crushed (blow-up of the quick kc/kp = 0.2 run, 2026-12-15). Wall particles do not interact with
@@ -282,15 +282,21 @@ def shear_floor_height(cfg: dict) -> float:
     return 1.2 * cfg["mean_radius"]
 
 
-def split_zone_drop(P: np.ndarray, R: np.ndarray, bottom: np.ndarray, cfg: dict) -> np.ndarray:
-    """Bottom particles within 4 a_max of R_s (the reach of a particle that touches a static and a
-    rotating wall particle at once) whose centre is above z_f + a_min: removed from the packing, so
-    that a mobile particle on the shear floor there is always above the wall particles it touches
-    (see `shear_floor_height`)."""
+def split_zone_high(P: np.ndarray, R: np.ndarray, bottom: np.ndarray, cfg: dict) -> np.ndarray:
+    """Bottom particles within 3 a_max of R_s whose centre is above z_f + a_min: they do not become
+    wall particles, so that a mobile particle on the shear floor there is always above the wall
+    particles it touches (see `shear_floor_height`). A particle that touches a static and a rotating
+    wall particle at once has |r - R_s| <= a_max, so its wall neighbours lie within 3 a_max."""
     a, p = cfg["mean_radius"], cfg["polydispersity"]
     a_min, a_max = (1 - p) * a, (1 + p) * a
     r = np.hypot(P[:, 0], P[:, 1])
-    return bottom & (np.abs(r - cfg["r_split"]) < 4 * a_max) & (P[:, 2] > shear_floor_height(cfg) + a_min)
+    return bottom & (np.abs(r - cfg["r_split"]) < 3 * a_max) & (P[:, 2] > shear_floor_height(cfg) + a_min)
+
+
+def split_zone_drop(P: np.ndarray, R: np.ndarray, high: np.ndarray, cfg: dict) -> np.ndarray:
+    """Of the `split_zone_high` particles, those that would overlap the shear floor (z - a_i < z_f)
+    are removed; the others stay in the packing as mobile particles (no hole is left)."""
+    return high & (P[:, 2] - R < shear_floor_height(cfg))
 
 
 def standard_engines(ye, scene, cfg: dict, damping: float = 0.0):
@@ -422,9 +428,11 @@ def prepare_packing(ye, cfg: dict, out: Path, log) -> dict:
         r_new = np.where(r[straddle] < R_s, R_s - R[straddle], R_s + R[straddle])
         P[straddle, :2] *= (r_new / r[straddle])[:, None]
         r = np.hypot(P[:, 0], P[:, 1])
-    drop = split_zone_drop(P, R, bottom, cfg)  # high bottom particles at the split (see there)
-    bottom &= ~drop
+    high = split_zone_high(P, R, bottom, cfg)  # high bottom particles at the split (see there)
+    bottom &= ~high
     wall = bottom | inner | outer
+    # (a moved straddler overlaps its wall neighbours: it cannot become mobile, it is removed)
+    drop = (split_zone_drop(P, R, high, cfg) | (high & straddle)) & ~wall
     rotating = (bottom & (r > R_s)) | outer
     moved = P[straddle]
     clash = drop.copy()

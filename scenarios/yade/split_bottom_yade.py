@@ -13,8 +13,9 @@ Protocol (the same as ours, step for step)
     cylinder (or side plane), and every particle with centre z < a_i + 1.2 <a>, becomes a fixed
     wall sphere (dynamic=False); bottom particles straddling the split (|r - R_s| < a_i) are moved
     radially to their side of R_s until they touch it, mobile particles they would overlap are
-    dropped; bottom particles within 4 a_max of R_s with centres above 1.2 <a> + a_min are removed
-    and the smooth floor moves up to z = 1.2 <a> (split_bottom.shear_floor_height); the N lowest
+    dropped; bottom particles within 3 a_max of R_s with centres above 1.2 <a> + a_min stay mobile
+    (removed if they reach below z = 1.2 <a>) and the smooth floor moves up to z = 1.2 <a>
+    (split_bottom.shear_floor_height); the N lowest
     remaining particles stay mobile, the surplus above is removed ->
     kc and the nominal damping are switched on for the existing contacts (their DeltMax history
     is kept) -> shear until t_end with the outer wall spheres and the smooth outer cylinder
@@ -406,12 +407,13 @@ class YadeCell:
         # High bottom particles at the split are removed and the smooth floor is raised to
         # z_f = 1.2 <a> for the shear run (split_bottom.shear_floor_height: a mobile particle on the
         # floor at the split is always above the wall particles it touches, so it is squeezed out).
-        drop = sb.split_zone_drop(P, R, bottom, cfg)
-        bottom &= ~drop
+        high = sb.split_zone_high(P, R, bottom, cfg)
+        bottom &= ~high
         floor = O.bodies[self.floor_id]
         floor.state.pos = (0.0, 0.0, sb.shear_floor_height(cfg))
         floor.state.refPos = floor.state.pos
         wall = bottom | inner | outer | side
+        drop = (sb.split_zone_drop(P, R, high, cfg) | (high & straddle)) & ~wall
         rotating = ((bottom & (r > R_s)) | outer) & wall
         clash = drop.copy()
         for x, rad in zip(P[straddle], R[straddle]):

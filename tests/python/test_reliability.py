@@ -496,7 +496,7 @@ def test_shear_floor_is_raised_and_no_wall_particle_near_the_split_stands_above_
     a_max = (1 + cfg["polydispersity"]) * cfg["mean_radius"]
     r = np.hypot(x[:, 0], x[:, 1])
     bottom = (kind != 0) & (x[:, 2] < rad + 1.2 * cfg["mean_radius"])
-    near = bottom & (np.abs(r - cfg["r_split"]) < 4 * a_max)
+    near = bottom & (np.abs(r - cfg["r_split"]) < 3 * a_max)
     assert near.any()
     assert np.all(x[near, 2] <= z_f + a_min + 1e-12)
     # The run's scene has the floor at z_f; the run lost nothing below it.

@@ -73,7 +73,26 @@ def test_settled_packing_has_n_and_the_expected_free_surface(tiny_run):
     base = np.mean(x[bottom, 2] + a[bottom])
     area = 0.5 * theta * ((cfg["r_outer"] - t) ** 2 - (cfg["r_inner"] + t) ** 2)
     h_expected = base + np.sum(4 / 3 * np.pi * a[mob] ** 3) / (nu * area)
-    assert float(p["fill_height"]) == pytest.approx(h_expected, rel=0.10)
+    # Measured surface, volume-consistent: where the solid fraction of the mobile particles (exact
+    # sphere–slab volumes in 0.25 mm slabs over the same area) falls to half its bulk value.
+    inside = mob & (r > cfg["r_inner"] + t) & (r < cfg["r_outer"] - t)
+    edges = np.arange(0.0, 3 * h_expected, 0.25e-3)
+    zc, rad = x[inside, 2], a[inside]
+
+    def prim(zz):  # ∫ π (a² − (z − zc)²) dz from zc − a to zz, clipped to the sphere
+        u = np.clip(zz - zc, -rad, rad)
+        return np.pi * (rad ** 2 * (u + rad) - (u ** 3 + rad ** 3) / 3)
+
+    vol = np.array([np.sum(prim(z1_) - prim(z0_)) for z0_, z1_ in zip(edges[:-1], edges[1:])])
+    nu_z = vol / (area * 0.25e-3)
+    mid = 0.5 * (edges[:-1] + edges[1:])
+    top = np.flatnonzero((mid > base) & (nu_z > 0.5 * nu))
+    h_half = mid[top.max()]
+    assert h_half == pytest.approx(h_expected, rel=0.10)
+    # The recorded fill height (mean top of the highest particle per column, docs/RUN_DIRECTORY.md)
+    # lies above the volume-equivalent surface by less than a largest diameter.
+    a_max = (1 + cfg["polydispersity"]) * cfg["mean_radius"]
+    assert h_half - 0.5 * a_max < float(p["fill_height"]) < h_half + 2 * a_max
 
 
 def test_wall_particles_follow_their_prescribed_rotation_exactly(tiny_run):
