@@ -121,6 +121,20 @@ def _rel(x, ref):
     return f"{100 * (x / ref - 1):+.1f} %"
 
 
+def _mm(x):
+    return None if x is None else 1e3 * x
+
+
+def _mu_cells(r, ref):
+    """μ_macro ± error | change against the main run of the same kc | number of bins."""
+    return (f"{_pm(r['mu_macro'], r['mu_macro_err'], '.4f')} | {_rel(r['mu_macro'], ref[r['kc_ratio']])} | "
+            f"{r['n_locus_points']}")
+
+
+def _band_cells(r):
+    return f"{_num(_mm(r['R_c_surface']), '.1f')} | {_num(_mm(r['W_surface']), '.1f')}"
+
+
 def tables_markdown(sweep):
     """tables.md: the sweep and the three sensitivity tables."""
     L = ["# Sweep tables (written by `python3 -m analysis.results`)", "",
@@ -132,41 +146,34 @@ def tables_markdown(sweep):
          "| kc/kp | μ_macro | m | c [Pa] | b [1/Pa] | points | I_max | R_c surface [mm] | W surface [mm] | "
          "R_c bottom [mm] | W bottom [mm] | FvH R_c [mm] | H [mm] | σ1 [Pa] | σc [Pa] | ffc | φe [°] | wall time [s] |",
          "|" + "---|" * 18]
-    mm = lambda x: None if x is None else 1e3 * x  # noqa: E731
     for r in sweep["runs"]:
         ffc = r.get("rst_ffc")
         L.append(
             f"| {r['kc_ratio']:g} | {_pm(r['mu_macro'], r['mu_macro_err'], '.4f')} | "
             f"{_pm(r['linear_slope'], r['linear_slope_err'], '.4f')} | {_pm(r['linear_intercept'], r['linear_intercept_err'])} | "
             f"{_pm(r['nonlinear_b'], r['nonlinear_b_err'])} | {r['n_locus_points']} | {_num(r['inertial_number_max'])} | "
-            f"{_pm(mm(r['R_c_surface']), mm(r['R_c_surface_err']), '.1f')} | {_pm(mm(r['W_surface']), mm(r['W_surface_err']), '.1f')} | "
-            f"{_num(mm(r.get('R_c_bottom')), '.1f')} | {_num(mm(r.get('W_bottom')), '.1f')} | "
-            f"{_num(mm(r['R_c_fenistein']), '.1f')} | {_num(mm(r['fill_height']), '.1f')} | "
+            f"{_pm(_mm(r['R_c_surface']), _mm(r['R_c_surface_err']), '.1f')} | {_pm(_mm(r['W_surface']), _mm(r['W_surface_err']), '.1f')} | "
+            f"{_num(_mm(r.get('R_c_bottom')), '.1f')} | {_num(_mm(r.get('W_bottom')), '.1f')} | "
+            f"{_num(_mm(r['R_c_fenistein']), '.1f')} | {_num(_mm(r['fill_height']), '.1f')} | "
             f"{_num(r['rst_sigma1'])} | {_num(r['rst_sigma_c'])} | {'∞' if ffc is None else _num(ffc)} | "
             f"{_num(r['rst_phi_e_deg'], '.1f')} | {_num(r.get('wall_time_s'), '.0f')} |")
-    by_kc = {r["kc_ratio"]: r for r in sweep["runs"]}
+    ref = {r["kc_ratio"]: r["mu_macro"] for r in sweep["runs"]}
     L += ["", "## Coarse-graining width (same run, averagers with w/2 and 2w)", "",
           "| kc/kp | w [mm] | μ_macro | Δμ vs w = ⟨a⟩ | points | R_c surface [mm] | W surface [mm] |", "|" + "---|" * 7]
     for r in sorted(sweep["width"] + [dict(b, variant="w1") for b in sweep["runs"]],
                     key=lambda x: (x["kc_ratio"], x["coarse_graining_width"])):
-        ref = by_kc[r["kc_ratio"]]["mu_macro"]
-        L.append(f"| {r['kc_ratio']:g} | {_num(mm(r['coarse_graining_width']), '.2f')} | "
-                 f"{_pm(r['mu_macro'], r['mu_macro_err'], '.4f')} | {_rel(r['mu_macro'], ref)} | {r['n_locus_points']} | "
-                 f"{_num(mm(r['R_c_surface']), '.1f')} | {_num(mm(r['W_surface']), '.1f')} |")
+        L.append(f"| {r['kc_ratio']:g} | {_num(_mm(r['coarse_graining_width']), '.2f')} | {_mu_cells(r, ref)} | "
+                 f"{_band_cells(r)} |")
     L += ["", "## Strain-rate threshold (same fields, γ̇_c × factor)", "",
           "| kc/kp | factor | γ̇_c [1/s] | μ_macro | Δμ vs factor 1 | points | m | c [Pa] |", "|" + "---|" * 8]
     for r in sweep["threshold"]:
-        ref = by_kc[r["kc_ratio"]]["mu_macro"]
-        L.append(f"| {r['kc_ratio']:g} | {r['factor']:g} | {_num(r['gamma_dot_c'])} | "
-                 f"{_pm(r['mu_macro'], r['mu_macro_err'], '.4f')} | {_rel(r['mu_macro'], ref)} | {r['n_locus_points']} | "
+        L.append(f"| {r['kc_ratio']:g} | {r['factor']:g} | {_num(r['gamma_dot_c'])} | {_mu_cells(r, ref)} | "
                  f"{_num(r['linear_slope'], '.4f')} | {_num(r['linear_intercept'])} |")
     L += ["", "## Averaging window (same run, each half of [t_a, t_end])", "",
           "| kc/kp | window [s] | μ_macro | Δμ vs whole window | points | R_c surface [mm] | W surface [mm] |", "|" + "---|" * 7]
     for r in sweep["window"]:
-        ref = by_kc[r["kc_ratio"]]["mu_macro"]
-        L.append(f"| {r['kc_ratio']:g} | [{r['t_avg_start']:.3g}, {r['t_end']:.3g}] | "
-                 f"{_pm(r['mu_macro'], r['mu_macro_err'], '.4f')} | {_rel(r['mu_macro'], ref)} | {r['n_locus_points']} | "
-                 f"{_num(mm(r['R_c_surface']), '.1f')} | {_num(mm(r['W_surface']), '.1f')} |")
+        L.append(f"| {r['kc_ratio']:g} | [{r['t_avg_start']:.3g}, {r['t_end']:.3g}] | {_mu_cells(r, ref)} | "
+                 f"{_band_cells(r)} |")
     return "\n".join(L) + "\n"
 
 

@@ -282,7 +282,7 @@ def shear_floor_height(cfg: dict) -> float:
     return 1.2 * cfg["mean_radius"]
 
 
-def split_zone_high(P: np.ndarray, R: np.ndarray, bottom: np.ndarray, cfg: dict) -> np.ndarray:
+def split_zone_high(P: np.ndarray, bottom: np.ndarray, cfg: dict) -> np.ndarray:
     """Bottom particles within 3 a_max of R_s whose centre is above z_f + a_min: they do not become
     wall particles, so that a mobile particle on the shear floor there is always above the wall
     particles it touches (see `shear_floor_height`). A particle that touches a static and a rotating
@@ -428,7 +428,7 @@ def prepare_packing(ye, cfg: dict, out: Path, log) -> dict:
         r_new = np.where(r[straddle] < R_s, R_s - R[straddle], R_s + R[straddle])
         P[straddle, :2] *= (r_new / r[straddle])[:, None]
         r = np.hypot(P[:, 0], P[:, 1])
-    high = split_zone_high(P, R, bottom, cfg)  # high bottom particles at the split (see there)
+    high = split_zone_high(P, bottom, cfg)  # high bottom particles at the split (see there)
     bottom &= ~high
     wall = bottom | inner | outer
     # (a moved straddler overlaps its wall neighbours: it cannot become mobile, it is removed)
@@ -620,8 +620,9 @@ class Run:
             d = self.out / "sensitivity" / name
             d.mkdir(parents=True, exist_ok=True)
             # A run directory of its own (docs/RUN_DIRECTORY.md): python3 -m analysis DIR reads it.
+            # Written once: only the averaged fields change from one checkpoint to the next.
             main_cfg = self.out / "config.json"
-            if main_cfg.is_file():
+            if main_cfg.is_file() and not (d / "config.json").is_file():
                 c = json.loads(main_cfg.read_text())
                 c.update(t_end=vcfg["t_end"], t_avg_start=vcfg["t_avg_start"],
                          averaging=averaging_meta(vcfg, av), sensitivity_of=str(self.out.name),

@@ -404,10 +404,11 @@ class YadeCell:
             r = np.hypot(P[:, 0], P[:, 1])
             for q in np.flatnonzero(straddle):
                 O.bodies[int(ids[q])].state.pos = tuple(map(float, P[q]))
-        # High bottom particles at the split are removed and the smooth floor is raised to
-        # z_f = 1.2 <a> for the shear run (split_bottom.shear_floor_height: a mobile particle on the
-        # floor at the split is always above the wall particles it touches, so it is squeezed out).
-        high = sb.split_zone_high(P, R, bottom, cfg)
+        # High bottom particles at the split stay mobile (removed if they reach below z_f) and the
+        # smooth floor is raised to z_f = 1.2 <a> for the shear run (split_bottom.shear_floor_height:
+        # a mobile particle on the floor at the split is always above the wall particles it touches,
+        # so it is squeezed out).
+        high = sb.split_zone_high(P, bottom, cfg)
         bottom &= ~high
         floor = O.bodies[self.floor_id]
         floor.state.pos = (0.0, 0.0, sb.shear_floor_height(cfg))
