@@ -830,8 +830,9 @@ def build_parser() -> argparse.ArgumentParser:
     for name, unit, typ, rng, doc in PARAMETERS:
         flag = "--" + name.replace("_", "-")
         default_txt = ", ".join(f"{k}: {PRESETS[k][name]}" for k in PRESETS)
+        text = f"{doc} [{unit or '-'}], {_describe(PARAM[name])}; presets: {default_txt}"
         ap.add_argument(flag, dest=name, type=str, default=None,
-                        help=f"{doc} [{unit or '-'}], {_describe(PARAM[name])}; presets: {default_txt}")
+                        help=text.replace("%", "%%"))  # argparse %-formats help strings
     return ap
 
 

@@ -253,3 +253,14 @@ def test_mismatched_checkpoint_version_is_refused(tiny_run, tmp_path):
     np.savez(out / "checkpoint" / "state.npz", **st)
     res = run_cli(["--resume", str(out)])
     assert res.returncode == 2 and "version 999" in res.stderr and "Traceback" not in res.stderr
+
+
+def test_help_lists_every_parameter_with_its_range():
+    # Regression: a '%' in a parameter's description made argparse's help formatting raise.
+    res = run_cli(["--help"], timeout=60)
+    assert res.returncode == 0, res.stderr
+    for name, unit, typ, rng, doc in sb.PARAMETERS:
+        assert "--" + name.replace("_", "-") in res.stdout
+    assert "costs < 1 %" in " ".join(res.stdout.split())
+    res = subprocess.run(["./run.sh", "--help"], cwd=ROOT, capture_output=True, text=True, timeout=60)
+    assert res.returncode == 0 and "--kc-ratio" in res.stdout, res.stderr
