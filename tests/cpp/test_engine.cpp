@@ -109,6 +109,30 @@ TEST(Engine, RestingOnFixedParticleGivesStaticOverlapMgOverK1) {
   EXPECT_NEAR(overlap, mg / 100.0, 1e-6 * mg / 100.0);
 }
 
+TEST(Engine, ElasticEnergyOfRestingContactsUsesEachPairsMixedStiffness) {
+  // Scene::elastic_energy() is computed on demand from each contact's normal spring state (f_hys,
+  // k2) and its material pair: a sphere on a fixed sphere (k = 500) and one on a plane wall of
+  // another material (k_wall = 300, mixed 2·500·300/800 = 375) store (m g)²/(2 k) each.
+  Scene s;
+  HystereticAdhesiveMat m = elastic_material(500), w = elastic_material(300);
+  m.values[HystereticAdhesiveMat::kNormalViscosity] = 0.2;  // overdamped: settles without overshoot
+  w.values[HystereticAdhesiveMat::kNormalViscosity] = 0.2;
+  s.add_material(m);
+  s.add_material(w);
+  const double a = 1.1e-3;
+  s.add_sphere(Vec3(0, 0, a), a, 0, BodyKind::Fixed);
+  s.add_sphere(Vec3(0, 0, 3 * a), a, 0, BodyKind::Free);
+  s.add_sphere(Vec3(0.01, 0, a), a, 0, BodyKind::Free);
+  s.add_wall(Wall{Wall::Type::PlaneZ, 0.0, +1, 0, 1});
+  s.dt = s.critical_dt();
+  default_engines(s);
+  s.run(100000);
+  const double mg = s.mass[s.index_of_id[1]] * 9.81;
+  const double expected = mg * mg / (2 * 500.0) + mg * mg / (2 * 375.0);
+  EXPECT_NEAR(s.elastic_energy(), expected, 1e-6 * expected);
+  EXPECT_EQ(s.contact_count(), 2u);
+}
+
 TEST(Engine, ElasticGasInClosedBoxConservesEnergy) {
   Scene s;
   s.add_material(elastic_material());

@@ -29,10 +29,14 @@ void InteractionLoop::action(Scene& s) {
   const Index* __restrict pair_j = I.pair_j.data();
   const std::int8_t* __restrict pair_image = I.pair_image.data();
   HystereticAdhesiveHistory* __restrict history = I.pair_history.data();
-  Vec3* __restrict pair_force = I.pair_force.data();
-  Vec3* __restrict pair_torque_i = I.pair_torque_i.data();
-  Vec3* __restrict pair_torque_j = I.pair_torque_j.data();
-  Real* __restrict pair_energy = I.pair_energy.data();
+  PairOutput* __restrict pair_out = I.pair_out.data();
+  NormalSpringState* __restrict pair_spring = I.pair_spring.data();
+  // δ*/a12 per material pair (a division per pair saved; the same bits as the kernel's own).
+  const int nmat = s.n_materials();
+  flow_per_radius_.resize(static_cast<std::size_t>(nmat) * nmat);
+  for (int a = 0; a < nmat; ++a)
+    for (int b = 0; b < nmat; ++b) flow_per_radius_[a * nmat + b] = plastic_flow_overlap_per_radius(s.phys(a, b));
+  const Real* __restrict flow_per_radius = flow_per_radius_.data();
   // Only pairs that were touching at their last evaluation have non-zero history and slots: an
   // open pair's slots are zeroed once, when it opens, and the sums below skip it (adding +0 to a
   // sum that starts at +0 changes no bit, so skipping is exact).
@@ -60,22 +64,20 @@ void InteractionLoop::action(Scene& s) {
       // Contact open: all history is forgotten (physics.md §2.2, "contact breaks").
       if (pair_active[c]) {
         history[c] = HystereticAdhesiveHistory{};
-        pair_force[c].setZero();
-        pair_torque_i[c].setZero();
-        pair_torque_j[c].setZero();
-        pair_energy[c] = 0;
+        pair_out[c] = PairOutput{};
+        pair_spring[c] = NormalSpringState{};
         pair_active[c] = 0;
       }
       continue;
     }
     pair_active[c] = 1;
     if (g.overlap > frac * std::min(radius[i], radius[j])) bad = std::min(bad, c);
-    const ContactOutput out = Law2::go(phys, history[c], g, dt);
+    const ContactOutput out = Law2::go(phys, history[c], g, dt, flow_per_radius[material[i] * nmat + material[j]]);
     if (!all_finite(out.force, out.torque_i, out.torque_j)) bad = std::min(bad, c);
-    pair_force[c] = out.force;
-    pair_torque_i[c] = out.torque_i;
-    pair_torque_j[c] = out.torque_j;
-    pair_energy[c] = out.elastic_energy;
+    pair_out[c].force = out.force;
+    pair_out[c].torque_i = out.torque_i;
+    pair_out[c].torque_j = out.torque_j;
+    pair_spring[c] = {out.hysteretic_force, out.normal_stiffness};
   }
 
   const long nw = static_cast<long>(I.wall_particle.size());
@@ -94,7 +96,7 @@ void InteractionLoop::action(Scene& s) {
         I.wall_history[c] = HystereticAdhesiveHistory{};
         I.wall_force[c].setZero();
         I.wall_torque[c].setZero();
-        I.wall_energy[c] = 0;
+        I.wall_spring[c] = NormalSpringState{};
         I.wall_active[c] = 0;
       }
       continue;
@@ -105,7 +107,7 @@ void InteractionLoop::action(Scene& s) {
     if (!all_finite(out.force, out.torque_i, out.torque_i)) bad_wall = std::min(bad_wall, c);
     I.wall_force[c] = out.force;
     I.wall_torque[c] = out.torque_i;
-    I.wall_energy[c] = out.elastic_energy;
+    I.wall_spring[c] = {out.hysteretic_force, out.normal_stiffness};
   }
 
   if (bad != std::numeric_limits<long>::max() || bad_wall != std::numeric_limits<long>::max()) {
@@ -141,16 +143,17 @@ void InteractionLoop::action(Scene& s) {
       const std::int32_t e = inc[k];
       const std::int32_t c = e >> 1;
       if (!pair_active[c]) continue;
+      const PairOutput& o = pair_out[c];
       if ((e & 1) == 0) {
-        f += pair_force[c];
-        t += pair_torque_i[c];
+        f += o.force;
+        t += o.torque_i;
       } else if (pair_image[c] == 0) {
-        f -= pair_force[c];
-        t += pair_torque_j[c];
+        f -= o.force;
+        t += o.torque_j;
       } else {
         const Mat3 Rt = s.image_rotation(pair_image[c]).transpose();  // back to j's frame
-        f -= Rt * pair_force[c];
-        t += Rt * pair_torque_j[c];
+        f -= Rt * o.force;
+        t += Rt * o.torque_j;
       }
     }
     for (std::int32_t k = winc_off[p]; k < winc_off[p + 1]; ++k) {

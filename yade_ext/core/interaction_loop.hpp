@@ -2,7 +2,10 @@
 // (forces, history) for every pair of the Verlet list and every particle–wall pair; then each
 // particle sums its pairs in a fixed order (deterministic on any number of threads).
 #pragma once
+#include <vector>
+
 #include "yade_ext/core/engine.hpp"
+#include "yade_ext/core/types.hpp"
 
 namespace yade_ext {
 
@@ -15,6 +18,9 @@ public:
            "[Law2_ScGeom_HystereticAdhesivePhys_Basic])";
   }
   Role role() const override { return Role::InteractionLoop; }
+
+private:
+  std::vector<Real> flow_per_radius_;  ///< δ*/a12 per material pair, refreshed at every step
 };
 
 }  // namespace yade_ext

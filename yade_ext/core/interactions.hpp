@@ -10,15 +10,28 @@
 
 namespace yade_ext {
 
+/// What one pair evaluation leaves for the per-particle sums: one record per pair, so that the sum
+/// over a particle's pairs touches one or two cache lines per pair instead of one per array.
+struct PairOutput {
+  Vec3 force = Vec3::Zero();     ///< force on i (in i's frame) [N]
+  Vec3 torque_i = Vec3::Zero();  ///< [N m]
+  Vec3 torque_j = Vec3::Zero();  ///< in i's frame [N m]
+};
+
+/// The normal spring at the last evaluation: f_hys and k2 (contact_elastic_energy). Zero for an
+/// open contact, whose energy is zero.
+struct NormalSpringState {
+  Real hysteretic_force = 0;  ///< [N]
+  Real stiffness = 0;         ///< [N/m]
+};
+
 struct Interactions {
   // ---- particle pairs: i has the smaller id; j is seen through its periodic image s ----------
   std::vector<Index> pair_i, pair_j;
   std::vector<std::int8_t> pair_image;  ///< s: partner position is R(sΘ) x_j
   std::vector<HystereticAdhesiveHistory> pair_history;
-  std::vector<Vec3> pair_force;     ///< force on i (in i's frame) at the last evaluation [N]
-  std::vector<Vec3> pair_torque_i;  ///< [N m]
-  std::vector<Vec3> pair_torque_j;  ///< in i's frame [N m]
-  std::vector<Real> pair_energy;    ///< elastic energy [J]
+  std::vector<PairOutput> pair_out;          ///< force and torques at the last evaluation
+  std::vector<NormalSpringState> pair_spring;  ///< for the elastic energy on demand
   /// 0: the pair was open at its last evaluation, so its history and slots above are zero and the
   /// per-particle sums skip it; 1: touching (or not evaluated yet since the build).
   std::vector<std::uint8_t> pair_active;
@@ -32,7 +45,7 @@ struct Interactions {
   std::vector<std::int32_t> wall_index;
   std::vector<HystereticAdhesiveHistory> wall_history;
   std::vector<Vec3> wall_force, wall_torque;
-  std::vector<Real> wall_energy;
+  std::vector<NormalSpringState> wall_spring;
   std::vector<std::uint8_t> wall_active;  ///< as pair_active
   std::vector<std::int32_t> wall_incidence_offset, wall_incidence;
 

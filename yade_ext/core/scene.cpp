@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <limits>
 
+#include "yade_ext/contact/hysteretic_adhesive/kernel.hpp"
 #include "yade_ext/core/parallel.hpp"
 
 namespace yade_ext {
@@ -228,9 +229,21 @@ Real Scene::kinetic_energy() const {
 }
 
 Real Scene::elastic_energy() const {
+  // Summed in pair order, then wall order; an open contact contributes exactly 0.
+  const Interactions& I = interactions;
   Real e = 0;
-  for (Real x : interactions.pair_energy) e += x;
-  for (Real x : interactions.wall_energy) e += x;
+  for (std::size_t c = 0; c < I.pairs(); ++c) {
+    const NormalSpringState& sp = I.pair_spring[c];
+    if (sp.stiffness > 0)
+      e += contact_elastic_energy(phys(material[I.pair_i[c]], material[I.pair_j[c]]), I.pair_history[c],
+                                  sp.hysteretic_force, sp.stiffness);
+  }
+  for (std::size_t c = 0; c < I.wall_particle.size(); ++c) {
+    const NormalSpringState& sp = I.wall_spring[c];
+    if (sp.stiffness > 0)
+      e += contact_elastic_energy(phys(material[I.wall_particle[c]], walls[static_cast<std::size_t>(I.wall_index[c])].material),
+                                  I.wall_history[c], sp.hysteretic_force, sp.stiffness);
+  }
   return e;
 }
 
@@ -268,7 +281,7 @@ void Scene::contact_snapshot(ContactSnapshot& out) const {
     Index i = I.pair_i[c], j = I.pair_j[c];
     const Mat3& R = image_rotation(I.pair_image[c]);
     Vec3 xi = pos[i], xj = R * pos[j];
-    Vec3 f = I.pair_force[c];
+    Vec3 f = I.pair_out[c].force;
     const bool i_free = kind[i] == BodyKind::Free, j_free = kind[j] == BodyKind::Free;
     if (!i_free && j_free) {
       // Report the mobile body as i: express in j's frame.

@@ -50,6 +50,7 @@ public:
   void set_material(int index, const HystereticAdhesiveMat& m);  ///< e.g. switch kc on after settling
   /// Mixed contact constants per material pair (Ip2, made once per pair, not per contact).
   const HystereticAdhesivePhys& phys(int a, int b) const { return phys_table_[a * n_materials_ + b]; }
+  int n_materials() const { return n_materials_; }
 
   std::vector<Wall> walls;
   int add_wall(const Wall& w);

@@ -268,8 +268,8 @@ void VerletCollider::rebuild(Scene& s) {
   const std::size_t np = static_cast<std::size_t>(count[n]);
   I.pair_i.resize(np); I.pair_j.resize(np); I.pair_image.resize(np);
   I.pair_history.assign(np, HystereticAdhesiveHistory{});
-  I.pair_force.assign(np, Vec3::Zero()); I.pair_torque_i.assign(np, Vec3::Zero());
-  I.pair_torque_j.assign(np, Vec3::Zero()); I.pair_energy.assign(np, 0.0);
+  I.pair_out.assign(np, PairOutput{});
+  I.pair_spring.assign(np, NormalSpringState{});
   I.pair_active.assign(np, 1);
 #pragma omp parallel for schedule(dynamic, 256) if (nl > s.parallel_min)
   for (long i = 0; i < nl; ++i) {
@@ -302,7 +302,7 @@ void VerletCollider::rebuild(Scene& s) {
   const std::size_t nw = I.wall_particle.size();
   I.wall_force.assign(nw, Vec3::Zero());
   I.wall_torque.assign(nw, Vec3::Zero());
-  I.wall_energy.assign(nw, 0.0);
+  I.wall_spring.assign(nw, NormalSpringState{});
   I.wall_active.assign(nw, 1);
 
   // 8. Incidence lists (fixed order: pair index) for the per-particle force sums.

@@ -28,6 +28,8 @@ struct ContactOutput {
   Vec3 tangential_force = Vec3::Zero();  ///< f_t on i [N]
   Real elastic_energy = 0;               ///< recoverable energy stored in the springs [J]
   bool sliding = false;                  ///< Coulomb limit active
+  Real hysteretic_force = 0;             ///< f_hys: the normal spring's force, without viscosity [N]
+  Real normal_stiffness = 0;             ///< k2(δmax): the normal spring's current stiffness [N/m]
 };
 
 /// Force-free plastic overlap and current unloading stiffness for a given δmax (L08 eqs. 7–8).
@@ -36,11 +38,17 @@ struct HystereticBranch {
   Real plastic_overlap; ///< δ0 [m]
 };
 
-YADE_EXT_INLINE Real plastic_flow_overlap(const HystereticAdhesivePhys& p, Real contact_radius) {
-  // δ* = kp/(kp − k1) · φf · a12 (L08 eq. 7). For kp = k1 (elastic) δ* = ∞.
+/// δ*/a12 = kp/(kp − k1) · φf (L08 eq. 7); ∞ for kp ≤ k1 (elastic). A constant of the material
+/// pair: the engine computes it once per step and material pair, not per contact.
+YADE_EXT_INLINE Real plastic_flow_overlap_per_radius(const HystereticAdhesivePhys& p) {
   const Real dk = p.unloading_stiffness_max - p.loading_stiffness;
   if (dk <= 0) return std::numeric_limits<Real>::infinity();
-  return p.unloading_stiffness_max / dk * p.plasticity_depth * contact_radius;
+  return p.unloading_stiffness_max / dk * p.plasticity_depth;
+}
+
+YADE_EXT_INLINE Real plastic_flow_overlap(const HystereticAdhesivePhys& p, Real contact_radius) {
+  // δ* = kp/(kp − k1) · φf · a12 (L08 eq. 7). For kp = k1 (elastic) δ* = ∞.
+  return plastic_flow_overlap_per_radius(p) * contact_radius;
 }
 
 YADE_EXT_INLINE HystereticBranch hysteretic_branch(const HystereticAdhesivePhys& p, Real max_overlap,
@@ -55,11 +63,11 @@ YADE_EXT_INLINE HystereticBranch hysteretic_branch(const HystereticAdhesivePhys&
 
 /// Normal force of §2.3 steps 2–6; updates history.max_overlap. Returns f_n (repulsive > 0) and
 /// writes the hysteretic (non-viscous) part to f_hys.
+/// `flow` is δ* of this contact (plastic_flow_overlap).
 YADE_EXT_INLINE Real hysteretic_normal_force(const HystereticAdhesivePhys& p, HystereticAdhesiveHistory& h,
-                                    Real overlap, Real approach_rate, Real contact_radius,
+                                    Real overlap, Real approach_rate, Real flow,
                                     Real& f_hys, Real& k2_out) {
   const Real k1 = p.loading_stiffness, kc = p.adhesion_stiffness;
-  const Real flow = plastic_flow_overlap(p, contact_radius);
   if (overlap > h.max_overlap) h.max_overlap = overlap;               // step 2
   const HystereticBranch b = hysteretic_branch(p, h.max_overlap, flow);  // step 3
   f_hys = b.stiffness * (overlap - b.plastic_overlap);                 // step 4
@@ -95,17 +103,32 @@ YADE_EXT_INLINE Vec3 spring_slider(Vec3& spring, const Vec3& n, const Vec3& slip
   return f;
 }
 
-/// The full contact: normal, tangential, rolling and torsion (§2.3 steps 1–8).
+/// Elastic energy stored in a contact's springs [J], from the normal spring's force f_hys and
+/// stiffness k2 and the history after the evaluation: f_hys²/(2 k2) + kt ξ²/2 (+ rolling, torsion).
+/// The engine stores (f_hys, k2) per contact and calls this on demand, so that the division is not
+/// paid at every step; the kernel's own elastic_energy is the same expression, bit for bit.
+YADE_EXT_INLINE Real contact_elastic_energy(const HystereticAdhesivePhys& p, const HystereticAdhesiveHistory& h,
+                                            Real f_hys, Real k2) {
+  Real e = 0.5 * f_hys * f_hys / k2;  // energy of the un/reloading spring
+  e += 0.5 * p.tangential_stiffness * h.tangential_spring.squaredNorm();
+  if (p.rolling_stiffness > 0) e += 0.5 * p.rolling_stiffness * h.rolling_spring.squaredNorm();
+  if (p.torsion_stiffness > 0) e += 0.5 * p.torsion_stiffness * h.torsion_spring * h.torsion_spring;
+  return e;
+}
+
+/// The full contact: normal, tangential, rolling and torsion (§2.3 steps 1–8), with δ* given
+/// (`flow` = plastic_flow_overlap(p, g.contact_radius), precomputed by the engine).
 YADE_EXT_INLINE ContactOutput hysteretic_adhesive_force(const HystereticAdhesivePhys& p,
                                                HystereticAdhesiveHistory& h,
-                                               const ContactGeometry& g, Real dt) {
+                                               const ContactGeometry& g, Real dt, Real flow) {
   ContactOutput out;
   const Vec3& n = g.normal;
   const Real approach_rate = -g.relative_velocity.dot(n);  // δ̇ = −(v_i − v_j)·n
   Real f_hys = 0, k2 = p.unloading_stiffness_max;
-  const Real fn = hysteretic_normal_force(p, h, g.overlap, approach_rate, g.contact_radius, f_hys, k2);
+  const Real fn = hysteretic_normal_force(p, h, g.overlap, approach_rate, flow, f_hys, k2);
   out.normal_force = fn;
-  out.elastic_energy = 0.5 * f_hys * f_hys / k2;  // energy of the un/reloading spring
+  out.hysteretic_force = f_hys;
+  out.normal_stiffness = k2;
 
   // Coulomb reference force (§2.6 step 3, U5).
   const Real reference = p.coulomb_reference == CoulombReference::Shifted
@@ -126,7 +149,6 @@ YADE_EXT_INLINE ContactOutput hysteretic_adhesive_force(const HystereticAdhesive
   const Vec3 nxft = n.cross(ft);
   out.torque_i = -g.branch_i * nxft;  // (c − r_i) × f_t
   out.torque_j = -g.branch_j * nxft;  // (c − r_j) × (−f_t)
-  out.elastic_energy += 0.5 * p.tangential_stiffness * h.tangential_spring.squaredNorm();
 
   if (p.rolling_stiffness > 0 || p.torsion_stiffness > 0) {
     // One block for both, so that a'_i a'_j/(a'_i + a'_j) is not computed when both are off.
@@ -140,7 +162,6 @@ YADE_EXT_INLINE ContactOutput hysteretic_adhesive_force(const HystereticAdhesive
       const Vec3 tr = ar * n.cross(fr);
       out.torque_i += tr;
       out.torque_j -= tr;
-      out.elastic_energy += 0.5 * p.rolling_stiffness * h.rolling_spring.squaredNorm();
     }
     // Torsion resistance (L08 eq. 16), off unless ko > 0. 1-D spring along n.
     if (p.torsion_stiffness > 0) {
@@ -155,10 +176,17 @@ YADE_EXT_INLINE ContactOutput hysteretic_adhesive_force(const HystereticAdhesive
       }
       out.torque_i += ar * fo * n;
       out.torque_j -= ar * fo * n;
-      out.elastic_energy += 0.5 * p.torsion_stiffness * h.torsion_spring * h.torsion_spring;
     }
   }
+  out.elastic_energy = contact_elastic_energy(p, h, f_hys, k2);  // dead code where unused (engine)
   return out;
+}
+
+/// The full contact, δ* from the contact radius.
+YADE_EXT_INLINE ContactOutput hysteretic_adhesive_force(const HystereticAdhesivePhys& p,
+                                               HystereticAdhesiveHistory& h,
+                                               const ContactGeometry& g, Real dt) {
+  return hysteretic_adhesive_force(p, h, g, dt, plastic_flow_overlap(p, g.contact_radius));
 }
 
 }  // namespace yade_ext
