@@ -536,3 +536,45 @@ def test_a_particle_between_a_static_and_a_moving_wall_particle_is_squeezed_out_
     else:
         s.run(steps)
         assert s.positions[free][2] > z_c + A  # pushed up and out over the two wall spheres' tops
+
+
+# ---- Ctrl-C during Scene.run ---------------------------------------------------------------------
+_CHILD = r"""
+import sys
+sys.path.insert(0, sys.argv[1])
+import yade_ext as ye
+s = ye.Scene()
+s.add_material(ye.HystereticAdhesiveMat(density=2000.0))
+for k in range(8):
+    s.add_sphere((0.0, 0.0, 2.5e-3 * k), 1e-3)
+s.dt = 1e-6
+s.engines = [ye.ForceResetter(), ye.VerletCollider(), ye.InteractionLoop(), ye.NewtonIntegrator()]
+print("ready", flush=True)
+try:
+    s.run(10**12)  # days at this size: only an interrupt ends it
+except KeyboardInterrupt:
+    print("interrupted at step", s.step, flush=True)
+"""
+
+
+def test_ctrl_c_stops_a_long_scene_run_after_a_complete_step():
+    """SIGINT during Scene.run (GIL released, no progress lines) raises KeyboardInterrupt in the
+    caller; the scene is left after a whole step. Regression: the signal used to wait for the end
+    of the run (10^12 steps here, a checkpoint interval in split_bottom.py)."""
+    import signal
+    import subprocess
+    proc = subprocess.Popen(["/usr/bin/python3", "-c", _CHILD, str(ROOT)], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    try:
+        assert proc.stdout.readline().strip() == "ready"
+        import time
+        time.sleep(0.5)
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=120)  # a hang guard, not a timing test
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 0, err
+    words = out.split()
+    assert words[:3] == ["interrupted", "at", "step"], out
+    assert 0 < int(words[3]) < 10**12

@@ -188,6 +188,35 @@ def test_sigkill_then_resume_is_bitwise_identical(tiny_run, tmp_path):
         assert sa["sigma"].tobytes() == sb["sigma"].tobytes(), name
 
 
+def test_ctrl_c_stops_the_run_promptly_and_it_resumes_bitwise(tiny_run, tmp_path):
+    """SIGINT in the middle of a checkpoint interval stops the run there (exit status 130, a hint
+    to --resume), keeps the last complete checkpoint, and --resume ends with the same bits."""
+    out = tmp_path / "interrupted"
+    out.mkdir()
+    (out / "packing.npz").write_bytes((tiny_run / "packing.npz").read_bytes())
+    # SIGINT right after the first checkpoint: before the fix it waited for the end of the next
+    # checkpoint interval (a checkpoint there, or the whole run).
+    proc = subprocess.Popen([PY, SCRIPT] + TINY + ["--out", str(out), "--threads", "1"], cwd=ROOT,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    ck = out / "checkpoint" / "state.npz"
+    deadline = time.time() + 300
+    while not ck.exists() and time.time() < deadline and proc.poll() is None:
+        time.sleep(0.02)
+    assert ck.exists(), "no checkpoint was written"
+    step_ck = int(np.load(ck)["step"])
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)  # a hang guard, not a timing test
+    assert proc.returncode == 130, err
+    assert "--resume" in err
+    assert int(np.load(ck)["step"]) == step_ck  # the interrupted interval wrote nothing
+    assert not (out / "particles.npz").exists()
+    res = run_cli(["--resume", str(out), "--quiet", "--threads", "2"])
+    assert res.returncode == 0, res.stderr
+    a, b = np.load(tiny_run / "particles.npz"), np.load(out / "particles.npz")
+    for key in ("position", "velocity", "angular_velocity"):
+        assert a[key].tobytes() == b[key].tobytes(), key
+
+
 def test_sensitivity_averagers_partition_the_window_and_change_only_the_width(tiny_run):
     """The two half-window averagers see every snapshot of the main window exactly once (so the
     snapshot-weighted mean of their volume fractions is the main one); w/2 and 2w coarse-grain the

@@ -194,16 +194,25 @@ void Scene::run(long n, long progress_every, const std::function<bool()>& interr
   check();
   ThreadScope thread_scope(threads);
   const auto t0 = std::chrono::steady_clock::now();
+  auto last_poll = t0;
   const long step0 = step;
   for (long k = 0; k < n; ++k) {
+    auto te = std::chrono::steady_clock::now();
     for (auto& e : engines) {
       if (e->dead) continue;
-      const auto te = std::chrono::steady_clock::now();
       e->action(*this);
-      e->seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - te).count();
+      const auto done = std::chrono::steady_clock::now();
+      e->seconds += std::chrono::duration<double>(done - te).count();
+      te = done;
     }
     time += dt;
     ++step;
+    // Poll for an interrupt (Ctrl-C from Python) on wall time, so that a long run stops promptly
+    // whatever its progress interval; one clock read per step is already paid above.
+    if (interrupt && te - last_poll > std::chrono::milliseconds(200)) {
+      last_poll = te;
+      if (interrupt()) break;
+    }
     if (progress_every > 0 && (step - step0) % progress_every == 0) {
       const double wall =
           std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -79,7 +79,8 @@ public:
   /// material pair has contact physics); throws ParameterError listing everything missing.
   void check() const;
   /// Runs n steps. progress_every > 0 prints a progress line every that many steps.
-  /// `interrupt` (optional) is polled at progress lines; returning true stops the run early.
+  /// `interrupt` (optional) is polled after a step at most every 0.2 s of wall time (and at
+  /// progress lines); returning true stops the run early, after a complete step.
   void run(long n, long progress_every = 0, const std::function<bool()>& interrupt = {});
 
   // ---- diagnostics ------------------------------------------------------------------------------

@@ -387,10 +387,23 @@ void bind_core(py::module_& m) {
       .def("check", &Scene::check)
       .def("run",
            [](Scene& s, long n, long progress_every) {
-             py::gil_scoped_release release;
-             s.run(n, progress_every);
+             // Ctrl-C: the loop polls Python's signal handlers (GIL taken briefly, at most every
+             // 0.2 s) and stops after a complete step; KeyboardInterrupt is then raised here.
+             bool interrupted = false;
+             {
+               py::gil_scoped_release release;
+               s.run(n, progress_every, [&interrupted] {
+                 py::gil_scoped_acquire acquire;
+                 interrupted = PyErr_CheckSignals() != 0;
+                 return interrupted;
+               });
+             }
+             if (interrupted) throw py::error_already_set();
            },
-           py::arg("steps"), py::arg("progress_every") = 0)
+           py::arg("steps"), py::arg("progress_every") = 0,
+           "Run `steps` steps in C++ with the GIL released; a progress line every `progress_every` steps "
+           "(0: none). Ctrl-C (SIGINT) stops it within about 0.2 s, after a complete step, and raises "
+           "KeyboardInterrupt.")
       .def("__len__", &Scene::size)
       .def_property_readonly("positions", [](const Scene& s) { return vec_array(s, s.pos); })
       .def_property_readonly("velocities", [](const Scene& s) { return vec_array(s, s.vel); })
