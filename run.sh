@@ -27,12 +27,16 @@ if [ -z "$out" ] && [ -z "$resume" ]; then
   if [ $sweep = 1 ]; then out="results/${preset}_sweep"; else out="results/${preset}_kc${kc}"; fi
   args+=(--out "$out")
 fi
-[ -n "$resume" ] && out="$resume"
+if [ -n "$resume" ]; then
+  out="$resume"
+  [ -f "$out/sweep.json" ] && [ ! -f "$out/config.json" ] && sweep=1  # a whole sweep
+fi
 /usr/bin/python3 scenarios/split_bottom.py "${args[@]}"
 if [ $sweep = 1 ]; then
   runs=("$out"/kc_*)
   /usr/bin/python3 -m analysis "${runs[@]}" --out "$out/comparison"
+  echo "reports: $out/kc_*/report.md, comparison in $out/comparison/"
 else
   /usr/bin/python3 -m analysis "$out"
+  echo "report: $out/report.md"
 fi
-echo "report: $out/report.md"

@@ -26,6 +26,7 @@ Usage
     /usr/bin/python3 scenarios/split_bottom.py --preset smoke --out results/smoke
     /usr/bin/python3 scenarios/split_bottom.py --preset quick --kc-ratios 0,0.2,0.4 --out results/sweep
     /usr/bin/python3 scenarios/split_bottom.py --resume results/smoke
+    /usr/bin/python3 scenarios/split_bottom.py --resume results/sweep   # a whole sweep (sweep.json)
 """
 from __future__ import annotations
 
@@ -774,6 +775,71 @@ def resume_run(ye, run_dir: Path, quiet: bool, overrides: dict | None = None):
     return run_dir
 
 
+SWEEP_FILE = "sweep.json"
+
+
+def sweep_ratios(out: Path, cfg: dict, ratios: list) -> list:
+    """The kc/kp list of sweep directory `out` once `ratios` are added: those already in its
+    sweep.json first, then the new ones. Raises ConfigError if `out` holds a sweep with other
+    parameters (its runs would not share one packing and one set of constants)."""
+    path = out / SWEEP_FILE
+    if not path.is_file():
+        return [float(k) for k in ratios]
+    try:
+        saved = json.loads(path.read_text())
+        old_cfg, old = dict(saved["parameters"]), [float(k) for k in saved["kc_ratios"]]
+    except (ValueError, KeyError, TypeError, AttributeError, RecursionError) as e:
+        raise ConfigError(f"--out {out}: {SWEEP_FILE} is unreadable or incomplete ({type(e).__name__}: {e})")
+    differ = sorted(k for k in set(old_cfg) | set(cfg)
+                    if k not in ("threads", "kc_ratio") and old_cfg.get(k) != cfg.get(k))
+    if differ:
+        raise ConfigError(f"--out {out} holds a sweep with other parameters ({', '.join(differ)}); "
+                          "choose another --out")
+    return old + [float(k) for k in ratios if float(k) not in old]
+
+
+def write_sweep_json(out: Path, cfg: dict, ratios: list) -> None:
+    """sweep.json: what a sweep directory is to hold (resolved parameters, kc/kp values in order),
+    so that ``--resume DIR`` can continue the whole sweep."""
+    atomic_json(out / SWEEP_FILE, dict(parameters=cfg, kc_ratios=[float(k) for k in ratios]))
+
+
+def run_is_finished(run_dir: Path) -> bool:
+    return (run_dir / "run_stats.json").is_file()  # written last by Run.finish
+
+
+def resume_sweep(ye, out: Path, quiet: bool, overrides: dict | None = None) -> None:
+    """Continue a sweep: finished runs are kept, a run with a checkpoint is resumed, a run not yet
+    started is started from the sweep's settled packing, in the order of sweep.json."""
+    try:
+        saved = json.loads((out / SWEEP_FILE).read_text())
+        cfg = dict(saved["parameters"])
+        ratios = [float(k) for k in saved["kc_ratios"]]
+        if not ratios:
+            raise ValueError("kc_ratios is empty")
+    except (ValueError, KeyError, TypeError, AttributeError, RecursionError) as e:
+        raise ConfigError(f"--resume {out}: {SWEEP_FILE} is unreadable or incomplete ({type(e).__name__}: {e})")
+    if overrides and overrides.get("threads") is not None:
+        cfg["threads"] = overrides["threads"]
+    validate(cfg)
+    for kc in ratios:
+        if not 0 <= kc:
+            raise ConfigError(f"--resume {out}: kc_ratios in {SWEEP_FILE} must be >= 0 (got {kc:g})")
+    log = make_logger(out / "log.txt", quiet)
+    packing = None
+    for kc in ratios:
+        run_dir = out / f"kc_{kc:g}"
+        if run_is_finished(run_dir):
+            log(f"sweep: kc/kp = {kc:g} is finished ({run_dir})")
+        elif (run_dir / "checkpoint" / "state.npz").is_file():
+            log(f"sweep: resuming kc/kp = {kc:g}")
+            resume_run(ye, run_dir, quiet, overrides)
+        else:
+            if packing is None:
+                packing = packing_for(ye, cfg, out, log)
+            start_run(ye, cfg, kc, run_dir, packing, quiet)
+
+
 def packing_for(ye, cfg: dict, out: Path, log) -> dict:
     """The settled packing of this configuration: reused from out/packing.npz if it matches."""
     path = out / "packing.npz"
@@ -893,6 +959,9 @@ def parse_ratios(text: str) -> list[float]:
         raise ConfigError(f"--kc-ratios = {text!r} is invalid: must be comma-separated numbers >= 0")
     if not vals or any(not math.isfinite(v) or v < 0 for v in vals):
         raise ConfigError(f"--kc-ratios = {text!r} is invalid: must be comma-separated numbers >= 0")
+    names = [f"kc_{v:g}" for v in vals]
+    if len(set(names)) != len(names):  # two values, one run directory
+        raise ConfigError(f"--kc-ratios = {text!r} is invalid: the values must differ (in 6 significant digits)")
     return vals
 
 
@@ -925,7 +994,11 @@ def main(argv=None) -> int:
             if extra or ns.kc_ratios is not None or ns.config:
                 raise ConfigError("with --resume only --threads (and --quiet) may be given; the run's parameters "
                                   f"come from its config.json (got {', '.join(extra) or '--kc-ratios/--config'})")
-            resume_run(ye, Path(ns.resume), ns.quiet, over)
+            target = Path(ns.resume)
+            if (target / SWEEP_FILE).is_file() and not (target / "config.json").is_file():
+                resume_sweep(ye, target, ns.quiet, over)
+            else:
+                resume_run(ye, target, ns.quiet, over)
             return 0
         ratios = parse_ratios(ns.kc_ratios) if ns.kc_ratios is not None else None
         cfg = resolve(preset, over)
@@ -934,10 +1007,18 @@ def main(argv=None) -> int:
             f"{preset}_sweep" if ns.kc_ratios is not None else f"{preset}_kc{cfg['kc_ratio']:g}")
         if out.exists() and not out.is_dir():
             raise ConfigError(f"--out {out} is invalid: exists and is not a directory")
+        if ns.kc_ratios is not None:  # a sweep never overwrites a run: it is continued with --resume
+            started = [out / f"kc_{kc:g}" for kc in ratios
+                       if (out / f"kc_{kc:g}" / "checkpoint").exists() or run_is_finished(out / f"kc_{kc:g}")]
+            if started:
+                raise ConfigError(f"--out {out}: {started[0].name} is already started or finished; continue the "
+                                  f"sweep with --resume {out}, or choose another --out")
+            all_ratios = sweep_ratios(out, cfg, ratios)
         out.mkdir(parents=True, exist_ok=True)
         log = make_logger(out / "log.txt", ns.quiet)
         packing = packing_for(ye, cfg, out, log)
         if ns.kc_ratios is not None:
+            write_sweep_json(out, cfg, all_ratios)
             for kc in ratios:
                 start_run(ye, cfg, kc, out / f"kc_{kc:g}", packing, ns.quiet)
         else:

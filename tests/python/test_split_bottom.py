@@ -254,6 +254,7 @@ def test_sensitivity_averagers_partition_the_window_and_change_only_the_width(ti
     (["--dt", "1e-3"], ["dt", "stability limit"]),
     (["--t-avg-start", "5", "--t-end", "1"], ["t_avg_start", "t_end"]),
     (["--kc-ratios", "0,abc"], ["kc-ratios"]),
+    (["--kc-ratios", "0.1,0.10"], ["kc-ratios", "differ"]),
     (["--density", "nan"], ["density"]),
     (["--cg-kernel", "box"], ["cg_kernel", "gauss"]),
 ])
@@ -293,3 +294,45 @@ def test_help_lists_every_parameter_with_its_range():
     assert "costs < 1 %" in " ".join(res.stdout.split())
     res = subprocess.run(["./run.sh", "--help"], cwd=ROOT, capture_output=True, text=True, timeout=60)
     assert res.returncode == 0 and "--kc-ratio" in res.stdout, res.stderr
+
+
+def test_an_interrupted_sweep_is_continued_with_one_resume(tiny_run, tmp_path):
+    """--resume SWEEP_DIR (sweep.json) keeps the finished runs, resumes the one with a checkpoint
+    (ending with the bits of an uninterrupted run) and starts those not begun, in sweep order;
+    starting the same sweep again is refused instead of overwriting its runs."""
+    out = tmp_path / "sweep"
+    out.mkdir()
+    (out / "packing.npz").write_bytes((tiny_run / "packing.npz").read_bytes())
+    proc = subprocess.Popen([PY, SCRIPT] + TINY + ["--kc-ratios", "0.5,0,0.25", "--out", str(out),
+                                                   "--threads", "1"], cwd=ROOT,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    ck = out / "kc_0" / "checkpoint" / "state.npz"
+    deadline = time.time() + 300
+    while not ck.exists() and time.time() < deadline and proc.poll() is None:
+        time.sleep(0.02)
+    assert ck.exists(), "the second run wrote no checkpoint"
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    sweep = json.loads((out / "sweep.json").read_text())
+    assert sweep["kc_ratios"] == [0.5, 0.0, 0.25]
+    finished = (out / "kc_0.5" / "run_stats.json").read_bytes()
+    assert not (out / "kc_0.25").exists()
+
+    res = run_cli(TINY + ["--kc-ratios", "0", "--out", str(out)])
+    assert res.returncode == 2 and "--resume" in res.stderr, res.stderr
+    res = run_cli(["--resume", str(out), "--quiet", "--threads", "2"])
+    assert res.returncode == 0, res.stderr
+    assert (out / "kc_0.5" / "run_stats.json").read_bytes() == finished  # kept, not rerun
+    a, b = np.load(tiny_run / "particles.npz"), np.load(out / "kc_0" / "particles.npz")
+    for key in ("position", "velocity", "angular_velocity"):
+        assert a[key].tobytes() == b[key].tobytes(), key
+    assert json.loads((out / "kc_0.25" / "config.json").read_text())["kc_ratio"] == 0.25
+    assert (out / "kc_0.25" / "run_stats.json").is_file()
+    log = (out / "log.txt").read_text()
+    assert "kc/kp = 0.5 is finished" in log and "resuming kc/kp = 0" in log
+
+    # More ratios for the same sweep extend sweep.json; other parameters are refused.
+    res = run_cli(TINY + ["--kc-ratios", "1", "--out", str(out), "--t-end", "0.16"])
+    assert res.returncode == 2 and "other parameters" in res.stderr and "t_end" in res.stderr, res.stderr
+    assert json.loads((out / "sweep.json").read_text())["kc_ratios"] == [0.5, 0.0, 0.25]
