@@ -142,19 +142,18 @@ void InteractionLoop::action(Scene& s) {
     for (std::int32_t k = inc_off[p]; k < inc_off[p + 1]; ++k) {
       const std::int32_t e = inc[k];
       const std::int32_t c = e >> 1;
-      if (!pair_active[c]) continue;
       const PairOutput& o = pair_out[c];
-      if ((e & 1) == 0) {
-        f += o.force;
-        t += o.torque_i;
-      } else if (pair_image[c] == 0) {
-        f -= o.force;
-        t += o.torque_j;
-      } else {
-        const Mat3 Rt = s.image_rotation(pair_image[c]).transpose();  // back to j's frame
+      const bool as_j = (e & 1) != 0;
+      if (as_j && pair_image[c] != 0) {  // seam pair seen from j (rare): back to j's frame
+        const Mat3 Rt = s.image_rotation(pair_image[c]).transpose();
         f -= Rt * o.force;
         t += Rt * o.torque_j;
+        continue;
       }
+      // Without branches on the side: f ± F as f + (±1)·F (the same bits: the product is exact).
+      const Real sign = as_j ? Real(-1) : Real(1);
+      f += sign * o.force;
+      t += as_j ? o.torque_j : o.torque_i;
     }
     for (std::int32_t k = winc_off[p]; k < winc_off[p + 1]; ++k) {
       if (!wall_active[winc[k]]) continue;
