@@ -778,18 +778,29 @@ def resume_run(ye, run_dir: Path, quiet: bool, overrides: dict | None = None):
 SWEEP_FILE = "sweep.json"
 
 
+def sweep_run_dir(out: Path, kc: float) -> Path:
+    return out / f"kc_{kc:g}"
+
+
+def read_sweep_json(out: Path, flag: str) -> tuple[dict, list]:
+    """(parameters, kc/kp values) of sweep directory `out`; ConfigError naming `flag` if unreadable."""
+    try:
+        saved = json.loads((out / SWEEP_FILE).read_text())
+        cfg, ratios = dict(saved["parameters"]), [float(k) for k in saved["kc_ratios"]]
+        if not ratios:
+            raise ValueError("kc_ratios is empty")
+    except (ValueError, KeyError, TypeError, AttributeError, RecursionError) as e:
+        raise ConfigError(f"{flag} {out}: {SWEEP_FILE} is unreadable or incomplete ({type(e).__name__}: {e})")
+    return cfg, ratios
+
+
 def sweep_ratios(out: Path, cfg: dict, ratios: list) -> list:
     """The kc/kp list of sweep directory `out` once `ratios` are added: those already in its
     sweep.json first, then the new ones. Raises ConfigError if `out` holds a sweep with other
     parameters (its runs would not share one packing and one set of constants)."""
-    path = out / SWEEP_FILE
-    if not path.is_file():
+    if not (out / SWEEP_FILE).is_file():
         return [float(k) for k in ratios]
-    try:
-        saved = json.loads(path.read_text())
-        old_cfg, old = dict(saved["parameters"]), [float(k) for k in saved["kc_ratios"]]
-    except (ValueError, KeyError, TypeError, AttributeError, RecursionError) as e:
-        raise ConfigError(f"--out {out}: {SWEEP_FILE} is unreadable or incomplete ({type(e).__name__}: {e})")
+    old_cfg, old = read_sweep_json(out, "--out")
     differ = sorted(k for k in set(old_cfg) | set(cfg)
                     if k not in ("threads", "kc_ratio") and old_cfg.get(k) != cfg.get(k))
     if differ:
@@ -811,14 +822,7 @@ def run_is_finished(run_dir: Path) -> bool:
 def resume_sweep(ye, out: Path, quiet: bool, overrides: dict | None = None) -> None:
     """Continue a sweep: finished runs are kept, a run with a checkpoint is resumed, a run not yet
     started is started from the sweep's settled packing, in the order of sweep.json."""
-    try:
-        saved = json.loads((out / SWEEP_FILE).read_text())
-        cfg = dict(saved["parameters"])
-        ratios = [float(k) for k in saved["kc_ratios"]]
-        if not ratios:
-            raise ValueError("kc_ratios is empty")
-    except (ValueError, KeyError, TypeError, AttributeError, RecursionError) as e:
-        raise ConfigError(f"--resume {out}: {SWEEP_FILE} is unreadable or incomplete ({type(e).__name__}: {e})")
+    cfg, ratios = read_sweep_json(out, "--resume")
     if overrides and overrides.get("threads") is not None:
         cfg["threads"] = overrides["threads"]
     validate(cfg)
@@ -828,7 +832,7 @@ def resume_sweep(ye, out: Path, quiet: bool, overrides: dict | None = None) -> N
     log = make_logger(out / "log.txt", quiet)
     packing = None
     for kc in ratios:
-        run_dir = out / f"kc_{kc:g}"
+        run_dir = sweep_run_dir(out, kc)
         if run_is_finished(run_dir):
             log(f"sweep: kc/kp = {kc:g} is finished ({run_dir})")
         elif (run_dir / "checkpoint" / "state.npz").is_file():
@@ -1008,8 +1012,8 @@ def main(argv=None) -> int:
         if out.exists() and not out.is_dir():
             raise ConfigError(f"--out {out} is invalid: exists and is not a directory")
         if ns.kc_ratios is not None:  # a sweep never overwrites a run: it is continued with --resume
-            started = [out / f"kc_{kc:g}" for kc in ratios
-                       if (out / f"kc_{kc:g}" / "checkpoint").exists() or run_is_finished(out / f"kc_{kc:g}")]
+            started = [d for d in (sweep_run_dir(out, kc) for kc in ratios)
+                       if (d / "checkpoint").exists() or run_is_finished(d)]
             if started:
                 raise ConfigError(f"--out {out}: {started[0].name} is already started or finished; continue the "
                                   f"sweep with --resume {out}, or choose another --out")
@@ -1020,7 +1024,7 @@ def main(argv=None) -> int:
         if ns.kc_ratios is not None:
             write_sweep_json(out, cfg, all_ratios)
             for kc in ratios:
-                start_run(ye, cfg, kc, out / f"kc_{kc:g}", packing, ns.quiet)
+                start_run(ye, cfg, kc, sweep_run_dir(out, kc), packing, ns.quiet)
         else:
             start_run(ye, cfg, ratios[0], out, packing, ns.quiet)
         return 0
