@@ -1,8 +1,12 @@
 """Publish a kc sweep: ``/usr/bin/python3 -m analysis.results SWEEP_DIR --out docs/results/NAME``.
 
 SWEEP_DIR is what ``scenarios/split_bottom.py --kc-ratios ...`` writes: one run directory per kc
-value (``kc_*``), each possibly with ``sensitivity/<variant>/`` (``--sensitivity 1``). Written to
-``--out`` (small files only, no particle dumps; issue 11):
+value (``kc_*``), each possibly with ``sensitivity/<variant>/`` (``--sensitivity 1``). Only
+finished runs are published: a run is finished when it has ``run_stats.json`` (both hosts write it
+last). A run that is still going (or was stopped) already has a ``fields.npz`` from its last
+checkpoint, averaged over part of the window only; it is listed under ``unfinished`` in sweep.json
+and skipped, unless ``--include-unfinished`` asks for a preliminary look (then labelled as such).
+Written to ``--out`` (small files only, no particle dumps; issue 11):
 
 * ``kc_<x>/``: summary.json, yield_locus.csv, report.md and the figures of each run;
 * ``comparison/``: comparison.md/json and the overlay of all loci and bands;
@@ -77,21 +81,50 @@ def _load_variant(run_dir, name):
     return load_run(d)
 
 
-def publish(sweep_dir, out_dir, figures=True, say=print):
-    """Analyse every kc_* run of ``sweep_dir`` and write the published files to ``out_dir``.
-    Returns the sweep dictionary (also written to sweep.json)."""
-    run_dirs = [d for d in glob.glob(os.path.join(sweep_dir, "kc_*")) if os.path.isfile(os.path.join(d, "fields.npz"))]
-    if not run_dirs:
-        raise AnalysisInputError(f"{sweep_dir}: no finished kc_* run directory (with fields.npz) inside")
-    runs = sorted((load_run(d) for d in run_dirs), key=lambda r: r.kc_ratio)
+def run_is_finished(run_dir):
+    """True when the run wrote run_stats.json, the last file of a finished run (either host)."""
+    return os.path.isfile(os.path.join(run_dir, "run_stats.json"))
+
+
+def _unfinished_entry(run):
+    """What sweep.json says about a run that has fields but no run_stats.json."""
+    md = run.metadata
+    return {"run": os.path.basename(run.path.rstrip("/")), "kc_ratio": run.kc_ratio,
+            "averaged_from": md.get("t_start"), "averaged_until": md.get("t_end"),
+            "planned_t_end": float(run.config["t_end"]), "n_snapshots": md.get("n_snapshots")}
+
+
+def publish(sweep_dir, out_dir, figures=True, say=print, include_unfinished=False):
+    """Analyse every finished kc_* run of ``sweep_dir`` and write the published files to ``out_dir``.
+    Unfinished runs (fields.npz but no run_stats.json) are skipped and listed in sweep.json under
+    ``unfinished``; with ``include_unfinished`` they are analysed too, and ``preliminary`` in their
+    row says so. Returns the sweep dictionary (also written to sweep.json)."""
+    with_fields = sorted(d for d in glob.glob(os.path.join(sweep_dir, "kc_*"))
+                         if os.path.isfile(os.path.join(d, "fields.npz")))
+    finished = [d for d in with_fields if run_is_finished(d)]
+    unfinished = sorted((load_run(d) for d in with_fields if not run_is_finished(d)), key=lambda r: r.kc_ratio)
+    for r in unfinished:
+        u = _unfinished_entry(r)
+        say(f"kc/kp = {r.kc_ratio:g}: not finished (no run_stats.json; averaged over "
+            f"[{_num(u['averaged_from'])}, {_num(u['averaged_until'])}] s of the planned end "
+            f"{_num(u['planned_t_end'])} s): " + ("included as preliminary" if include_unfinished else "skipped"))
+    if not finished and not (include_unfinished and unfinished):
+        what = (f"; unfinished (no run_stats.json): {', '.join(os.path.basename(r.path) for r in unfinished)}"
+                " (--include-unfinished analyses them as preliminary)" if unfinished else "")
+        raise AnalysisInputError(f"{sweep_dir}: no finished kc_* run directory (with fields.npz and "
+                                 f"run_stats.json) inside{what}")
+    runs = [load_run(d) for d in finished] + (unfinished if include_unfinished else [])
+    runs.sort(key=lambda r: r.kc_ratio)
     opts = AnalysisOptions(figures=figures)
     analyses = [analyse(r, opts) for r in runs]
-    sweep = {"sweep_dir": os.path.abspath(sweep_dir), "runs": [], "width": [], "threshold": [], "window": []}
+    sweep = {"sweep_dir": os.path.abspath(sweep_dir), "runs": [], "width": [], "threshold": [], "window": [],
+             "unfinished": [_unfinished_entry(r) for r in unfinished]}
     for r, a in zip(runs, analyses):
         files = {k: v for k, v in run_outputs(a).items() if k in KEEP}
         sub = os.path.join(out_dir, os.path.basename(r.path.rstrip("/")))
         write_files(sub, files)
         base = row_of(a.summary, r.run_stats)
+        base["preliminary"] = not run_is_finished(r.path)
         sweep["runs"].append(base)
         say(f"kc/kp = {r.kc_ratio:g}: mu_macro = {_num(base['mu_macro'], '.4g')}, R_c = {_num(base['R_c_surface'])} m")
         # Strain-rate threshold classes: the same fields, other γ̇_c.
@@ -110,7 +143,8 @@ def publish(sweep_dir, out_dir, figures=True, say=print):
             row["kc_ratio"] = r.kc_ratio
             sweep["width" if name.startswith("w") else "window"].append(row)
     write_comparison(analyses, os.path.join(out_dir, "comparison"),
-                     [f"kc/kp = {r.kc_ratio:g}" for r in runs], figures=figures)
+                     [f"kc/kp = {r.kc_ratio:g}" + ("" if run_is_finished(r.path) else " (preliminary)") for r in runs],
+                     figures=figures)
     write_files(out_dir, {"sweep.json": dumps_json(sweep), "tables.md": tables_markdown(sweep)})
     return sweep
 
@@ -135,10 +169,20 @@ def _band_cells(r):
     return f"{_num(_mm(r['R_c_surface']), '.1f')} | {_num(_mm(r['W_surface']), '.1f')}"
 
 
+def _unfinished_sentence(sweep):
+    u = sweep.get("unfinished") or []
+    if not u:
+        return ""
+    parts = [f"kc/kp = {x['kc_ratio']:g} (averaged until t = {_num(x['averaged_until'])} s of "
+             f"{_num(x['planned_t_end'])} s)" for x in u]
+    return ("Not finished when these tables were written: " + ", ".join(parts) + "; rows marked "
+            "'preliminary' are such runs, analysed on request. ")
+
+
 def tables_markdown(sweep):
     """tables.md: the sweep and the three sensitivity tables."""
     L = ["# Sweep tables (written by `python3 -m analysis.results`)", "",
-         f"Source: `{sweep['sweep_dir']}`. μ_macro is the origin fit |τ| = μ p over the bins with "
+         f"Source: `{sweep['sweep_dir']}`. " + _unfinished_sentence(sweep) + "μ_macro is the origin fit |τ| = μ p over the bins with "
          "γ̇ > γ̇_c (errors: block averages × correlation factor); c and m are the linear fit |τ| = c + m p; "
          "b is the quadratic term of |τ| = μ p + b p²; R_c, W: erf fit of the surface band; "
          "FvH: Fenistein–van Hecke R_c at the measured filling height H.", "",
@@ -149,7 +193,7 @@ def tables_markdown(sweep):
     for r in sweep["runs"]:
         ffc = r.get("rst_ffc")
         L.append(
-            f"| {r['kc_ratio']:g} | {_pm(r['mu_macro'], r['mu_macro_err'], '.4f')} | "
+            f"| {r['kc_ratio']:g}{' (preliminary)' if r.get('preliminary') else ''} | {_pm(r['mu_macro'], r['mu_macro_err'], '.4f')} | "
             f"{_pm(r['linear_slope'], r['linear_slope_err'], '.4f')} | {_pm(r['linear_intercept'], r['linear_intercept_err'])} | "
             f"{_pm(r['nonlinear_b'], r['nonlinear_b_err'])} | {r['n_locus_points']} | {_num(r['inertial_number_max'])} | "
             f"{_pm(_mm(r['R_c_surface']), _mm(r['R_c_surface_err']), '.1f')} | {_pm(_mm(r['W_surface']), _mm(r['W_surface_err']), '.1f')} | "
@@ -182,11 +226,13 @@ def main(argv=None):
     ap.add_argument("sweep_dir", help="directory with the kc_* run directories of one sweep")
     ap.add_argument("--out", required=True, help="where to write the published files (e.g. docs/results/quick)")
     ap.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    ap.add_argument("--include-unfinished", action="store_true",
+                    help="also analyse runs without run_stats.json (still running or stopped), labelled preliminary")
     ap.add_argument("-q", "--quiet", action="store_true")
     args = ap.parse_args(argv)
     try:
         publish(args.sweep_dir, args.out, figures=not args.no_figures,
-                say=(lambda *a: None) if args.quiet else print)
+                say=(lambda *a: None) if args.quiet else print, include_unfinished=args.include_unfinished)
     except AnalysisInputError as exc:
         print(f"analysis.results: error: {exc}", file=sys.stderr)
         return 2

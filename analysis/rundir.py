@@ -354,6 +354,12 @@ def load_run(path):
     if stats is None:
         notes.append("run_stats.json is absent: run statistics are not reported and the "
                      "fill height is estimated from the volume-fraction field.")
+        planned, reached = cfg.get("t_end"), metadata.get("t_end")
+        step = (cfg.get("parameters") or {}).get("avg_interval", 0.0)
+        if (isinstance(planned, (int, float)) and isinstance(reached, (int, float))
+                and isinstance(step, (int, float)) and reached < planned - 0.5 * step):
+            notes.append(f"PRELIMINARY: the run is not finished (no run_stats.json); its fields are "
+                         f"averaged until t = {reached:.6g} s of the planned t_end = {planned:.6g} s.")
     ppath = os.path.join(path, "particles.npz")
     particles = None
     if os.path.isfile(ppath):

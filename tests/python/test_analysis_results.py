@@ -25,7 +25,10 @@ def sweep(tmp_path_factory):
                 f = dict(np.load(v / "fields.npz"))
                 f["width"] = np.asarray(float(f["width"]) * (0.5 if name == "w0.5" else 2.0))
                 np.savez(v / "fields.npz", **f)
-    (root / "kc_0.4").mkdir()  # an unfinished run (no fields.npz) is skipped
+    (root / "kc_0.4").mkdir()  # a run not started yet (no fields.npz) is skipped
+    # A run still going: fields.npz from its last checkpoint, averaged over part of the window,
+    # but no run_stats.json. It must not be published as a result.
+    make_synthetic_run(str(root / "kc_0.2"), mu=0.3, b=0.0, kc_ratio=0.2, noise=0.0, with_run_stats=False)
     out = root / "published"
     sw = results.publish(str(root), str(out), figures=False, say=lambda *a: None)
     return root, out, sw, truth
@@ -65,7 +68,48 @@ def test_sensitivity_tables_hold_the_variants_with_their_shifts(sweep):
     assert "+2.0 %" in md and "-2.0 %" in md  # w0.5 / w2 rows relative to w = <a>
 
 
+def test_a_run_without_run_stats_is_listed_as_unfinished_not_published(sweep):
+    root, out, sw, _ = sweep
+    assert 0.2 not in [r["kc_ratio"] for r in sw["runs"]]
+    assert not (out / "kc_0.2").exists()
+    assert [u["run"] for u in sw["unfinished"]] == ["kc_0.2"]
+    assert sw["unfinished"][0]["kc_ratio"] == 0.2
+    assert "Not finished when these tables were written: kc/kp = 0.2" in (out / "tables.md").read_text()
+    assert not any(r["preliminary"] for r in sw["runs"])
+
+
+def test_unfinished_runs_are_analysed_on_request_and_labelled(sweep, tmp_path):
+    root, _, _, _ = sweep
+    sw = results.publish(str(root), str(tmp_path / "pre"), figures=False, say=lambda *a: None,
+                         include_unfinished=True)
+    by = {r["kc_ratio"]: r for r in sw["runs"]}
+    assert sorted(by) == [0.0, 0.2, 1.0]
+    assert by[0.2]["preliminary"] and not by[0.0]["preliminary"]
+    assert by[0.2]["mu_macro"] == pytest.approx(0.3, rel=0.01)
+    assert "| 0.2 (preliminary) |" in (tmp_path / "pre" / "tables.md").read_text()
+
+
+def test_a_sweep_with_only_unfinished_runs_is_refused_with_a_hint(tmp_path, capsys):
+    make_synthetic_run(str(tmp_path / "kc_0"), mu=0.15, kc_ratio=0.0, noise=0.0, with_run_stats=False)
+    assert results.main([str(tmp_path), "--out", str(tmp_path / "pub"), "--no-figures", "-q"]) == 2
+    err = capsys.readouterr().err
+    assert "no finished kc_* run" in err and "kc_0" in err and "--include-unfinished" in err
+    assert not (tmp_path / "pub").exists()
+
+
 def test_a_directory_without_runs_is_refused(tmp_path, capsys):
     assert results.main([str(tmp_path), "--out", str(tmp_path / "o")]) == 2
     assert "no finished kc_* run" in capsys.readouterr().err
     assert not (tmp_path / "o").exists()
+
+
+def test_a_single_run_cut_short_says_preliminary_in_its_notes(tmp_path):
+    from analysis.rundir import load_run
+    d = tmp_path / "kc_0"
+    make_synthetic_run(str(d), mu=0.15, kc_ratio=0.0, noise=0.0, with_run_stats=False)
+    assert not any("PRELIMINARY" in n for n in load_run(str(d)).notes)  # averaged to the planned end
+    f = dict(np.load(d / "fields.npz"))
+    f["t_end"] = np.asarray(30.0)  # last checkpoint at 30 s of the planned 60 s
+    np.savez(d / "fields.npz", **f)
+    notes = load_run(str(d)).notes
+    assert any("PRELIMINARY" in n and "30 s of the planned t_end = 60 s" in n for n in notes)
