@@ -115,7 +115,7 @@ def rss_bytes() -> int:
     return 0
 
 
-def measure(size: str, threads: int, seconds: float) -> dict:
+def measure(size: str, threads: int, seconds: float, fixed_steps: int = 0) -> dict:
     import yade_ext as ye
 
     preset, tiles = SIZES[size]
@@ -132,7 +132,10 @@ def measure(size: str, threads: int, seconds: float) -> dict:
     before = scene.engine_seconds()
     steps, t0 = 0, time.perf_counter()
     chunk = max(10, int(2e6 / n))
-    while time.perf_counter() - t0 < seconds:
+    if fixed_steps > 0:  # the same work for every build: for interleaved A/B comparisons
+        scene.run(fixed_steps)
+        steps = fixed_steps
+    while fixed_steps <= 0 and time.perf_counter() - t0 < seconds:
         scene.run(chunk)
         steps += chunk
     wall = time.perf_counter() - t0
@@ -166,10 +169,16 @@ def main(argv=None) -> int:
     ap.add_argument("--size", choices=list(SIZES), required=True)
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--seconds", type=float, default=15.0, help="measured wall time per point [s]")
+    ap.add_argument("--steps", type=int, default=0,
+                    help="measure exactly this many steps instead of --seconds (A/B of two builds), >= 0")
     a = ap.parse_args(argv)
     if a.threads < 1:
         ap.error("--threads must be >= 1")
-    print(json.dumps(measure(a.size, a.threads, a.seconds)))
+    if a.steps < 0:
+        ap.error(f"--steps = {a.steps} is invalid: must be >= 0 (0 = measure for --seconds)")
+    if not a.seconds > 0:
+        ap.error(f"--seconds = {a.seconds} is invalid: must be > 0")
+    print(json.dumps(measure(a.size, a.threads, a.seconds, a.steps)))
     return 0
 
 

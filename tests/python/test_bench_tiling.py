@@ -41,3 +41,11 @@ def test_tiled_packing_has_the_new_opening_and_runs(tiles):
     big.engines = sb.standard_engines(ye, big, cfg)
     big.run(20)  # the bug: BlowUpError at step 0
     assert big.step == tiled["step"] + 20
+
+
+@pytest.mark.parametrize("flags, word", [(["--steps", "-1"], "--steps = -1"), (["--seconds", "0"], "--seconds = 0")])
+def test_whole_run_refuses_bad_counts_before_any_work(flags, word, capsys):
+    with pytest.raises(SystemExit) as e:
+        wr.main(["--size", "2k"] + flags)
+    assert e.value.code == 2
+    assert word in capsys.readouterr().err
