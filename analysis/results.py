@@ -81,9 +81,10 @@ def _load_variant(run_dir, name):
     return load_run(d)
 
 
-def run_is_finished(run_dir):
-    """True when the run wrote run_stats.json, the last file of a finished run (either host)."""
-    return os.path.isfile(os.path.join(run_dir, "run_stats.json"))
+def run_is_finished(run):
+    """True when the run wrote run_stats.json, the last file of a finished run (either host);
+    :func:`load_run` has read it into ``run.run_stats``."""
+    return run.run_stats is not None
 
 
 def _unfinished_entry(run):
@@ -99,32 +100,30 @@ def publish(sweep_dir, out_dir, figures=True, say=print, include_unfinished=Fals
     Unfinished runs (fields.npz but no run_stats.json) are skipped and listed in sweep.json under
     ``unfinished``; with ``include_unfinished`` they are analysed too, and ``preliminary`` in their
     row says so. Returns the sweep dictionary (also written to sweep.json)."""
-    with_fields = sorted(d for d in glob.glob(os.path.join(sweep_dir, "kc_*"))
-                         if os.path.isfile(os.path.join(d, "fields.npz")))
-    finished = [d for d in with_fields if run_is_finished(d)]
-    unfinished = sorted((load_run(d) for d in with_fields if not run_is_finished(d)), key=lambda r: r.kc_ratio)
-    for r in unfinished:
-        u = _unfinished_entry(r)
-        say(f"kc/kp = {r.kc_ratio:g}: not finished (no run_stats.json; averaged over "
+    loaded = sorted((load_run(d) for d in glob.glob(os.path.join(sweep_dir, "kc_*"))
+                     if os.path.isfile(os.path.join(d, "fields.npz"))), key=lambda r: r.kc_ratio)
+    unfinished = [r for r in loaded if not run_is_finished(r)]
+    unfinished_entries = [_unfinished_entry(r) for r in unfinished]
+    for u in unfinished_entries:
+        say(f"kc/kp = {u['kc_ratio']:g}: not finished (no run_stats.json; averaged over "
             f"[{_num(u['averaged_from'])}, {_num(u['averaged_until'])}] s of the planned end "
             f"{_num(u['planned_t_end'])} s): " + ("included as preliminary" if include_unfinished else "skipped"))
-    if not finished and not (include_unfinished and unfinished):
-        what = (f"; unfinished (no run_stats.json): {', '.join(os.path.basename(r.path) for r in unfinished)}"
+    runs = loaded if include_unfinished else [r for r in loaded if run_is_finished(r)]
+    if not runs:
+        what = (f"; unfinished (no run_stats.json): {', '.join(u['run'] for u in unfinished_entries)}"
                 " (--include-unfinished analyses them as preliminary)" if unfinished else "")
         raise AnalysisInputError(f"{sweep_dir}: no finished kc_* run directory (with fields.npz and "
                                  f"run_stats.json) inside{what}")
-    runs = [load_run(d) for d in finished] + (unfinished if include_unfinished else [])
-    runs.sort(key=lambda r: r.kc_ratio)
     opts = AnalysisOptions(figures=figures)
     analyses = [analyse(r, opts) for r in runs]
     sweep = {"sweep_dir": os.path.abspath(sweep_dir), "runs": [], "width": [], "threshold": [], "window": [],
-             "unfinished": [_unfinished_entry(r) for r in unfinished]}
+             "unfinished": unfinished_entries}
     for r, a in zip(runs, analyses):
         files = {k: v for k, v in run_outputs(a).items() if k in KEEP}
         sub = os.path.join(out_dir, os.path.basename(r.path.rstrip("/")))
         write_files(sub, files)
         base = row_of(a.summary, r.run_stats)
-        base["preliminary"] = not run_is_finished(r.path)
+        base["preliminary"] = not run_is_finished(r)
         sweep["runs"].append(base)
         say(f"kc/kp = {r.kc_ratio:g}: mu_macro = {_num(base['mu_macro'], '.4g')}, R_c = {_num(base['R_c_surface'])} m")
         # Strain-rate threshold classes: the same fields, other γ̇_c.
@@ -143,7 +142,7 @@ def publish(sweep_dir, out_dir, figures=True, say=print, include_unfinished=Fals
             row["kc_ratio"] = r.kc_ratio
             sweep["width" if name.startswith("w") else "window"].append(row)
     write_comparison(analyses, os.path.join(out_dir, "comparison"),
-                     [f"kc/kp = {r.kc_ratio:g}" + ("" if run_is_finished(r.path) else " (preliminary)") for r in runs],
+                     [f"kc/kp = {r.kc_ratio:g}" + ("" if run_is_finished(r) else " (preliminary)") for r in runs],
                      figures=figures)
     write_files(out_dir, {"sweep.json": dumps_json(sweep), "tables.md": tables_markdown(sweep)})
     return sweep

@@ -135,9 +135,10 @@ def measure(size: str, threads: int, seconds: float, fixed_steps: int = 0) -> di
     if fixed_steps > 0:  # the same work for every build: for interleaved A/B comparisons
         scene.run(fixed_steps)
         steps = fixed_steps
-    while fixed_steps <= 0 and time.perf_counter() - t0 < seconds:
-        scene.run(chunk)
-        steps += chunk
+    else:
+        while time.perf_counter() - t0 < seconds:
+            scene.run(chunk)
+            steps += chunk
     wall = time.perf_counter() - t0
     after = scene.engine_seconds()
     split = {k: after[k] - before.get(k, 0.0) for k in after}
