@@ -38,8 +38,8 @@ void InteractionLoop::action(Scene& s) {
     for (int b = 0; b < nmat; ++b) flow_per_radius_[a * nmat + b] = plastic_flow_overlap_per_radius(s.phys(a, b));
   const Real* __restrict flow_per_radius = flow_per_radius_.data();
   // Only pairs that were touching at their last evaluation have non-zero history and slots: an
-  // open pair's slots are zeroed once, when it opens, and the sums below skip it (adding +0 to a
-  // sum that starts at +0 changes no bit, so skipping is exact).
+  // open pair's slots are zeroed once, when it opens, so the sums below can add every pair without
+  // a branch (a zeroed slot adds +0, which changes no bit of a sum but the sign of a zero).
   if (I.pair_active.size() != I.pairs()) I.pair_active.assign(I.pairs(), 1);
   if (I.wall_active.size() != I.wall_particle.size()) I.wall_active.assign(I.wall_particle.size(), 1);
   std::uint8_t* __restrict pair_active = I.pair_active.data();
