@@ -20,6 +20,9 @@ index first, as in yade_ext/averaging):
       2 sin(Θ/2) [R_a ∫σ_rr(R_a) dz − R_b ∫σ_rr(R_b) dz + ∫∫ σ_φφ dr dz] + F_walls = −2 sin(Θ/2) ∫∫ ρ V_φ² dr dz.
   With the torque (σ_φr) and the weight (σ_zz) this tests every component that p and |τ| use.
 
+Outside a steady state (a short run) each balance also has the change of the mobile particles'
+momentum in its control volume: (value at the last snapshot − at the first) / the time between.
+
 S_r, S_z: the Gaussian coarse-graining kernel (width w) integrated over the control volume (the
 fields are smoothed by it, so the sharp cut r_c < R is replaced by ½ erfc((r_c − R)/(√2 w))). Both
 sides are averaged over the same snapshots. σ here is the *full* stress (normal and tangential
@@ -98,6 +101,32 @@ def wall_sample(points: np.ndarray, forces: np.ndarray, radii: np.ndarray, heigh
     return dict(torque=torque, fz_above=fz_above, f_bisector=f_bisector, torque_total=float(np.sum(tz)))
 
 
+def momentum_sample(pos: np.ndarray, vel: np.ndarray, angvel: np.ndarray, mass: np.ndarray,
+                    radius: np.ndarray, radii: np.ndarray, heights: np.ndarray, width: float,
+                    wedge: float = 2 * math.pi) -> dict:
+    """Momenta of the mobile particles in the three control volumes, weighted as the contacts are:
+    angular momentum about the axis inside r < R (orbital + spin, spheres I = 2/5 m a²), vertical
+    momentum above z0, momentum along the bisector inside r < R. Their change over the window is
+    the part of the wall forces that the stress does not carry (zero in a steady state)."""
+    r = np.hypot(pos[:, 0], pos[:, 1])
+    lz = mass * (pos[:, 0] * vel[:, 1] - pos[:, 1] * vel[:, 0]) + 0.4 * mass * radius ** 2 * angvel[:, 2]
+    psi = np.mod(np.arctan2(pos[:, 1], pos[:, 0]), wedge) - 0.5 * wedge
+    v_r = (pos[:, 0] * vel[:, 0] + pos[:, 1] * vel[:, 1]) / np.maximum(r, 1e-300)
+    v_phi = (pos[:, 0] * vel[:, 1] - pos[:, 1] * vel[:, 0]) / np.maximum(r, 1e-300)
+    p_bis = mass * (v_r * np.cos(psi) - v_phi * np.sin(psi))
+    inside = [smooth_below(r, R, width) for R in radii]
+    return dict(torque=np.array([np.sum(lz * w) for w in inside]),
+                fz_above=np.array([np.sum(mass * vel[:, 2] * (1.0 - smooth_below(pos[:, 2], z0, width)))
+                                   for z0 in heights]),
+                f_bisector=np.array([np.sum(p_bis * w) for w in inside]))
+
+
+def momentum_rate(first: dict, last: dict, t_first: float, t_last: float) -> dict:
+    """(last − first)/(t_last − t_first) of every entry; zeros for a single snapshot."""
+    span = t_last - t_first
+    return {k: (last[k] - first[k]) / span if span > 0 else np.zeros_like(first[k]) for k in first}
+
+
 # ------------------------------------------------------------------------------------------------
 # Field side: the averager's stress and density
 # ------------------------------------------------------------------------------------------------
@@ -172,8 +201,12 @@ def mean_and_error(samples: np.ndarray, n_blocks: int = 4) -> tuple[np.ndarray, 
 
 
 def balance_table(fields_full: dict, fields_paper: dict, wedge: float, radii, heights,
-                  wall: dict) -> dict:
-    """The three balances from the averaged fields and the per-snapshot wall samples."""
+                  wall: dict, rate: dict | None = None) -> dict:
+    """The three balances from the averaged fields, the per-snapshot wall samples and the rate of
+    change of the momenta over the window (`momentum_rate`; None: a steady state)."""
+    if rate is None:
+        rate = dict(torque=np.zeros(len(radii)), fz_above=np.zeros(len(heights)),
+                    f_bisector=np.zeros(len(radii)))
     t_mean, t_err = mean_and_error(wall["torque"])
     f_mean, f_err = mean_and_error(wall["fz_above"])
     torque = []
@@ -181,27 +214,34 @@ def balance_table(fields_full: dict, fields_paper: dict, wedge: float, radii, he
         cg = field_torque(fields_full, wedge, R)
         cg_sym = 0.5 * (cg + field_torque(fields_full, wedge, R, (0, 1)))
         paper = field_torque(fields_paper, wedge, R)
+        # walls − flux through the cylinder = dL/dt
+        carried = t_mean[k] - rate["torque"][k]
         torque.append(dict(R=float(R), wall=float(t_mean[k]), wall_err=float(t_err[k]), field=cg,
                            field_symmetrised=cg_sym, field_normal_forces=paper,
-                           ratio=cg / t_mean[k] if t_mean[k] != 0 else float("nan")))
+                           momentum_rate=float(rate["torque"][k]),
+                           ratio=cg / carried if carried != 0 else float("nan")))
     b_mean, b_err = mean_and_error(wall["f_bisector"])
     radial = []
     for k in range(1, len(radii)):
         stress, centripetal, scale = field_radial(fields_full, wedge, radii[0], radii[k])
         stress_paper = field_radial(fields_paper, wedge, radii[0], radii[k])[0]
         walls = float(b_mean[k] - b_mean[0])
+        dp = float(rate["f_bisector"][k] - rate["f_bisector"][0])
         radial.append(dict(R_a=float(radii[0]), R_b=float(radii[k]), stress=stress,
                            stress_normal_forces=stress_paper, walls=walls,
                            walls_err=float(math.hypot(b_err[k], b_err[0])), centripetal=centripetal,
-                           face_force=scale,
-                           relative_residual=(stress + walls - centripetal) / scale if scale else float("nan")))
+                           momentum_rate=dp, face_force=scale,
+                           relative_residual=(stress + walls - centripetal - dp) / scale if scale else float("nan")))
     vertical = []
     for k, z0 in enumerate(heights):
         up, weight = field_vertical(fields_full, wedge, z0)
         up_paper, _ = field_vertical(fields_paper, wedge, z0)
+        # stress from below + walls − weight = dP_z/dt
+        needed = weight + rate["fz_above"][k]
         vertical.append(dict(z0=float(z0), stress_below=up, stress_below_normal_forces=up_paper,
                              walls=float(f_mean[k]), walls_err=float(f_err[k]), weight=weight,
-                             ratio=(up + f_mean[k]) / weight if weight != 0 else float("nan")))
+                             momentum_rate=float(rate["fz_above"][k]),
+                             ratio=(up + f_mean[k]) / needed if needed != 0 else float("nan")))
     return dict(torque=torque, vertical=vertical, radial=radial)
 
 
@@ -267,11 +307,15 @@ def run_balance(ye, cfg: dict, out: Path, radii, heights, log, quiet: bool) -> d
     scene.engines = list(scene.engines) + [full]
     scene.check()
     kinds = scene.kinds
+    free = kinds == FREE
+    masses = np.where(free, scene.masses, 0.0)  # the momenta of the mobile particles only
+    radius = scene.radii
     n_end = int(round(cfg["t_end"] / scene.dt))
     log(f"stress balance, preset {cfg['preset']}: {len(scene)} particles, {n_end} steps, snapshot every "
         f"{every} steps, R = {', '.join(f'{x * 1e3:.1f}' for x in radii)} mm, "
         f"z0 = {', '.join(f'{x * 1e3:.1f}' for x in heights)} mm")
     samples = dict(torque=[], fz_above=[], f_bisector=[], torque_total=[])
+    momenta = []  # (time, momentum_sample) of the first and the latest snapshot
     t0 = time.time()
     while scene.step < n_end:
         nxt = min(n_end, (scene.step // every + 1) * every)
@@ -281,11 +325,16 @@ def run_balance(ye, cfg: dict, out: Path, radii, heights, log, quiet: bool) -> d
             s = wall_sample(pts, fs, radii, heights, w, math.radians(cfg["wedge"]))
             for k in samples:
                 samples[k].append(s[k])
+            m = momentum_sample(scene.positions, scene.velocities, scene.angular_velocities, masses,
+                                radius, radii, heights, w, math.radians(cfg["wedge"]))
+            momenta = [momenta[0] if momenta else (scene.time, m), (scene.time, m)]
     if full.n_snapshots != len(samples["torque"]):
         raise RuntimeError(f"{full.n_snapshots} averager snapshots but {len(samples['torque'])} wall samples")
     wall = {k: np.asarray(v) for k, v in samples.items()}
+    (t_first, m_first), (t_last, m_last) = momenta
+    rate = momentum_rate(m_first, m_last, t_first, t_last)
     table = balance_table(full.fields(), run.averager.fields(), math.radians(cfg["wedge"]), radii,
-                          heights, wall)
+                          heights, wall, rate)
     table.update(preset=cfg["preset"], parameters={k: cfg[k] for k in sb.PARAM}, n_snapshots=len(wall["torque"]),
                  coarse_graining_width=w, fill_height=fill, wall_time_s=time.time() - t0,
                  wall_torque_total=float(np.mean(wall["torque_total"])))
@@ -295,9 +344,9 @@ def run_balance(ye, cfg: dict, out: Path, radii, heights, log, quiet: bool) -> d
 
 def format_table(t: dict) -> str:
     lines = ["torque about the axis inside r < R [N m]:",
-             "  R [mm]   walls (± SE)             Θ R² ∫σ_φr dz   ratio   symmetrised   normal forces only"]
+             "  R [mm]   walls (± SE)             dL/dt        Θ R² ∫σ_φr dz   ratio   symmetrised   normal forces only"]
     for e in t["torque"]:
-        lines.append(f"  {e['R'] * 1e3:6.1f}   {e['wall']:.4e} ± {e['wall_err']:.1e}   {e['field']:.4e}    "
+        lines.append(f"  {e['R'] * 1e3:6.1f}   {e['wall']:+.4e} ± {e['wall_err']:.1e}   {e.get('momentum_rate', 0):+.2e}   {e['field']:+.4e}    "
                      f"{e['ratio']:.4f}  {e['field_symmetrised']:.4e}    {e['field_normal_forces']:.4e}")
     lines += ["weight above z0 [N]:",
               "  z0 [mm]  Θ∫σ_zz r dr   walls (± SE)            g M_above     ratio   (σ_zz from normal forces only)"]
