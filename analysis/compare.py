@@ -63,7 +63,8 @@ def compare_runs(analyses, labels=None):
     """Table and differences of several analyses (the first is the reference).
 
     Args:
-        analyses: list of :class:`analysis.pipeline.Analysis`.
+        analyses: list of :class:`analysis.pipeline.Analysis` (or
+            :class:`analysis.published.PublishedAnalysis`: anything with ``summary``).
         labels: names of the runs; default '<host>:<directory name>'.
 
     Returns:
@@ -71,7 +72,7 @@ def compare_runs(analyses, labels=None):
         'differences' (per non-reference run: label and, per compared quantity,
         :func:`difference`; plus 'speed_ratio' = particle_steps_per_s / reference's).
     """
-    sums = [summary_dict(a) for a in analyses]
+    sums = [a.summary for a in analyses]
     if labels is None:
         labels = [f"{s['host'] or 'run'}:{s['run_name']}" for s in sums]
     rows = [dict(label=lab, **{k: s.get(k) for k in ROW_KEYS}) for lab, s in zip(labels,

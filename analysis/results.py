@@ -20,6 +20,7 @@ are machine-written so that docs/RESULTS.md can quote them without copying numbe
 
 import argparse
 import glob
+import json
 import math
 import os
 import shutil
@@ -29,6 +30,7 @@ from .compare import write_comparison
 from .errors import AnalysisInputError
 from .output import dumps_json, write_files
 from .pipeline import AnalysisOptions, analyse
+from .published import load_published
 from .report import run_outputs
 from .rundir import load_run
 
@@ -95,11 +97,40 @@ def _unfinished_entry(run):
             "planned_t_end": float(run.config["t_end"]), "n_snapshots": md.get("n_snapshots")}
 
 
-def publish(sweep_dir, out_dir, figures=True, say=print, include_unfinished=False):
+def _kept_published(out_dir, kc_ratios, say):
+    """The runs already published in ``out_dir`` (kc_*/summary.json + yield_locus.csv) whose kc/kp
+    is not among ``kc_ratios``, with their rows of the earlier sweep.json (sensitivity tables)."""
+    old = {}
+    path = os.path.join(out_dir, "sweep.json")
+    if os.path.isfile(path):
+        try:
+            with open(path) as f:
+                old = json.load(f)
+        except (OSError, ValueError) as e:
+            raise AnalysisInputError(f"{path}: unreadable ({e}); --keep-published needs it or none")
+    kept = []
+    for d in sorted(glob.glob(os.path.join(out_dir, "kc_*"))):
+        if not os.path.isfile(os.path.join(d, "summary.json")):
+            continue
+        pa = load_published(d)
+        if any(math.isclose(pa.kc_ratio, k, rel_tol=1e-9, abs_tol=1e-12) for k in kc_ratios):
+            continue  # analysed again from the sweep directory
+        rows = {key: [r for r in old.get(key, []) if isinstance(r, dict)
+                      and r.get("kc_ratio") is not None and math.isclose(r["kc_ratio"], pa.kc_ratio, abs_tol=1e-12)]
+                for key in ("width", "threshold", "window")}
+        say(f"kc/kp = {pa.kc_ratio:g}: kept from its published files in {d}")
+        kept.append((pa, rows))
+    return kept
+
+
+def publish(sweep_dir, out_dir, figures=True, say=print, include_unfinished=False, keep_published=False):
     """Analyse every finished kc_* run of ``sweep_dir`` and write the published files to ``out_dir``.
     Unfinished runs (fields.npz but no run_stats.json) are skipped and listed in sweep.json under
     ``unfinished``; with ``include_unfinished`` they are analysed too, and ``preliminary`` in their
-    row says so. Returns the sweep dictionary (also written to sweep.json)."""
+    row says so. With ``keep_published``, runs already published in ``out_dir`` that the sweep
+    directory does not hold (their run directory is gone) stay in the tables and the comparison
+    from their published files (``published_only`` in their row). Returns the sweep dictionary
+    (also written to sweep.json)."""
     loaded = sorted((load_run(d) for d in glob.glob(os.path.join(sweep_dir, "kc_*"))
                      if os.path.isfile(os.path.join(d, "fields.npz"))), key=lambda r: r.kc_ratio)
     unfinished = [r for r in loaded if not run_is_finished(r)]
@@ -109,7 +140,8 @@ def publish(sweep_dir, out_dir, figures=True, say=print, include_unfinished=Fals
             f"[{_num(u['averaged_from'])}, {_num(u['averaged_until'])}] s of the planned end "
             f"{_num(u['planned_t_end'])} s): " + ("included as preliminary" if include_unfinished else "skipped"))
     runs = loaded if include_unfinished else [r for r in loaded if run_is_finished(r)]
-    if not runs:
+    kept = _kept_published(out_dir, [r.kc_ratio for r in runs], say) if keep_published else []
+    if not runs and not kept:
         what = (f"; unfinished (no run_stats.json): {', '.join(u['run'] for u in unfinished_entries)}"
                 " (--include-unfinished analyses them as preliminary)" if unfinished else "")
         raise AnalysisInputError(f"{sweep_dir}: no finished kc_* run directory (with fields.npz and "
@@ -141,8 +173,21 @@ def publish(sweep_dir, out_dir, figures=True, say=print, include_unfinished=Fals
                        t_end=float(vr.config["t_end"]))
             row["kc_ratio"] = r.kc_ratio
             sweep["width" if name.startswith("w") else "window"].append(row)
-    write_comparison(analyses, os.path.join(out_dir, "comparison"),
-                     [f"kc/kp = {r.kc_ratio:g}" + ("" if run_is_finished(r) else " (preliminary)") for r in runs],
+    for pa, rows in kept:
+        base = row_of(pa.summary, pa.summary)  # summary.json holds the run statistics too
+        base.update(preliminary=False, published_only=True)
+        sweep["runs"].append(base)
+        for key in ("width", "threshold", "window"):
+            sweep[key].extend(rows[key])
+    order = sorted(range(len(runs) + len(kept)),
+                   key=lambda i: runs[i].kc_ratio if i < len(runs) else kept[i - len(runs)][0].kc_ratio)
+    sweep["runs"] = [sweep["runs"][i] for i in order]
+    for key in ("width", "threshold", "window"):
+        sweep[key].sort(key=lambda r: r["kc_ratio"])
+    items = [(a, f"kc/kp = {r.kc_ratio:g}" + ("" if run_is_finished(r) else " (preliminary)"))
+             for r, a in zip(runs, analyses)] + [(pa, f"kc/kp = {pa.kc_ratio:g}") for pa, _ in kept]
+    items = [items[i] for i in order]
+    write_comparison([a for a, _ in items], os.path.join(out_dir, "comparison"), [lab for _, lab in items],
                      figures=figures)
     write_files(out_dir, {"sweep.json": dumps_json(sweep), "tables.md": tables_markdown(sweep)})
     return sweep
@@ -178,10 +223,18 @@ def _unfinished_sentence(sweep):
             "'preliminary' are such runs, analysed on request. ")
 
 
+def _kept_sentence(sweep):
+    kept = [r for r in sweep["runs"] if r.get("published_only")]
+    if not kept:
+        return ""
+    return ("Rows marked 'published' (kc/kp = " + ", ".join(f"{r['kc_ratio']:g}" for r in kept) + ") are "
+            "kept from their earlier published files: their run directory is not in the source. ")
+
+
 def tables_markdown(sweep):
     """tables.md: the sweep and the three sensitivity tables."""
     L = ["# Sweep tables (written by `python3 -m analysis.results`)", "",
-         f"Source: `{sweep['sweep_dir']}`. " + _unfinished_sentence(sweep) + "μ_macro is the origin fit |τ| = μ p over the bins with "
+         f"Source: `{sweep['sweep_dir']}`. " + _unfinished_sentence(sweep) + _kept_sentence(sweep) + "μ_macro is the origin fit |τ| = μ p over the bins with "
          "γ̇ > γ̇_c (errors: block averages × correlation factor); c and m are the linear fit |τ| = c + m p; "
          "b is the quadratic term of |τ| = μ p + b p²; R_c, W: erf fit of the surface band; "
          "FvH: Fenistein–van Hecke R_c at the measured filling height H.", "",
@@ -192,7 +245,7 @@ def tables_markdown(sweep):
     for r in sweep["runs"]:
         ffc = r.get("rst_ffc")
         L.append(
-            f"| {r['kc_ratio']:g}{' (preliminary)' if r.get('preliminary') else ''} | {_pm(r['mu_macro'], r['mu_macro_err'], '.4f')} | "
+            f"| {r['kc_ratio']:g}{' (preliminary)' if r.get('preliminary') else ''}{' (published)' if r.get('published_only') else ''} | {_pm(r['mu_macro'], r['mu_macro_err'], '.4f')} | "
             f"{_pm(r['linear_slope'], r['linear_slope_err'], '.4f')} | {_pm(r['linear_intercept'], r['linear_intercept_err'])} | "
             f"{_pm(r['nonlinear_b'], r['nonlinear_b_err'])} | {r['n_locus_points']} | {_num(r['inertial_number_max'])} | "
             f"{_pm(_mm(r['R_c_surface']), _mm(r['R_c_surface_err']), '.1f')} | {_pm(_mm(r['W_surface']), _mm(r['W_surface_err']), '.1f')} | "
@@ -227,11 +280,15 @@ def main(argv=None):
     ap.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     ap.add_argument("--include-unfinished", action="store_true",
                     help="also analyse runs without run_stats.json (still running or stopped), labelled preliminary")
+    ap.add_argument("--keep-published", action="store_true",
+                    help="keep runs already published in --out whose run directory the sweep directory does "
+                         "not hold (from their summary.json and yield_locus.csv) in the tables and the comparison")
     ap.add_argument("-q", "--quiet", action="store_true")
     args = ap.parse_args(argv)
     try:
         publish(args.sweep_dir, args.out, figures=not args.no_figures,
-                say=(lambda *a: None) if args.quiet else print, include_unfinished=args.include_unfinished)
+                say=(lambda *a: None) if args.quiet else print, include_unfinished=args.include_unfinished,
+                keep_published=args.keep_published)
     except AnalysisInputError as exc:
         print(f"analysis.results: error: {exc}", file=sys.stderr)
         return 2

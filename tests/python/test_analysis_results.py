@@ -113,3 +113,51 @@ def test_a_single_run_cut_short_says_preliminary_in_its_notes(tmp_path):
     np.savez(d / "fields.npz", **f)
     notes = load_run(str(d)).notes
     assert any("PRELIMINARY" in n and "30 s of the planned t_end = 60 s" in n for n in notes)
+
+
+def test_keep_published_keeps_a_run_whose_directory_is_gone(tmp_path):
+    # First sitting: kc = 0 and kc = 1 published. Next sitting: the kc = 0 run directory is gone
+    # (fresh checkout), a new kc = 0.5 run is finished; --keep-published keeps kc = 0 from its files.
+    first = tmp_path / "first"
+    for kc, mu, b in ((0.0, 0.15, 0.0), (1.0, 0.15, 2e-4)):
+        make_synthetic_run(str(first / f"kc_{kc:g}"), mu=mu, b=b, kc_ratio=kc, noise=0.0)
+        v = first / f"kc_{kc:g}" / "sensitivity" / "w2"
+        make_synthetic_run(str(v), mu=mu - 0.003, b=b, kc_ratio=kc, noise=0.0, with_particles=False,
+                           with_run_stats=False)
+    out = tmp_path / "published"
+    sw1 = results.publish(str(first), str(out), figures=True, say=lambda *a: None)
+    second = tmp_path / "second"
+    make_synthetic_run(str(second / "kc_0.5"), mu=0.2, b=1e-4, kc_ratio=0.5, noise=0.0)
+    make_synthetic_run(str(second / "kc_1"), mu=0.15, b=2e-4, kc_ratio=1.0, noise=0.0)  # analysed again
+    said = []
+    sw2 = results.publish(str(second), str(out), figures=True, say=said.append, keep_published=True)
+    assert [r["kc_ratio"] for r in sw2["runs"]] == [0.0, 0.5, 1.0]
+    kept = sw2["runs"][0]
+    assert kept["published_only"] and not sw2["runs"][1].get("published_only")
+    assert kept["mu_macro"] == sw1["runs"][0]["mu_macro"]  # the published number, not recomputed
+    assert kept["wall_time_s"] == sw1["runs"][0]["wall_time_s"]
+    assert any("kc/kp = 0: kept from its published files" in m for m in said)
+    # its sensitivity rows of the earlier sweep.json stay; kc = 1 has the rows of the new analysis
+    assert [r["kc_ratio"] for r in sw2["width"]] == [0.0]
+    assert [r["factor"] for r in sw2["threshold"] if r["kc_ratio"] == 0.0] == list(results.THRESHOLD_FACTORS)
+    comp = json.loads((out / "comparison" / "comparison.json").read_text())
+    assert [r["label"] for r in comp["runs"]] == ["kc/kp = 0", "kc/kp = 0.5", "kc/kp = 1"]
+    assert comp["runs"][0]["mu_macro"] == pytest.approx(sw1["runs"][0]["mu_macro"])
+    assert (out / "comparison" / "comparison_yield_locus.png").stat().st_size > 1000
+    md = (out / "tables.md").read_text()
+    assert "| 0 (published) |" in md and "kept from their earlier published files" in md
+    # without the flag the kc = 0 run is not part of the new sweep's tables
+    sw3 = results.publish(str(second), str(tmp_path / "other"), figures=False, say=lambda *a: None)
+    assert [r["kc_ratio"] for r in sw3["runs"]] == [0.5, 1.0]
+
+
+def test_a_broken_published_run_is_refused_with_the_file_named(tmp_path):
+    from analysis.errors import AnalysisInputError
+    out = tmp_path / "published"
+    (out / "kc_0").mkdir(parents=True)
+    (out / "kc_0" / "summary.json").write_text("{not json")
+    (out / "kc_0" / "yield_locus.csv").write_text("p,tau\n1,0.2\n")
+    second = tmp_path / "second"
+    make_synthetic_run(str(second / "kc_0.5"), mu=0.2, b=1e-4, kc_ratio=0.5, noise=0.0)
+    with pytest.raises(AnalysisInputError, match="summary.json"):
+        results.publish(str(second), str(out), figures=False, say=lambda *a: None, keep_published=True)
