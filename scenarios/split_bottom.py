@@ -504,7 +504,9 @@ def sim_dt(ye, scene, cfg: dict) -> float:
 # ------------------------------------------------------------------------------------------------
 # The shear run
 # ------------------------------------------------------------------------------------------------
-def make_averager(ye, cfg: dict, steps_per_snapshot: int, fill_height: float):
+def make_averager(ye, cfg: dict, steps_per_snapshot: int, fill_height: float, stress_forces: str = "normal"):
+    """The run's ToroidalAverager: grid Δr = Δz = ⟨a⟩ from R_i to R_o and up to 1.3 H; contact
+    stress from the normal forces (the paper) or, with stress_forces="full", the total forces."""
     w = cfg["cg_width"] if cfg["cg_width"] > 0 else cfg["mean_radius"]
     dr = cfg["mean_radius"]
     r_min, r_max = cfg["r_inner"], cfg["r_outer"]
@@ -514,7 +516,7 @@ def make_averager(ye, cfg: dict, steps_per_snapshot: int, fill_height: float):
     return ye.ToroidalAverager(r_min=r_min, r_max=r_max, nr=nr, z_min=0.0, z_max=z_max, nz=nz, width=w,
                                kernel=cfg["cg_kernel"], wedge=math.radians(cfg["wedge"]),
                                t_start=cfg["t_avg_start"], t_end=cfg["t_end"] + 1e-9,
-                               every_steps=steps_per_snapshot)
+                               every_steps=steps_per_snapshot, stress_forces=stress_forces)
 
 
 def sensitivity_variants(cfg: dict) -> dict:

@@ -299,11 +299,7 @@ def run_balance(ye, cfg: dict, out: Path, radii, heights, log, quiet: bool) -> d
     every = int(run.averager.every_steps)
     w = cfg["cg_width"] if cfg["cg_width"] > 0 else cfg["mean_radius"]
     # The same grid and snapshots as the run's averager, with the full contact forces.
-    full = ye.ToroidalAverager(r_min=cfg["r_inner"], r_max=cfg["r_outer"], nr=run.averager.nr,
-                               z_min=0.0, z_max=float(run.averager.z_max), nz=run.averager.nz, width=w,
-                               kernel=cfg["cg_kernel"], wedge=math.radians(cfg["wedge"]),
-                               t_start=cfg["t_avg_start"], t_end=cfg["t_end"] + 1e-9,
-                               every_steps=every, stress_forces="full")
+    full = sb.make_averager(ye, cfg, every, fill, stress_forces="full")
     scene.engines = list(scene.engines) + [full]
     scene.check()
     kinds = scene.kinds
