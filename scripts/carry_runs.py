@@ -29,6 +29,7 @@ TOP_FILES = ("sweep.json", "packing.npz", "log.txt")
 RUN_FILES = ("config.json", "log.txt", "checkpoint/state.npz")
 FINISHED_FILES = ("run_stats.json", "fields.npz", "particles.npz")
 VARIANT_FILES = ("config.json", "fields.npz", "run_stats.json")
+KEPT_IN_DEST = ("README.md", "FINGERPRINT")  # notes of the carried directory, never pruned
 
 
 class CarryError(Exception):
@@ -105,7 +106,7 @@ def carry(src: Path, dst: Path, compress: bool, prune: bool, say=print) -> list[
     if prune:
         keep = {(dst / f).resolve() for f in files}
         for p in sorted(dst.rglob("*"), reverse=True):
-            if p.is_file() and p.resolve() not in keep and p.name != "README.md":
+            if p.is_file() and p.resolve() not in keep and p.name not in KEPT_IN_DEST:
                 p.unlink()
             elif p.is_dir() and not any(p.iterdir()):
                 p.rmdir()
