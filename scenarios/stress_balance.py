@@ -389,10 +389,7 @@ def main(argv=None) -> int:
         table = run_balance(ye, cfg, out, radii, heights, log, ns.quiet)
         print(format_table(table))
         return 0
-    except sb.ConfigError as e:
-        print(f"stress_balance.py: error: {e}", file=sys.stderr)
-        return 2
-    except ValueError as e:
+    except ValueError as e:  # ConfigError, and ParameterError from the engine
         print(f"stress_balance.py: error: {e}", file=sys.stderr)
         return 2
 

@@ -78,6 +78,13 @@ def checkpoints(run_dir: Path) -> dict:
     return out
 
 
+def describe(state) -> str:
+    """One run's entry of `checkpoints` as text."""
+    if state == "finished":
+        return "finished"
+    return f"checkpoint t = {state[0]:g} s (step {state[1]})" if state else "no checkpoint yet"
+
+
 def start(carried: Path, run_dir: Path, threads: int, other_bits: bool, say=print) -> int:
     if _pid(run_dir) is not None:
         raise SittingError(f"{run_dir}: a sitting is already running (pid {_pid(run_dir)}); stop it first")
@@ -131,8 +138,7 @@ def stop(carried: Path, run_dir: Path, wait_minutes: float, say=print, poll: flo
     state = checkpoints(run_dir)
     carry_runs.carry(run_dir, carried, compress=True, prune=True, say=say)
     for name, c in state.items():
-        say(f"  {name}: " + ("finished" if c == "finished" else
-                             f"checkpoint t = {c[0]:g} s (step {c[1]})" if c else "no checkpoint yet"))
+        say(f"  {name}: {describe(c)}")
     return state
 
 
@@ -167,8 +173,7 @@ def main(argv=None) -> int:
             pid = _pid(run_dir)
             print(f"{run_dir}: " + (f"running (pid {pid})" if pid else "not running"))
             for name, c in checkpoints(run_dir).items():
-                print(f"  {name}: " + ("finished" if c == "finished" else
-                                       f"checkpoint t = {c[0]:g} s (step {c[1]})" if c else "no checkpoint yet"))
+                print(f"  {name}: {describe(c)}")
         return 0
     except (SittingError, carry_runs.CarryError, RuntimeError, OSError) as e:
         print(f"sweep_sitting.py: error: {e}", file=sys.stderr)
