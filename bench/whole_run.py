@@ -115,7 +115,7 @@ def rss_bytes() -> int:
     return 0
 
 
-def measure(size: str, threads: int, seconds: float, fixed_steps: int = 0) -> dict:
+def measure(size: str, threads: int, seconds: float, fixed_steps: int = 0, scalar_kernel: bool = False) -> dict:
     import yade_ext as ye
 
     preset, tiles = SIZES[size]
@@ -127,6 +127,7 @@ def measure(size: str, threads: int, seconds: float, fixed_steps: int = 0) -> di
     (CACHE / "scratch").mkdir(parents=True, exist_ok=True)
     run.setup(state)
     scene = run.scene
+    scene.batch_kernel = not scalar_kernel
     n = len(scene)
     scene.run(200)  # warm-up: first neighbour list, caches
     before = scene.engine_seconds()
@@ -155,7 +156,8 @@ def measure(size: str, threads: int, seconds: float, fixed_steps: int = 0) -> di
     rate = n * steps / wall
     return dict(
         size=size, preset=preset, tiles=tiles, particles=n, mobile=int(np.sum(scene.kinds == 0)),
-        threads=threads, steps=steps, wall_s=wall, particle_steps_per_s=rate,
+        threads=threads, batch_kernel=scene.batch_kernel and ye.Scene.batch_kernel_available,
+        steps=steps, wall_s=wall, particle_steps_per_s=rate,
         particle_steps_per_s_per_core=rate / threads, ns_per_particle_step=1e9 / rate * threads,
         contacts_per_particle=scene.contact_count() / n, pairs_per_particle=scene.n_pairs / n,
         engine_fraction={k.split("(")[0]: (v / total if total > 0 else 0.0) for k, v in split.items()},
@@ -172,6 +174,8 @@ def main(argv=None) -> int:
     ap.add_argument("--seconds", type=float, default=15.0, help="measured wall time per point [s]")
     ap.add_argument("--steps", type=int, default=0,
                     help="measure exactly this many steps instead of --seconds (A/B of two builds), >= 0")
+    ap.add_argument("--scalar-kernel", action="store_true",
+                    help="contacts through the scalar kernel only (Scene.batch_kernel = False; same bits)")
     a = ap.parse_args(argv)
     if a.threads < 1:
         ap.error("--threads must be >= 1")
@@ -179,7 +183,7 @@ def main(argv=None) -> int:
         ap.error(f"--steps = {a.steps} is invalid: must be >= 0 (0 = measure for --seconds)")
     if not a.seconds > 0:
         ap.error(f"--seconds = {a.seconds} is invalid: must be > 0")
-    print(json.dumps(measure(a.size, a.threads, a.seconds, a.steps)))
+    print(json.dumps(measure(a.size, a.threads, a.seconds, a.steps, a.scalar_kernel)))
     return 0
 
 

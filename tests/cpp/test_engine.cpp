@@ -9,6 +9,7 @@
 #include <set>
 #include <tuple>
 
+#include "yade_ext/contact/hysteretic_adhesive/kernel_batch.hpp"
 #include "yade_ext/core/engines.hpp"
 #include "yade_ext/core/interaction_loop.hpp"
 #include "yade_ext/core/scene.hpp"
@@ -279,6 +280,45 @@ TEST(Engine, OneAndTwoThreadsAreBitwiseEqual) {
   EXPECT_EQ(0, std::memcmp(a.pos.data(), b.pos.data(), a.size() * sizeof(Vec3)));
   EXPECT_EQ(0, std::memcmp(a.vel.data(), b.vel.data(), a.size() * sizeof(Vec3)));
   EXPECT_EQ(0, std::memcmp(a.angvel.data(), b.angvel.data(), a.size() * sizeof(Vec3)));
+}
+
+// The four-contact AVX2 kernel (kernel_batch.hpp) and the scalar kernel give the same run, bit for
+// bit: adhesive material, seam pairs (rotated partners), and a second material with rolling and
+// torsion resistance whose pairs among themselves take the scalar path inside the same step.
+TEST(Engine, BatchAndScalarKernelRunsAreBitwiseEqual) {
+  if (!contact_batch_available()) GTEST_SKIP() << "no AVX2 batch kernel in this build or CPU";
+  auto run = [](bool batch) {
+    Scene s;
+    HystereticAdhesiveMat m;
+    m.values[HystereticAdhesiveMat::kAdhesionStiffness] = 250;
+    m.values[HystereticAdhesiveMat::kStaticFriction] = m.values[HystereticAdhesiveMat::kDynamicFriction] = 0.3;
+    s.add_material(m);
+    HystereticAdhesiveMat rolling = m;
+    rolling.values[HystereticAdhesiveMat::kRollingStiffness] = 10;
+    rolling.values[HystereticAdhesiveMat::kRollingFriction] = 0.1;
+    rolling.values[HystereticAdhesiveMat::kTorsionStiffness] = 10;
+    rolling.values[HystereticAdhesiveMat::kTorsionFriction] = 0.1;
+    rolling.validate();
+    s.add_material(rolling);
+    s.set_wedge(M_PI / 6);
+    random_gas(s, 300, 0, 21, M_PI / 6);
+    for (std::size_t q = 0; q < s.size(); q += 2) s.material[q] = 1;
+    s.add_wall(Wall{Wall::Type::PlaneZ, 0.0, +1, 0, 0});
+    s.dt = s.critical_dt();
+    s.threads = 2;
+    s.parallel_min = 0;
+    s.batch_kernel = batch;
+    default_engines(s);
+    s.run(6000);
+    return s;
+  };
+  Scene a = run(true), b = run(false);
+  ASSERT_EQ(a.size(), b.size());
+  EXPECT_GT(a.contact_count(), 40u);  // the pile has formed: many contacts went through both paths
+  EXPECT_EQ(0, std::memcmp(a.pos.data(), b.pos.data(), a.size() * sizeof(Vec3)));
+  EXPECT_EQ(0, std::memcmp(a.vel.data(), b.vel.data(), a.size() * sizeof(Vec3)));
+  EXPECT_EQ(0, std::memcmp(a.angvel.data(), b.angvel.data(), a.size() * sizeof(Vec3)));
+  EXPECT_EQ(0, std::memcmp(a.force.data(), b.force.data(), a.size() * sizeof(Vec3)));
 }
 
 TEST(Engine, KinematicParticlesFollowExactRotationAndWrap) {

@@ -3,6 +3,7 @@
 #include <limits>
 #include <string>
 
+#include "yade_ext/contact/hysteretic_adhesive/kernel_batch.hpp"
 #include "yade_ext/contact/hysteretic_adhesive/law2.hpp"
 #include "yade_ext/core/parallel.hpp"
 #include "yade_ext/core/scene.hpp"
@@ -44,40 +45,127 @@ void InteractionLoop::action(Scene& s) {
   if (I.wall_active.size() != I.wall_particle.size()) I.wall_active.assign(I.wall_particle.size(), 1);
   std::uint8_t* __restrict pair_active = I.pair_active.data();
 
-#pragma omp parallel for schedule(static) reduction(min : bad) if (np > s.parallel_min)
-  for (long c = 0; c < np; ++c) {
-    const Index i = pair_i[c], j = pair_j[c];
-    const int img = pair_image[c];
-    // Partner j as seen by i: through its periodic image for a seam pair.
-    Vec3 xj = pos[j], vj = vel[j], wj = angvel[j];
-    if (img != 0) {
-      const Mat3& R = s.image_rotation(img);
-      xj = R * pos[j];
-      vj = R * vel[j];
-      wj = R * angvel[j];
-    }
-    const HystereticAdhesivePhys& phys = s.phys(material[i], material[j]);
-    ContactGeometry g;
-    const bool touching = ig2_sphere_sphere(pos[i], radius[i], vel[i], angvel[i], xj, radius[j], vj,
-                                            wj, g, phys.rolling_stiffness > 0 || phys.torsion_stiffness > 0);
-    if (!touching) {
-      // Contact open: all history is forgotten (physics.md §2.2, "contact breaks").
-      if (pair_active[c]) {
-        history[c] = HystereticAdhesiveHistory{};
-        pair_out[c] = PairOutput{};
-        pair_spring[c] = NormalSpringState{};
-        pair_active[c] = 0;
+  // Which material pairs go through the four-contact kernel (kernel_batch.hpp; same bits).
+  const bool batch = s.batch_kernel && contact_batch_available();
+  batch_pair_.resize(static_cast<std::size_t>(nmat) * nmat);
+  for (int a = 0; a < nmat; ++a)
+    for (int b = 0; b < nmat; ++b) batch_pair_[a * nmat + b] = batch && batch_eligible(s.phys(a, b));
+  const std::uint8_t* __restrict batch_pair = batch_pair_.data();
+#ifdef _OPENMP
+  const int nthreads = omp_get_max_threads();
+#else
+  const int nthreads = 1;
+#endif
+  if (static_cast<int>(touching_.size()) < nthreads) touching_.resize(static_cast<std::size_t>(nthreads));
+
+#pragma omp parallel reduction(min : bad) if (np > s.parallel_min)
+  {
+#ifdef _OPENMP
+    std::vector<std::int32_t>& touching = touching_[static_cast<std::size_t>(omp_get_thread_num())];
+#else
+    std::vector<std::int32_t>& touching = touching_[0];
+#endif
+    touching.clear();
+    // Pass 1: which pairs of this thread's share touch (the test of ig2_sphere_sphere); open pairs
+    // forget their history here.
+#pragma omp for schedule(static) nowait
+    for (long c = 0; c < np; ++c) {
+      const Index i = pair_i[c], j = pair_j[c];
+      const int img = pair_image[c];
+      const Vec3 xj = img != 0 ? Vec3(s.image_rotation(img) * pos[j]) : pos[j];
+      const Real d2 = (pos[i] - xj).squaredNorm();
+      const Real sum = radius[i] + radius[j];
+      if (d2 >= sum * sum || d2 <= 0) {
+        // Contact open: all history is forgotten (physics.md §2.2, "contact breaks").
+        if (pair_active[c]) {
+          history[c] = HystereticAdhesiveHistory{};
+          pair_out[c] = PairOutput{};
+          pair_spring[c] = NormalSpringState{};
+          pair_active[c] = 0;
+        }
+        continue;
       }
-      continue;
+      pair_active[c] = 1;
+      touching.push_back(static_cast<std::int32_t>(c));
     }
-    pair_active[c] = 1;
-    if (g.overlap > frac * std::min(radius[i], radius[j])) bad = std::min(bad, c);
-    const ContactOutput out = Law2::go(phys, history[c], g, dt, flow_per_radius[material[i] * nmat + material[j]]);
-    if (!all_finite(out.force, out.torque_i, out.torque_j)) bad = std::min(bad, c);
-    pair_out[c].force = out.force;
-    pair_out[c].torque_i = out.torque_i;
-    pair_out[c].torque_j = out.torque_j;
-    pair_spring[c] = {out.hysteretic_force, out.normal_stiffness};
+
+    // Pass 2: the law for the touching pairs, four at a time where the material pair allows it.
+    // Every pair's result is independent of the others and of the path, so the split between
+    // threads and lanes changes no bit.
+    auto scalar_pair = [&](long c) {
+      const Index i = pair_i[c], j = pair_j[c];
+      const int img = pair_image[c];
+      // Partner j as seen by i: through its periodic image for a seam pair.
+      Vec3 xj = pos[j], vj = vel[j], wj = angvel[j];
+      if (img != 0) {
+        const Mat3& R = s.image_rotation(img);
+        xj = R * pos[j];
+        vj = R * vel[j];
+        wj = R * angvel[j];
+      }
+      const HystereticAdhesivePhys& phys = s.phys(material[i], material[j]);
+      ContactGeometry g;
+      ig2_sphere_sphere(pos[i], radius[i], vel[i], angvel[i], xj, radius[j], vj, wj, g,
+                        phys.rolling_stiffness > 0 || phys.torsion_stiffness > 0);  // touching (pass 1)
+      if (g.overlap > frac * std::min(radius[i], radius[j])) bad = std::min(bad, c);
+      const ContactOutput out = Law2::go(phys, history[c], g, dt, flow_per_radius[material[i] * nmat + material[j]]);
+      if (!all_finite(out.force, out.torque_i, out.torque_j)) bad = std::min(bad, c);
+      pair_out[c].force = out.force;
+      pair_out[c].torque_i = out.torque_i;
+      pair_out[c].torque_j = out.torque_j;
+      pair_spring[c] = {out.hysteretic_force, out.normal_stiffness};
+    };
+    ContactBatchLane lanes[kContactBatchWidth];
+    Vec3 image[kContactBatchWidth][3];  // a seam partner's rotated x, v, ω
+    std::int32_t lane_pair[kContactBatchWidth];
+    ContactBatchResult result;
+    int filled = 0;
+    for (const std::int32_t c : touching) {
+      const Index i = pair_i[c], j = pair_j[c];
+      const int mp = material[i] * nmat + material[j];
+      if (!batch_pair[mp]) {
+        scalar_pair(c);
+        continue;
+      }
+      ContactBatchLane& lane = lanes[filled];
+      lane.xi = &pos[i];
+      lane.vi = &vel[i];
+      lane.wi = &angvel[i];
+      const int img = pair_image[c];
+      if (img != 0) {
+        const Mat3& R = s.image_rotation(img);
+        image[filled][0] = R * pos[j];
+        image[filled][1] = R * vel[j];
+        image[filled][2] = R * angvel[j];
+        lane.xj = &image[filled][0];
+        lane.vj = &image[filled][1];
+        lane.wj = &image[filled][2];
+      } else {
+        lane.xj = &pos[j];
+        lane.vj = &vel[j];
+        lane.wj = &angvel[j];
+      }
+      lane.ai = radius[i];
+      lane.aj = radius[j];
+      lane.flow_per_radius = flow_per_radius[mp];
+      lane.phys = &s.phys(material[i], material[j]);
+      lane.history = &history[c];
+      lane_pair[filled] = c;
+      if (++filled < kContactBatchWidth) continue;
+      filled = 0;
+      hysteretic_adhesive_batch(lanes, dt, result);
+      for (int k = 0; k < kContactBatchWidth; ++k) {
+        const long p = lane_pair[k];
+        PairOutput& o = pair_out[p];
+        o.force = Vec3(result.force[0][k], result.force[1][k], result.force[2][k]);
+        o.torque_i = Vec3(result.torque_i[0][k], result.torque_i[1][k], result.torque_i[2][k]);
+        o.torque_j = Vec3(result.torque_j[0][k], result.torque_j[1][k], result.torque_j[2][k]);
+        pair_spring[p] = {result.hysteretic_force[k], result.normal_stiffness[k]};
+        if (result.overlap[k] > frac * std::min(radius[pair_i[p]], radius[pair_j[p]])) bad = std::min(bad, p);
+        if (!all_finite(o.force, o.torque_i, o.torque_j)) bad = std::min(bad, p);
+      }
+    }
+    for (int k = 0; k < filled; ++k) scalar_pair(lane_pair[k]);  // fewer than four left
   }
 
   const long nw = static_cast<long>(I.wall_particle.size());

@@ -2,6 +2,7 @@
 // (forces, history) for every pair of the Verlet list and every particle–wall pair; then each
 // particle sums its pairs in a fixed order (deterministic on any number of threads).
 #pragma once
+#include <cstdint>
 #include <vector>
 
 #include "yade_ext/core/engine.hpp"
@@ -21,6 +22,8 @@ public:
 
 private:
   std::vector<Real> flow_per_radius_;  ///< δ*/a12 per material pair, refreshed at every step
+  std::vector<std::uint8_t> batch_pair_;  ///< per material pair: through the four-contact kernel
+  std::vector<std::vector<std::int32_t>> touching_;  ///< per thread: its touching pairs this step
 };
 
 }  // namespace yade_ext

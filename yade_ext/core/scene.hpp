@@ -98,6 +98,10 @@ public:
   /// Loops shorter than this run serially: a parallel region costs microseconds, which dominates
   /// small scenes (tests, contact probes). Results do not depend on it (bitwise).
   long parallel_min = 1024;
+  /// Touching sphere–sphere contacts go four at a time through the AVX2 kernel where the CPU has
+  /// it (kernel_batch.hpp). The same bits as the scalar kernel; false forces the scalar kernel
+  /// (benchmarks, tests).
+  bool batch_kernel = true;
 
   void rebuild_index_of_id();
   void refresh_phys_table();

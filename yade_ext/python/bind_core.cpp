@@ -3,6 +3,7 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include "yade_ext/contact/hysteretic_adhesive/kernel_batch.hpp"
 #include "yade_ext/core/engines.hpp"
 #include "yade_ext/core/interaction_loop.hpp"
 #include "yade_ext/core/scene.hpp"
@@ -375,6 +376,11 @@ void bind_core(py::module_& m) {
                       if (t < 0) throw ParameterError("Scene.threads = " + std::to_string(t) + " is invalid: must be >= 0 (0 = all cores)");
                       s.threads = t; })
       .def_readwrite("parallel_min", &Scene::parallel_min, "loops shorter than this run serially")
+      .def_readwrite("batch_kernel", &Scene::batch_kernel,
+                     "evaluate touching contacts four at a time with the AVX2 kernel where the CPU has it "
+                     "(the same bits as the scalar kernel; False: scalar only)")
+      .def_property_readonly_static("batch_kernel_available", [](py::object) { return contact_batch_available(); },
+                                    "whether this build and CPU have the AVX2 four-contact kernel")
       .def_property("max_overlap_fraction", [](const Scene& s) { return s.max_overlap_fraction; },
                     [](Scene& s, double f) {
                       if (!(f > 0 && f <= 2))

@@ -1,0 +1,59 @@
+// The hysteretic adhesive kernel (kernel.hpp) for four touching sphere–sphere contacts at once,
+// one per lane of a 256-bit vector (AVX2). The scalar kernel is latency-bound (two square roots and
+// four divisions in one dependency chain per contact); four independent chains in one instruction
+// stream hide that latency. Every lane does the same IEEE operations in the same order as
+// ig2_sphere_sphere + hysteretic_adhesive_force (no FMA contraction: the file is compiled with
+// -ffp-contract=off), so the results are bit for bit those of the scalar kernel
+// (tests/cpp/test_law_batch.cpp), and runs do not depend on which path evaluated a contact.
+//
+// Covered: normal (L08 eqs. 6–8, adhesive limit), tangential spring–dashpot–slider, both Coulomb
+// references. Not covered: rolling and torsion resistance; contacts of a material pair with kr > 0
+// or ko > 0 go through the scalar kernel (batch_eligible).
+#pragma once
+#include "yade_ext/contact/hysteretic_adhesive/physics.hpp"
+#include "yade_ext/core/types.hpp"
+
+namespace yade_ext {
+
+constexpr int kContactBatchWidth = 4;
+
+/// One contact of a batch: sphere i and sphere (or periodic image of) j, which must overlap
+/// (0 < |x_i − x_j|² < (a_i + a_j)²), and the material pair's constants and the contact's history.
+struct ContactBatchLane {
+  const Vec3* xi;
+  const Vec3* vi;
+  const Vec3* wi;
+  const Vec3* xj;
+  const Vec3* vj;
+  const Vec3* wj;
+  Real ai, aj;
+  Real flow_per_radius;  ///< δ*/a12 of the material pair (plastic_flow_overlap_per_radius)
+  const HystereticAdhesivePhys* phys;
+  HystereticAdhesiveHistory* history;  ///< updated: max_overlap, tangential_spring
+};
+
+/// What the engine keeps of each contact, lane l in element [l].
+struct ContactBatchResult {
+  alignas(32) Real force[3][kContactBatchWidth];     ///< on i [N]
+  alignas(32) Real torque_i[3][kContactBatchWidth];  ///< [N m]
+  alignas(32) Real torque_j[3][kContactBatchWidth];  ///< [N m]
+  alignas(32) Real hysteretic_force[kContactBatchWidth];  ///< f_hys [N]
+  alignas(32) Real normal_stiffness[kContactBatchWidth];  ///< k2 [N/m]
+  alignas(32) Real overlap[kContactBatchWidth];           ///< δ [m]
+};
+
+/// True where the batch kernel was compiled in (x86-64 with AVX2 support in the compiler, not a
+/// -march=native build) and this CPU has AVX2.
+bool contact_batch_available();
+
+/// Contacts of this material pair can go through the batch kernel (rolling and torsion off).
+inline bool batch_eligible(const HystereticAdhesivePhys& p) {
+  return !(p.rolling_stiffness > 0) && !(p.torsion_stiffness > 0);
+}
+
+/// Evaluates four contacts (all lanes must be valid and touching, phys batch_eligible). Only to
+/// be called where contact_batch_available() is true.
+void hysteretic_adhesive_batch(const ContactBatchLane (&lanes)[kContactBatchWidth], Real dt,
+                               ContactBatchResult& result);
+
+}  // namespace yade_ext
