@@ -65,7 +65,11 @@ void InteractionLoop::action(Scene& s) {
 #else
     std::vector<std::int32_t>& touching = touching_[0];
 #endif
-    touching.clear();
+    // Room for every pair (this thread's share is not known before the loop): the list is written
+    // without a branch on the (unpredictable) touching test.
+    if (touching.size() < static_cast<std::size_t>(np)) touching.resize(static_cast<std::size_t>(np));
+    std::int32_t* __restrict list = touching.data();
+    std::size_t listed = 0;
     // Pass 1: which pairs of this thread's share touch (the test of ig2_sphere_sphere); open pairs
     // forget their history here.
 #pragma omp for schedule(static) nowait
@@ -75,18 +79,16 @@ void InteractionLoop::action(Scene& s) {
       const Vec3 xj = img != 0 ? Vec3(s.image_rotation(img) * pos[j]) : pos[j];
       const Real d2 = (pos[i] - xj).squaredNorm();
       const Real sum = radius[i] + radius[j];
-      if (d2 >= sum * sum || d2 <= 0) {
-        // Contact open: all history is forgotten (physics.md §2.2, "contact breaks").
-        if (pair_active[c]) {
-          history[c] = HystereticAdhesiveHistory{};
-          pair_out[c] = PairOutput{};
-          pair_spring[c] = NormalSpringState{};
-          pair_active[c] = 0;
-        }
-        continue;
+      const std::uint8_t touch = !(d2 >= sum * sum || d2 <= 0);
+      list[listed] = static_cast<std::int32_t>(c);
+      listed += touch;
+      if (pair_active[c] > touch) {
+        // Contact just opened: all history is forgotten (physics.md §2.2, "contact breaks").
+        history[c] = HystereticAdhesiveHistory{};
+        pair_out[c] = PairOutput{};
+        pair_spring[c] = NormalSpringState{};
       }
-      pair_active[c] = 1;
-      touching.push_back(static_cast<std::int32_t>(c));
+      pair_active[c] = touch;
     }
 
     // Pass 2: the law for the touching pairs, four at a time where the material pair allows it.
@@ -120,7 +122,8 @@ void InteractionLoop::action(Scene& s) {
     std::int32_t lane_pair[kContactBatchWidth];
     ContactBatchResult result;
     int filled = 0;
-    for (const std::int32_t c : touching) {
+    for (std::size_t q = 0; q < listed; ++q) {
+      const std::int32_t c = list[q];
       const Index i = pair_i[c], j = pair_j[c];
       const int mp = material[i] * nmat + material[j];
       if (!batch_pair[mp]) {
@@ -232,7 +235,8 @@ void InteractionLoop::action(Scene& s) {
       const std::int32_t c = e >> 1;
       const PairOutput& o = pair_out[c];
       const bool as_j = (e & 1) != 0;
-      if (as_j && pair_image[c] != 0) {  // seam pair seen from j (rare): back to j's frame
+      // One branch, taken only for a seam pair seen from j (rare), not one on the side (random).
+      if (as_j & (pair_image[c] != 0)) {  // back to j's frame
         const Mat3 Rt = s.image_rotation(pair_image[c]).transpose();
         f -= Rt * o.force;
         t += Rt * o.torque_j;
