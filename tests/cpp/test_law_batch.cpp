@@ -5,6 +5,7 @@
 // have the same bits, so that a run does not depend on which path evaluated a contact.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <random>
@@ -92,7 +93,8 @@ void run_batches(bool mixed_lanes, std::uint64_t seed) {
                                     flow_per_radius[k.pair], &phys[k.pair], &k.batch};
       }
       ContactBatchResult r;
-      hysteretic_adhesive_batch(lanes, dt, r);
+      hysteretic_adhesive_batch(lanes, dt, 0.5, r);
+      ASSERT_EQ(r.flagged, 0);  // overlaps ≤ 0.1 a, finite
       for (int l = 0; l < kContactBatchWidth; ++l) {
         Contact& k = contacts[b + l];
         ContactGeometry g;
@@ -132,6 +134,78 @@ TEST(LawBatch, SameBitsAsScalarKernelMixedMaterialPairs) {
 TEST(LawBatch, SameBitsAsScalarKernelOneMaterialPairPerBatch) {
   if (!contact_batch_available()) GTEST_SKIP() << "no AVX2 batch kernel in this build or CPU";
   run_batches(false, 11);
+}
+
+TEST(LawBatch, FlagsTooDeepAndNonFiniteLanes) {
+  if (!contact_batch_available()) GTEST_SKIP() << "no AVX2 batch kernel in this build or CPU";
+  const HystereticAdhesivePhys p = test::paper_phys(0);
+  const Real flow = plastic_flow_overlap_per_radius(p), a = 1e-3;
+  // Overlaps 0.1 a, 0.3 a, 0.1 a with a NaN velocity, 0.25 a (fraction 0.25 of the smaller radius).
+  const Real overlaps[4] = {0.1 * a, 0.3 * a, 0.1 * a, 0.2501 * a};
+  Vec3 xi[4], xj[4], v0 = Vec3::Zero(), vnan(std::nan(""), 0, 0);
+  HystereticAdhesiveHistory h[4];
+  ContactBatchLane lanes[kContactBatchWidth];
+  for (int l = 0; l < 4; ++l) {
+    xi[l] = Vec3(0.01 * l, 0, 0);
+    xj[l] = xi[l] - Vec3(0, 0, 2 * a - overlaps[l]);
+    lanes[l] = ContactBatchLane{&xi[l], l == 2 ? &vnan : &v0, &v0, &xj[l], &v0, &v0, a, a, flow, &p, &h[l]};
+  }
+  ContactBatchResult r;
+  hysteretic_adhesive_batch(lanes, 1e-6, 0.25, r);
+  EXPECT_EQ(r.flagged, 0b1110);
+}
+
+// Pass 1 (find_touching_pairs) against the scalar touching test, with seam pairs, pairs that
+// opened since their last evaluation, a range that is not a multiple of four, and equal spheres
+// exactly at contact distance (d² = (2a)², not touching).
+TEST(LawBatch, FindTouchingPairsAgreesWithTheScalarTest) {
+  if (!contact_batch_available()) GTEST_SKIP() << "no AVX2 batch kernel in this build or CPU";
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<Real> u(0, 1);
+  const int n = 500, pairs = 3001;
+  std::vector<Vec3> pos(n);
+  std::vector<Real> radius(n);
+  for (int k = 0; k < n; ++k) {
+    pos[k] = Vec3(u(rng), u(rng), u(rng)) * 0.01;
+    radius[k] = 1e-3 * (0.8 + 0.4 * u(rng));
+  }
+  radius[0] = radius[1] = std::ldexp(1.0, -10);  // powers of two: d = 2a exactly
+  pos[0] = Vec3(std::ldexp(1.0, -7), 0.005, 0.005);
+  pos[1] = pos[0] + Vec3(2 * radius[0], 0, 0);
+  Mat3 rot[7];
+  for (int k = 0; k < 7; ++k) rot[k] = rotation_z((k - 3) * 0.1);
+  std::vector<std::int32_t> pi(pairs), pj(pairs);
+  std::vector<std::int8_t> img(pairs);
+  std::vector<std::uint8_t> active(pairs), active_before(pairs);
+  for (int c = 0; c < pairs; ++c) {
+    pi[c] = static_cast<std::int32_t>(rng() % n);
+    pj[c] = static_cast<std::int32_t>(rng() % n);
+    img[c] = static_cast<std::int8_t>(rng() % 40 == 0 ? (rng() % 2 ? 1 : -1) : 0);
+    active[c] = active_before[c] = static_cast<std::uint8_t>(rng() % 2);
+  }
+  pi[7] = 0, pj[7] = 1, img[7] = 0;  // exactly at contact distance
+  const PairListView view{pos.data(), radius.data(), pi.data(), pj.data(), img.data(), rot};
+  std::vector<std::int32_t> touching(pairs), opened(pairs);
+  const long begin = 3, end = pairs;
+  const TouchingCounts counts = find_touching_pairs(view, begin, end, active.data(), touching.data(), opened.data());
+  std::vector<std::int32_t> want_touching, want_opened;
+  for (long c = begin; c < end; ++c) {
+    const Vec3 xj = img[c] != 0 ? Vec3(rot[img[c] + 3] * pos[pj[c]]) : pos[pj[c]];
+    ContactGeometry g;
+    const bool touch = ig2_sphere_sphere(pos[pi[c]], radius[pi[c]], Vec3::Zero(), Vec3::Zero(), xj,
+                                         radius[pj[c]], Vec3::Zero(), Vec3::Zero(), g, false);
+    if (touch) want_touching.push_back(static_cast<std::int32_t>(c));
+    if (active_before[c] && !touch) want_opened.push_back(static_cast<std::int32_t>(c));
+    ASSERT_EQ(active[c], touch ? 1 : 0) << "pair " << c;
+  }
+  EXPECT_EQ(active[0], active_before[0]);  // outside the range: untouched
+  ASSERT_EQ(counts.touching, want_touching.size());
+  ASSERT_EQ(counts.opened, want_opened.size());
+  EXPECT_GT(want_touching.size(), 20u);
+  EXPECT_GT(want_opened.size(), 20u);
+  EXPECT_TRUE(std::equal(want_touching.begin(), want_touching.end(), touching.begin()));
+  EXPECT_TRUE(std::equal(want_opened.begin(), want_opened.end(), opened.begin()));
+  EXPECT_EQ(active[7], 0);
 }
 
 TEST(LawBatch, EligibleOnlyWithoutRollingAndTorsion) {

@@ -56,39 +56,55 @@ void InteractionLoop::action(Scene& s) {
 #else
   const int nthreads = 1;
 #endif
-  if (static_cast<int>(touching_.size()) < nthreads) touching_.resize(static_cast<std::size_t>(nthreads));
+  if (static_cast<int>(touching_.size()) < nthreads) {
+    touching_.resize(static_cast<std::size_t>(nthreads));
+    opened_.resize(static_cast<std::size_t>(nthreads));
+  }
+  const PairListView view{pos, radius, pair_i, pair_j, pair_image, &s.image_rotation(-3)};
 
 #pragma omp parallel reduction(min : bad) if (np > s.parallel_min)
   {
 #ifdef _OPENMP
-    std::vector<std::int32_t>& touching = touching_[static_cast<std::size_t>(omp_get_thread_num())];
+    const int thread = omp_get_thread_num(), team = omp_get_num_threads();
 #else
-    std::vector<std::int32_t>& touching = touching_[0];
+    const int thread = 0, team = 1;
 #endif
-    // Room for every pair (this thread's share is not known before the loop): the list is written
-    // without a branch on the (unpredictable) touching test.
-    if (touching.size() < static_cast<std::size_t>(np)) touching.resize(static_cast<std::size_t>(np));
+    // This thread's share of the pairs (contiguous, as schedule(static); no arithmetic depends on it).
+    const long begin = np * thread / team, end = np * (thread + 1) / team;
+    std::vector<std::int32_t>& touching = touching_[static_cast<std::size_t>(thread)];
+    std::vector<std::int32_t>& opened = opened_[static_cast<std::size_t>(thread)];
+    // Room for every pair of the share: the lists are written without a branch on the
+    // (unpredictable) touching test.
+    if (touching.size() < static_cast<std::size_t>(end - begin)) {
+      touching.resize(static_cast<std::size_t>(end - begin));
+      opened.resize(static_cast<std::size_t>(end - begin));
+    }
     std::int32_t* __restrict list = touching.data();
-    std::size_t listed = 0;
-    // Pass 1: which pairs of this thread's share touch (the test of ig2_sphere_sphere); open pairs
-    // forget their history here.
-#pragma omp for schedule(static) nowait
-    for (long c = 0; c < np; ++c) {
-      const Index i = pair_i[c], j = pair_j[c];
-      const int img = pair_image[c];
-      const Vec3 xj = img != 0 ? Vec3(s.image_rotation(img) * pos[j]) : pos[j];
-      const Real d2 = (pos[i] - xj).squaredNorm();
-      const Real sum = radius[i] + radius[j];
-      const std::uint8_t touch = !(d2 >= sum * sum || d2 <= 0);
-      list[listed] = static_cast<std::int32_t>(c);
-      listed += touch;
-      if (pair_active[c] > touch) {
-        // Contact just opened: all history is forgotten (physics.md §2.2, "contact breaks").
-        history[c] = HystereticAdhesiveHistory{};
-        pair_out[c] = PairOutput{};
-        pair_spring[c] = NormalSpringState{};
+    // Pass 1: which pairs of this share touch (the test of ig2_sphere_sphere) and which have just
+    // opened.
+    TouchingCounts counts{0, 0};
+    if (batch) {
+      counts = find_touching_pairs(view, begin, end, pair_active, list, opened.data());
+    } else {
+      for (long c = begin; c < end; ++c) {
+        const Index i = pair_i[c], j = pair_j[c];
+        const int img = pair_image[c];
+        const Vec3 xj = img != 0 ? Vec3(s.image_rotation(img) * pos[j]) : pos[j];
+        const Real d2 = (pos[i] - xj).squaredNorm();
+        const Real sum = radius[i] + radius[j];
+        const std::uint8_t touch = !(d2 >= sum * sum || d2 <= 0);
+        list[counts.touching] = static_cast<std::int32_t>(c);
+        counts.touching += touch;
+        if (pair_active[c] > touch) opened[counts.opened++] = static_cast<std::int32_t>(c);
+        pair_active[c] = touch;
       }
-      pair_active[c] = touch;
+    }
+    // A contact that opened forgets all its history (physics.md §2.2, "contact breaks").
+    for (std::size_t q = 0; q < counts.opened; ++q) {
+      const std::int32_t c = opened[q];
+      history[c] = HystereticAdhesiveHistory{};
+      pair_out[c] = PairOutput{};
+      pair_spring[c] = NormalSpringState{};
     }
 
     // Pass 2: the law for the touching pairs, four at a time where the material pair allows it.
@@ -122,7 +138,7 @@ void InteractionLoop::action(Scene& s) {
     std::int32_t lane_pair[kContactBatchWidth];
     ContactBatchResult result;
     int filled = 0;
-    for (std::size_t q = 0; q < listed; ++q) {
+    for (std::size_t q = 0; q < counts.touching; ++q) {
       const std::int32_t c = list[q];
       const Index i = pair_i[c], j = pair_j[c];
       const int mp = material[i] * nmat + material[j];
@@ -156,7 +172,7 @@ void InteractionLoop::action(Scene& s) {
       lane_pair[filled] = c;
       if (++filled < kContactBatchWidth) continue;
       filled = 0;
-      hysteretic_adhesive_batch(lanes, dt, result);
+      hysteretic_adhesive_batch(lanes, dt, frac, result);
       for (int k = 0; k < kContactBatchWidth; ++k) {
         const long p = lane_pair[k];
         PairOutput& o = pair_out[p];
@@ -164,8 +180,7 @@ void InteractionLoop::action(Scene& s) {
         o.torque_i = Vec3(result.torque_i[0][k], result.torque_i[1][k], result.torque_i[2][k]);
         o.torque_j = Vec3(result.torque_j[0][k], result.torque_j[1][k], result.torque_j[2][k]);
         pair_spring[p] = {result.hysteretic_force[k], result.normal_stiffness[k]};
-        if (result.overlap[k] > frac * std::min(radius[pair_i[p]], radius[pair_j[p]])) bad = std::min(bad, p);
-        if (!all_finite(o.force, o.torque_i, o.torque_j)) bad = std::min(bad, p);
+        if ((result.flagged >> k) & 1) bad = std::min(bad, p);  // too deep or not finite
       }
     }
     for (int k = 0; k < filled; ++k) scalar_pair(lane_pair[k]);  // fewer than four left

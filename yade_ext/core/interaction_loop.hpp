@@ -24,6 +24,7 @@ private:
   std::vector<Real> flow_per_radius_;  ///< δ*/a12 per material pair, refreshed at every step
   std::vector<std::uint8_t> batch_pair_;  ///< per material pair: through the four-contact kernel
   std::vector<std::vector<std::int32_t>> touching_;  ///< per thread: its touching pairs this step
+  std::vector<std::vector<std::int32_t>> opened_;    ///< per thread: its pairs that opened this step
 };
 
 }  // namespace yade_ext

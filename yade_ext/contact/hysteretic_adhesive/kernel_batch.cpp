@@ -8,6 +8,7 @@
 #if defined(YADE_EXT_BATCH_AVX2)
 #include <immintrin.h>
 
+#include <cstring>
 #include <limits>
 #endif
 
@@ -79,7 +80,7 @@ bool contact_batch_available() {
 }
 
 void hysteretic_adhesive_batch(const ContactBatchLane (&l)[kContactBatchWidth], Real dt,
-                               ContactBatchResult& r) {
+                               Real max_overlap_fraction, ContactBatchResult& r) {
   const bool same = l[0].phys == l[1].phys && l[0].phys == l[2].phys && l[0].phys == l[3].phys;
   using P = HystereticAdhesivePhys;
   const V k1 = phys_lanes(l, same, &P::loading_stiffness);
@@ -173,11 +174,22 @@ void hysteretic_adhesive_batch(const ContactBatchLane (&l)[kContactBatchWidth], 
   const V3 force = add(scale(fn, n), ft);           // fn n + ft
   const V3 nxft = cross(n, ft);
   store3(r.force, force);
-  store3(r.torque_i, scale(neg(branch_i), nxft));   // −a'_i n × ft
-  store3(r.torque_j, scale(neg(branch_j), nxft));   // −a'_j n × ft
+  const V3 ti = scale(neg(branch_i), nxft);          // −a'_i n × ft
+  const V3 tj = scale(neg(branch_j), nxft);          // −a'_j n × ft
+  store3(r.torque_i, ti);
+  store3(r.torque_j, tj);
   _mm256_store_pd(r.hysteretic_force, f_hys);
   _mm256_store_pd(r.normal_stiffness, k2);
   _mm256_store_pd(r.overlap, overlap);
+  // Blow-up guard, as the engine's: δ > fraction · min(a_i, a_j) (std::min(ai, aj) = aj < ai ? aj : ai),
+  // or a force or torque component not finite (x − x is +0 for finite x, NaN otherwise).
+  const V smaller = select(less(aj, ai), aj, ai);
+  const V too_deep = _mm256_cmp_pd(overlap, mul(splat(max_overlap_fraction), smaller), _CMP_GT_OQ);
+  V nan_test = zero;
+  for (const V3* v : {&force, &ti, &tj})
+    nan_test = add(nan_test, add(add(sub(v->x, v->x), sub(v->y, v->y)), sub(v->z, v->z)));
+  const V not_finite = _mm256_cmp_pd(nan_test, zero, _CMP_NEQ_UQ);
+  r.flagged = _mm256_movemask_pd(_mm256_or_pd(too_deep, not_finite));
 
   alignas(32) Real mo[kContactBatchWidth], sx[kContactBatchWidth], sy[kContactBatchWidth],
       sz[kContactBatchWidth];
@@ -191,12 +203,73 @@ void hysteretic_adhesive_batch(const ContactBatchLane (&l)[kContactBatchWidth], 
   }
 }
 
+namespace {
+
+/// The scalar test of one pair (the engine's own, for seam pairs and the last pairs of a range).
+inline bool touching_scalar(const PairListView& v, long c) {
+  const std::int32_t i = v.pair_i[c], j = v.pair_j[c];
+  const int img = v.pair_image[c];
+  const Vec3 xj = img != 0 ? Vec3(v.image_rotation[img + 3] * v.pos[j]) : v.pos[j];
+  const Real d2 = (v.pos[i] - xj).squaredNorm();
+  const Real sum = v.radius[i] + v.radius[j];
+  return !(d2 >= sum * sum || d2 <= 0);
+}
+
+}  // namespace
+
+TouchingCounts find_touching_pairs(const PairListView& v, long begin, long end, std::uint8_t* active,
+                                   std::int32_t* touching, std::int32_t* opened) {
+  TouchingCounts n{0, 0};
+  auto record = [&](long c, std::uint8_t touch) {
+    touching[n.touching] = static_cast<std::int32_t>(c);
+    n.touching += touch;
+    if (active[c] > touch) opened[n.opened++] = static_cast<std::int32_t>(c);
+    active[c] = touch;
+  };
+  const double* px = v.pos[0].data();
+  long c = begin;
+  for (; c + kContactBatchWidth <= end; c += kContactBatchWidth) {
+    std::int32_t images;
+    std::memcpy(&images, v.pair_image + c, sizeof images);
+    if (images != 0) {  // a seam pair among the four (rare): rotated partner, scalar
+      for (int k = 0; k < kContactBatchWidth; ++k) record(c + k, touching_scalar(v, c + k));
+      continue;
+    }
+    // Masked gathers with every lane on: the same loads, without GCC 12's -Wmaybe-uninitialized
+    // false positive on the plain gather's undefined source.
+    const V all = _mm256_castsi256_pd(_mm256_set1_epi64x(-1));
+    auto gather = [&](const double* base, __m128i index) {
+      return _mm256_mask_i32gather_pd(_mm256_setzero_pd(), base, index, all, 8);
+    };
+    const __m128i i = _mm_loadu_si128(reinterpret_cast<const __m128i*>(v.pair_i + c));
+    const __m128i j = _mm_loadu_si128(reinterpret_cast<const __m128i*>(v.pair_j + c));
+    const __m128i i3 = _mm_add_epi32(_mm_slli_epi32(i, 1), i), j3 = _mm_add_epi32(_mm_slli_epi32(j, 1), j);
+    // (x_i − x_j)² + …: Eigen's squaredNorm order, (dx² + dy²) + dz².
+    const V dx = sub(gather(px, i3), gather(px, j3));
+    const V dy = sub(gather(px + 1, i3), gather(px + 1, j3));
+    const V dz = sub(gather(px + 2, i3), gather(px + 2, j3));
+    const V d2 = add(add(mul(dx, dx), mul(dy, dy)), mul(dz, dz));
+    const V sum = add(gather(v.radius, i), gather(v.radius, j));
+    // !(d² ≥ s² || d² ≤ 0), NaN included (a NaN d² counts as touching, as in the scalar test).
+    const V apart = _mm256_or_pd(_mm256_cmp_pd(d2, mul(sum, sum), _CMP_GE_OQ),
+                                 _mm256_cmp_pd(d2, _mm256_setzero_pd(), _CMP_LE_OQ));
+    const int apart_bits = _mm256_movemask_pd(apart);
+    for (int k = 0; k < kContactBatchWidth; ++k) record(c + k, static_cast<std::uint8_t>(((apart_bits >> k) & 1) ^ 1));
+  }
+  for (; c < end; ++c) record(c, touching_scalar(v, c));
+  return n;
+}
+
 #else  // no AVX2 batch kernel in this build
 
 bool contact_batch_available() { return false; }
 
-void hysteretic_adhesive_batch(const ContactBatchLane (&)[kContactBatchWidth], Real, ContactBatchResult&) {
+void hysteretic_adhesive_batch(const ContactBatchLane (&)[kContactBatchWidth], Real, Real, ContactBatchResult&) {
   throw std::logic_error("hysteretic_adhesive_batch: not compiled in (contact_batch_available() is false)");
+}
+
+TouchingCounts find_touching_pairs(const PairListView&, long, long, std::uint8_t*, std::int32_t*, std::int32_t*) {
+  throw std::logic_error("find_touching_pairs: not compiled in (contact_batch_available() is false)");
 }
 
 #endif

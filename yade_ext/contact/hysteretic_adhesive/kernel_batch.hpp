@@ -10,6 +10,9 @@
 // references. Not covered: rolling and torsion resistance; contacts of a material pair with kr > 0
 // or ko > 0 go through the scalar kernel (batch_eligible).
 #pragma once
+#include <cstddef>
+#include <cstdint>
+
 #include "yade_ext/contact/hysteretic_adhesive/physics.hpp"
 #include "yade_ext/core/types.hpp"
 
@@ -40,6 +43,9 @@ struct ContactBatchResult {
   alignas(32) Real hysteretic_force[kContactBatchWidth];  ///< f_hys [N]
   alignas(32) Real normal_stiffness[kContactBatchWidth];  ///< k2 [N/m]
   alignas(32) Real overlap[kContactBatchWidth];           ///< δ [m]
+  /// Bit l set: lane l overlaps by more than max_overlap_fraction of its smaller radius, or its
+  /// force or torques are not finite (the engine's blow-up guard).
+  int flagged;
 };
 
 /// True where the batch kernel was compiled in (x86-64 with AVX2 support in the compiler, not a
@@ -54,6 +60,27 @@ inline bool batch_eligible(const HystereticAdhesivePhys& p) {
 /// Evaluates four contacts (all lanes must be valid and touching, phys batch_eligible). Only to
 /// be called where contact_batch_available() is true.
 void hysteretic_adhesive_batch(const ContactBatchLane (&lanes)[kContactBatchWidth], Real dt,
-                               ContactBatchResult& result);
+                               Real max_overlap_fraction, ContactBatchResult& result);
+
+/// The pair list as pass 1 of the engine's pair loop reads it.
+struct PairListView {
+  const Vec3* pos;
+  const Real* radius;
+  const std::int32_t* pair_i;
+  const std::int32_t* pair_j;
+  const std::int8_t* pair_image;
+  const Mat3* image_rotation;  ///< [image + 3]: the rotation of the partner's periodic image
+};
+
+/// Pass 1 of the pair loop for the pairs [begin, end), four at a time (AVX2 gathers): the touching
+/// test of ig2_sphere_sphere, !(d² ≥ (a_i + a_j)² or d² ≤ 0), with the same bits. Appends the
+/// touching pairs to `touching` and the pairs that touched at their last evaluation but not now
+/// to `opened`; sets active[c] to the test's result. Returns the two counts. Only where
+/// contact_batch_available().
+struct TouchingCounts {
+  std::size_t touching, opened;
+};
+TouchingCounts find_touching_pairs(const PairListView& v, long begin, long end, std::uint8_t* active,
+                                   std::int32_t* touching, std::int32_t* opened);
 
 }  // namespace yade_ext
