@@ -37,6 +37,7 @@ CACHE = ROOT / "bench" / "cache"
 SIZES = {  # name: (preset, tiles)
     "2k": ("quick", 1),
     "10k": ("quick", 6),
+    "13k": ("reduced", 1),  # the reduced preset's own wedge (the kc sweep of issue 11)
     "40k": ("quick", 24),
     "150k": ("reduced", 12),
 }
