@@ -59,7 +59,6 @@ void InteractionLoop::action(Scene& s) {
   if (static_cast<int>(touching_.size()) < nthreads) {
     touching_.resize(static_cast<std::size_t>(nthreads));
     opened_.resize(static_cast<std::size_t>(nthreads));
-    touching_count_.resize(static_cast<std::size_t>(nthreads));
   }
   const PairListView view{pos, radius, pair_i, pair_j, pair_image, &s.image_rotation(-3)};
 
@@ -139,63 +138,49 @@ void InteractionLoop::action(Scene& s) {
     std::int32_t lane_pair[kContactBatchWidth];
     ContactBatchResult result;
     int filled = 0;
-    // Each thread takes an equal slice of all threads' touching pairs (their lists in thread order):
-    // the touching fraction of a share of the pair list differs between regions of the packing
-    // (compressed bottom, loose surface), so equal shares of pairs are unequal shares of work.
-    touching_count_[static_cast<std::size_t>(thread)] = counts.touching;
-#pragma omp barrier
-    std::size_t total = 0;
-    for (int t = 0; t < team; ++t) total += touching_count_[static_cast<std::size_t>(t)];
-    const std::size_t lo = total * static_cast<std::size_t>(thread) / static_cast<std::size_t>(team);
-    const std::size_t hi = total * static_cast<std::size_t>(thread + 1) / static_cast<std::size_t>(team);
-    std::size_t offset = 0;
-    for (int t = 0; t < team && offset < hi; offset += touching_count_[static_cast<std::size_t>(t)], ++t) {
-      const std::size_t count = touching_count_[static_cast<std::size_t>(t)];
-      const std::int32_t* src = touching_[static_cast<std::size_t>(t)].data();
-      for (std::size_t q = std::max(lo, offset); q < std::min(hi, offset + count); ++q) {
-        const std::int32_t c = src[q - offset];
-        const Index i = pair_i[c], j = pair_j[c];
-        const int mp = material[i] * nmat + material[j];
-        if (!batch_pair[mp]) {
-          scalar_pair(c);
-          continue;
-        }
-        ContactBatchLane& lane = lanes[filled];
-        lane.xi = &pos[i];
-        lane.vi = &vel[i];
-        lane.wi = &angvel[i];
-        const int img = pair_image[c];
-        if (img != 0) {
-          const Mat3& R = s.image_rotation(img);
-          image[filled][0] = R * pos[j];
-          image[filled][1] = R * vel[j];
-          image[filled][2] = R * angvel[j];
-          lane.xj = &image[filled][0];
-          lane.vj = &image[filled][1];
-          lane.wj = &image[filled][2];
-        } else {
-          lane.xj = &pos[j];
-          lane.vj = &vel[j];
-          lane.wj = &angvel[j];
-        }
-        lane.ai = radius[i];
-        lane.aj = radius[j];
-        lane.flow_per_radius = flow_per_radius[mp];
-        lane.phys = &s.phys(material[i], material[j]);
-        lane.history = &history[c];
-        lane_pair[filled] = c;
-        if (++filled < kContactBatchWidth) continue;
-        filled = 0;
-        hysteretic_adhesive_batch(lanes, dt, frac, result);
-        for (int k = 0; k < kContactBatchWidth; ++k) {
-          const long p = lane_pair[k];
-          PairOutput& o = pair_out[p];
-          o.force = Vec3(result.force[0][k], result.force[1][k], result.force[2][k]);
-          o.torque_i = Vec3(result.torque_i[0][k], result.torque_i[1][k], result.torque_i[2][k]);
-          o.torque_j = Vec3(result.torque_j[0][k], result.torque_j[1][k], result.torque_j[2][k]);
-          pair_spring[p] = {result.hysteretic_force[k], result.normal_stiffness[k]};
-          if ((result.flagged >> k) & 1) bad = std::min(bad, p);  // too deep or not finite
-        }
+    for (std::size_t q = 0; q < counts.touching; ++q) {
+      const std::int32_t c = list[q];
+      const Index i = pair_i[c], j = pair_j[c];
+      const int mp = material[i] * nmat + material[j];
+      if (!batch_pair[mp]) {
+        scalar_pair(c);
+        continue;
+      }
+      ContactBatchLane& lane = lanes[filled];
+      lane.xi = &pos[i];
+      lane.vi = &vel[i];
+      lane.wi = &angvel[i];
+      const int img = pair_image[c];
+      if (img != 0) {
+        const Mat3& R = s.image_rotation(img);
+        image[filled][0] = R * pos[j];
+        image[filled][1] = R * vel[j];
+        image[filled][2] = R * angvel[j];
+        lane.xj = &image[filled][0];
+        lane.vj = &image[filled][1];
+        lane.wj = &image[filled][2];
+      } else {
+        lane.xj = &pos[j];
+        lane.vj = &vel[j];
+        lane.wj = &angvel[j];
+      }
+      lane.ai = radius[i];
+      lane.aj = radius[j];
+      lane.flow_per_radius = flow_per_radius[mp];
+      lane.phys = &s.phys(material[i], material[j]);
+      lane.history = &history[c];
+      lane_pair[filled] = c;
+      if (++filled < kContactBatchWidth) continue;
+      filled = 0;
+      hysteretic_adhesive_batch(lanes, dt, frac, result);
+      for (int k = 0; k < kContactBatchWidth; ++k) {
+        const long p = lane_pair[k];
+        PairOutput& o = pair_out[p];
+        o.force = Vec3(result.force[0][k], result.force[1][k], result.force[2][k]);
+        o.torque_i = Vec3(result.torque_i[0][k], result.torque_i[1][k], result.torque_i[2][k]);
+        o.torque_j = Vec3(result.torque_j[0][k], result.torque_j[1][k], result.torque_j[2][k]);
+        pair_spring[p] = {result.hysteretic_force[k], result.normal_stiffness[k]};
+        if ((result.flagged >> k) & 1) bad = std::min(bad, p);  // too deep or not finite
       }
     }
     for (int k = 0; k < filled; ++k) scalar_pair(lane_pair[k]);  // fewer than four left
@@ -257,53 +242,33 @@ void InteractionLoop::action(Scene& s) {
   const std::uint8_t* __restrict wall_active = I.wall_active.data();
   Vec3* __restrict force = s.force.data();
   Vec3* __restrict torque = s.torque.data();
-#pragma omp parallel if (n > s.parallel_min)
-  {
-#ifdef _OPENMP
-    const long thread = omp_get_thread_num(), team = omp_get_num_threads();
-#else
-    const long thread = 0, team = 1;
-#endif
-    // Equal shares of work (a particle's pairs and walls, plus one for the particle), not of
-    // particles: particles deep in the packing have more pairs than those at the surface.
-    auto work_before = [&](long p) { return static_cast<long>(inc_off[p]) + winc_off[p] + p; };
-    auto first_with = [&](long target) {  // smallest p in [0, n] with work_before(p) >= target
-      long lo = 0, hi = n;
-      while (lo < hi) {
-        const long mid = (lo + hi) / 2;
-        if (work_before(mid) < target) lo = mid + 1; else hi = mid;
+#pragma omp parallel for schedule(static) if (n > s.parallel_min)
+  for (long p = 0; p < n; ++p) {
+    Vec3 f = Vec3::Zero(), t = Vec3::Zero();
+    for (std::int32_t k = inc_off[p]; k < inc_off[p + 1]; ++k) {
+      const std::int32_t e = inc[k];
+      const std::int32_t c = e >> 1;
+      const PairOutput& o = pair_out[c];
+      const bool as_j = (e & 1) != 0;
+      // One branch, taken only for a seam pair seen from j (rare), not one on the side (random).
+      if (as_j & (pair_image[c] != 0)) {  // back to j's frame
+        const Mat3 Rt = s.image_rotation(pair_image[c]).transpose();
+        f -= Rt * o.force;
+        t += Rt * o.torque_j;
+        continue;
       }
-      return lo;
-    };
-    const long total = work_before(n);
-    const long first = first_with(total * thread / team), last = first_with(total * (thread + 1) / team);
-    for (long p = first; p < last; ++p) {
-      Vec3 f = Vec3::Zero(), t = Vec3::Zero();
-      for (std::int32_t k = inc_off[p]; k < inc_off[p + 1]; ++k) {
-        const std::int32_t e = inc[k];
-        const std::int32_t c = e >> 1;
-        const PairOutput& o = pair_out[c];
-        const bool as_j = (e & 1) != 0;
-        // One branch, taken only for a seam pair seen from j (rare), not one on the side (random).
-        if (as_j & (pair_image[c] != 0)) {  // back to j's frame
-          const Mat3 Rt = s.image_rotation(pair_image[c]).transpose();
-          f -= Rt * o.force;
-          t += Rt * o.torque_j;
-          continue;
-        }
-        // Without branches on the side: f ± F as f + (±1)·F (the same bits: the product is exact).
-        const Real sign = as_j ? Real(-1) : Real(1);
-        f += sign * o.force;
-        t += as_j ? o.torque_j : o.torque_i;
-      }
-      for (std::int32_t k = winc_off[p]; k < winc_off[p + 1]; ++k) {
-        if (!wall_active[winc[k]]) continue;
-        f += wall_force[winc[k]];
-        t += wall_torque[winc[k]];
-      }
-      force[p] += f;
-      torque[p] += t;
+      // Without branches on the side: f ± F as f + (±1)·F (the same bits: the product is exact).
+      const Real sign = as_j ? Real(-1) : Real(1);
+      f += sign * o.force;
+      t += as_j ? o.torque_j : o.torque_i;
     }
+    for (std::int32_t k = winc_off[p]; k < winc_off[p + 1]; ++k) {
+      if (!wall_active[winc[k]]) continue;
+      f += wall_force[winc[k]];
+      t += wall_torque[winc[k]];
+    }
+    force[p] += f;
+    torque[p] += t;
   }
 }
 

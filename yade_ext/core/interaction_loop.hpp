@@ -25,7 +25,6 @@ private:
   std::vector<std::uint8_t> batch_pair_;  ///< per material pair: through the four-contact kernel
   std::vector<std::vector<std::int32_t>> touching_;  ///< per thread: its touching pairs this step
   std::vector<std::vector<std::int32_t>> opened_;    ///< per thread: its pairs that opened this step
-  std::vector<std::size_t> touching_count_;         ///< per thread: how many of touching_ are valid
 };
 
 }  // namespace yade_ext
