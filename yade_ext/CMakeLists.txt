@@ -6,15 +6,13 @@ file(GLOB_RECURSE YADE_EXT_SOURCES CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/averaging/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/io/*.cpp)
 add_library(yade_ext_core STATIC ${YADE_EXT_SOURCES})
-# The four-contact AVX2 kernel (contact/hysteretic_adhesive/kernel_batch.cpp): that file alone is
-# compiled for AVX2 (the engine picks it at run time where the CPU has AVX2), without FMA
-# contraction so that it computes the scalar kernel's bits. Not in -march=native builds, whose scalar
-# kernel contracts to FMA and so has other bits.
-include(CheckCXXCompilerFlag)
-check_cxx_compiler_flag(-mavx2 YADE_EXT_HAVE_MAVX2)
-if(YADE_EXT_HAVE_MAVX2 AND NOT YADE_EXT_NATIVE AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+# The four-contact AVX2 kernel (contact/hysteretic_adhesive/kernel_batch.cpp): its functions are
+# compiled for AVX2 by #pragma GCC target (the engine picks them at run time where the CPU has
+# AVX2), the file without FMA contraction so that it computes the scalar kernel's bits. Not in
+# -march=native builds, whose scalar kernel contracts to FMA and so has other bits.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND NOT YADE_EXT_NATIVE AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
   set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/contact/hysteretic_adhesive/kernel_batch.cpp
-    PROPERTIES COMPILE_OPTIONS "-mavx2;-ffp-contract=off" COMPILE_DEFINITIONS YADE_EXT_BATCH_AVX2)
+    PROPERTIES COMPILE_OPTIONS "-ffp-contract=off" COMPILE_DEFINITIONS YADE_EXT_BATCH_AVX2)
 endif()
 target_include_directories(yade_ext_core PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(yade_ext_core PUBLIC Eigen3::Eigen ${VTK_LIBRARIES})

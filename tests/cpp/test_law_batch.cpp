@@ -155,7 +155,7 @@ TEST(LawBatch, FlagsTooDeepAndNonFiniteLanes) {
   EXPECT_EQ(r.flagged, 0b1110);
 }
 
-// Pass 1 (find_touching_pairs) against the scalar touching test, with seam pairs, pairs that
+// Pass 1 (find_touching_pairs, and find_touching_pairs_scalar) against the scalar touching test, with seam pairs, pairs that
 // opened since their last evaluation, a range that is not a multiple of four, and equal spheres
 // exactly at contact distance (d² = (2a)², not touching).
 TEST(LawBatch, FindTouchingPairsAgreesWithTheScalarTest) {
@@ -206,6 +206,16 @@ TEST(LawBatch, FindTouchingPairsAgreesWithTheScalarTest) {
   EXPECT_TRUE(std::equal(want_touching.begin(), want_touching.end(), touching.begin()));
   EXPECT_TRUE(std::equal(want_opened.begin(), want_opened.end(), opened.begin()));
   EXPECT_EQ(active[7], 0);
+  // The scalar pass 1 (CPUs without AVX2, Scene.batch_kernel = False) gives the same lists.
+  std::vector<std::uint8_t> active_scalar = active_before;
+  std::vector<std::int32_t> touching_scalar(pairs), opened_scalar(pairs);
+  const TouchingCounts scalar = find_touching_pairs_scalar(view, begin, end, active_scalar.data(),
+                                                           touching_scalar.data(), opened_scalar.data());
+  ASSERT_EQ(scalar.touching, counts.touching);
+  ASSERT_EQ(scalar.opened, counts.opened);
+  EXPECT_TRUE(std::equal(want_touching.begin(), want_touching.end(), touching_scalar.begin()));
+  EXPECT_TRUE(std::equal(want_opened.begin(), want_opened.end(), opened_scalar.begin()));
+  EXPECT_EQ(active_scalar, active);
 }
 
 TEST(LawBatch, EligibleOnlyWithoutRollingAndTorsion) {

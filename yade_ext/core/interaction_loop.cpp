@@ -82,23 +82,9 @@ void InteractionLoop::action(Scene& s) {
     std::int32_t* __restrict list = touching.data();
     // Pass 1: which pairs of this share touch (the test of ig2_sphere_sphere) and which have just
     // opened.
-    TouchingCounts counts{0, 0};
-    if (batch) {
-      counts = find_touching_pairs(view, begin, end, pair_active, list, opened.data());
-    } else {
-      for (long c = begin; c < end; ++c) {
-        const Index i = pair_i[c], j = pair_j[c];
-        const int img = pair_image[c];
-        const Vec3 xj = img != 0 ? Vec3(s.image_rotation(img) * pos[j]) : pos[j];
-        const Real d2 = (pos[i] - xj).squaredNorm();
-        const Real sum = radius[i] + radius[j];
-        const std::uint8_t touch = !(d2 >= sum * sum || d2 <= 0);
-        list[counts.touching] = static_cast<std::int32_t>(c);
-        counts.touching += touch;
-        if (pair_active[c] > touch) opened[counts.opened++] = static_cast<std::int32_t>(c);
-        pair_active[c] = touch;
-      }
-    }
+    const TouchingCounts counts =
+        batch ? find_touching_pairs(view, begin, end, pair_active, list, opened.data())
+              : find_touching_pairs_scalar(view, begin, end, pair_active, list, opened.data());
     // A contact that opened forgets all its history (physics.md §2.2, "contact breaks").
     for (std::size_t q = 0; q < counts.opened; ++q) {
       const std::int32_t c = opened[q];

@@ -1,6 +1,10 @@
 // Four contacts per call, AVX2 (kernel_batch.hpp). Each expression mirrors one line of
 // geometry.hpp / kernel.hpp in the same operation order; the comments name the scalar line.
-// Compiled with -mavx2 -ffp-contract=off where YADE_EXT_BATCH_AVX2 is defined (CMake).
+// Where YADE_EXT_BATCH_AVX2 is defined (CMake: GCC on x86-64, not -march=native) the functions
+// below are compiled for AVX2 through #pragma GCC target, and the file with -ffp-contract=off. Not
+// the whole file with -mavx2: the inline functions it shares with other files (Eigen's, the
+// header's) would be emitted with AVX2 instructions too, and the linker may keep that copy for
+// every caller, which would break the scalar path on a CPU without AVX2.
 #include "yade_ext/contact/hysteretic_adhesive/kernel_batch.hpp"
 
 #include <stdexcept>
@@ -15,6 +19,14 @@
 namespace yade_ext {
 
 #if defined(YADE_EXT_BATCH_AVX2)
+
+bool contact_batch_available() {
+  static const bool has_avx2 = __builtin_cpu_supports("avx2");
+  return has_avx2;
+}
+
+#pragma GCC push_options
+#pragma GCC target("avx2")
 
 namespace {
 
@@ -73,11 +85,6 @@ inline void store3(Real (&out)[3][kContactBatchWidth], const V3& v) {
 }
 
 }  // namespace
-
-bool contact_batch_available() {
-  static const bool has_avx2 = __builtin_cpu_supports("avx2");
-  return has_avx2;
-}
 
 void hysteretic_adhesive_batch(const ContactBatchLane (&l)[kContactBatchWidth], Real dt,
                                Real max_overlap_fraction, ContactBatchResult& r) {
@@ -203,36 +210,16 @@ void hysteretic_adhesive_batch(const ContactBatchLane (&l)[kContactBatchWidth], 
   }
 }
 
-namespace {
-
-/// The scalar test of one pair (the engine's own, for seam pairs and the last pairs of a range).
-inline bool touching_scalar(const PairListView& v, long c) {
-  const std::int32_t i = v.pair_i[c], j = v.pair_j[c];
-  const int img = v.pair_image[c];
-  const Vec3 xj = img != 0 ? Vec3(v.image_rotation[img + 3] * v.pos[j]) : v.pos[j];
-  const Real d2 = (v.pos[i] - xj).squaredNorm();
-  const Real sum = v.radius[i] + v.radius[j];
-  return !(d2 >= sum * sum || d2 <= 0);
-}
-
-}  // namespace
-
 TouchingCounts find_touching_pairs(const PairListView& v, long begin, long end, std::uint8_t* active,
                                    std::int32_t* touching, std::int32_t* opened) {
-  TouchingCounts n{0, 0};
-  auto record = [&](long c, std::uint8_t touch) {
-    touching[n.touching] = static_cast<std::int32_t>(c);
-    n.touching += touch;
-    if (active[c] > touch) opened[n.opened++] = static_cast<std::int32_t>(c);
-    active[c] = touch;
-  };
+  TouchingRecorder r{active, touching, opened};
   const double* px = v.pos[0].data();
   long c = begin;
   for (; c + kContactBatchWidth <= end; c += kContactBatchWidth) {
     std::int32_t images;
     std::memcpy(&images, v.pair_image + c, sizeof images);
     if (images != 0) {  // a seam pair among the four (rare): rotated partner, scalar
-      for (int k = 0; k < kContactBatchWidth; ++k) record(c + k, touching_scalar(v, c + k));
+      for (int k = 0; k < kContactBatchWidth; ++k) r.add(c + k, pair_touching(v, c + k));
       continue;
     }
     // Masked gathers with every lane on: the same loads, without GCC 12's -Wmaybe-uninitialized
@@ -254,11 +241,13 @@ TouchingCounts find_touching_pairs(const PairListView& v, long begin, long end, 
     const V apart = _mm256_or_pd(_mm256_cmp_pd(d2, mul(sum, sum), _CMP_GE_OQ),
                                  _mm256_cmp_pd(d2, _mm256_setzero_pd(), _CMP_LE_OQ));
     const int apart_bits = _mm256_movemask_pd(apart);
-    for (int k = 0; k < kContactBatchWidth; ++k) record(c + k, static_cast<std::uint8_t>(((apart_bits >> k) & 1) ^ 1));
+    for (int k = 0; k < kContactBatchWidth; ++k) r.add(c + k, static_cast<std::uint8_t>(((apart_bits >> k) & 1) ^ 1));
   }
-  for (; c < end; ++c) record(c, touching_scalar(v, c));
-  return n;
+  for (; c < end; ++c) r.add(c, pair_touching(v, c));
+  return r.n;
 }
+
+#pragma GCC pop_options
 
 #else  // no AVX2 batch kernel in this build
 

@@ -3,7 +3,8 @@
 // four divisions in one dependency chain per contact); four independent chains in one instruction
 // stream hide that latency. Every lane does the same IEEE operations in the same order as
 // ig2_sphere_sphere + hysteretic_adhesive_force (no FMA contraction: the file is compiled with
-// -ffp-contract=off), so the results are bit for bit those of the scalar kernel
+// -ffp-contract=off; only its AVX2 functions are compiled for AVX2, through #pragma GCC target, so
+// that no inline function shared with other files is), so the results are bit for bit those of the scalar kernel
 // (tests/cpp/test_law_batch.cpp), and runs do not depend on which path evaluated a contact.
 //
 // Covered: normal (L08 eqs. 6–8, adhesive limit), tangential spring–dashpot–slider, both Coulomb
@@ -72,14 +73,48 @@ struct PairListView {
   const Mat3* image_rotation;  ///< [image + 3]: the rotation of the partner's periodic image
 };
 
-/// Pass 1 of the pair loop for the pairs [begin, end), four at a time (AVX2 gathers): the touching
-/// test of ig2_sphere_sphere, !(d² ≥ (a_i + a_j)² or d² ≤ 0), with the same bits. Appends the
-/// touching pairs to `touching` and the pairs that touched at their last evaluation but not now
-/// to `opened`; sets active[c] to the test's result. Returns the two counts. Only where
-/// contact_batch_available().
 struct TouchingCounts {
   std::size_t touching, opened;
 };
+
+/// Pair c touches: the test of ig2_sphere_sphere, !(d² ≥ (a_i + a_j)² or d² ≤ 0), with the
+/// partner through its periodic image for a seam pair.
+inline bool pair_touching(const PairListView& v, long c) {
+  const std::int32_t i = v.pair_i[c], j = v.pair_j[c];
+  const int img = v.pair_image[c];
+  const Vec3 xj = img != 0 ? Vec3(v.image_rotation[img + 3] * v.pos[j]) : v.pos[j];
+  const Real d2 = (v.pos[i] - xj).squaredNorm();
+  const Real sum = v.radius[i] + v.radius[j];
+  return !(d2 >= sum * sum || d2 <= 0);
+}
+
+/// Records pass 1's result for pair c: appends it to `touching` if it touches (written without a
+/// branch on the test: the list has room for every pair), to `opened` if it touched at its last
+/// evaluation but not now; sets active[c].
+struct TouchingRecorder {
+  std::uint8_t* active;
+  std::int32_t* touching;
+  std::int32_t* opened;
+  TouchingCounts n{0, 0};
+  void add(long c, std::uint8_t touch) {
+    touching[n.touching] = static_cast<std::int32_t>(c);
+    n.touching += touch;
+    if (active[c] > touch) opened[n.opened++] = static_cast<std::int32_t>(c);
+    active[c] = touch;
+  }
+};
+
+/// Pass 1 of the pair loop for the pairs [begin, end), one at a time (any CPU).
+inline TouchingCounts find_touching_pairs_scalar(const PairListView& v, long begin, long end,
+                                                 std::uint8_t* active, std::int32_t* touching,
+                                                 std::int32_t* opened) {
+  TouchingRecorder r{active, touching, opened};
+  for (long c = begin; c < end; ++c) r.add(c, pair_touching(v, c));
+  return r.n;
+}
+
+/// The same, four pairs at a time with AVX2 gathers and the same bits; seam pairs and the last
+/// pairs of the range go through pair_touching. Only where contact_batch_available().
 TouchingCounts find_touching_pairs(const PairListView& v, long begin, long end, std::uint8_t* active,
                                    std::int32_t* touching, std::int32_t* opened);
 
