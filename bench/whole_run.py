@@ -12,7 +12,7 @@ thread count and writes bench/results/whole_run.{json,md}.
 
 Packings: the quick preset's settled packing (15° wedge of the small ring, ≈ 1.9k particles) tiled in
 φ — ×1 (≈ 2k), ×6 (90°, ≈ 11k), ×24 (full ring, ≈ 45k) — and the reduced preset's packing (30° of
-the paper's ring, ≈ 13k particles) tiled ×12 (full ring, ≈ 160k). Tiling a periodic wedge packing by
+the paper's ring, ≈ 13k particles) as it is (13k) and tiled ×12 (full ring, ≈ 160k). Tiling a periodic wedge packing by
 rotation gives a settled packing of the larger wedge; contact histories are carried over. Packings
 are made once and cached in bench/cache/ (not committed).
 """
