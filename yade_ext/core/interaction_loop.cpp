@@ -56,10 +56,7 @@ void InteractionLoop::action(Scene& s) {
 #else
   const int nthreads = 1;
 #endif
-  if (static_cast<int>(touching_.size()) < nthreads) {
-    touching_.resize(static_cast<std::size_t>(nthreads));
-    opened_.resize(static_cast<std::size_t>(nthreads));
-  }
+  if (static_cast<int>(lists_.size()) < nthreads) lists_.resize(static_cast<std::size_t>(nthreads));
   const PairListView view{pos, radius, pair_i, pair_j, pair_image, &s.image_rotation(-3)};
 
 #pragma omp parallel reduction(min : bad) if (np > s.parallel_min)
@@ -71,20 +68,20 @@ void InteractionLoop::action(Scene& s) {
 #endif
     // This thread's share of the pairs (contiguous, as schedule(static); no arithmetic depends on it).
     const long begin = np * thread / team, end = np * (thread + 1) / team;
-    std::vector<std::int32_t>& touching = touching_[static_cast<std::size_t>(thread)];
-    std::vector<std::int32_t>& opened = opened_[static_cast<std::size_t>(thread)];
+    PairLists& own = lists_[static_cast<std::size_t>(thread)];
     // Room for every pair of the share: the lists are written without a branch on the
     // (unpredictable) touching test.
-    if (touching.size() < static_cast<std::size_t>(end - begin)) {
-      touching.resize(static_cast<std::size_t>(end - begin));
-      opened.resize(static_cast<std::size_t>(end - begin));
+    if (own.touching.size() < static_cast<std::size_t>(end - begin)) {
+      own.touching.resize(static_cast<std::size_t>(end - begin));
+      own.opened.resize(static_cast<std::size_t>(end - begin));
     }
-    std::int32_t* __restrict list = touching.data();
+    std::int32_t* __restrict list = own.touching.data();
+    const std::int32_t* __restrict opened = own.opened.data();
     // Pass 1: which pairs of this share touch (the test of ig2_sphere_sphere) and which have just
     // opened.
     const TouchingCounts counts =
-        batch ? find_touching_pairs(view, begin, end, pair_active, list, opened.data())
-              : find_touching_pairs_scalar(view, begin, end, pair_active, list, opened.data());
+        batch ? find_touching_pairs(view, begin, end, pair_active, list, own.opened.data())
+              : find_touching_pairs_scalar(view, begin, end, pair_active, list, own.opened.data());
     // A contact that opened forgets all its history (physics.md §2.2, "contact breaks").
     for (std::size_t q = 0; q < counts.opened; ++q) {
       const std::int32_t c = opened[q];

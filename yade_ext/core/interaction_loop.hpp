@@ -23,8 +23,12 @@ public:
 private:
   std::vector<Real> flow_per_radius_;  ///< δ*/a12 per material pair, refreshed at every step
   std::vector<std::uint8_t> batch_pair_;  ///< per material pair: through the four-contact kernel
-  std::vector<std::vector<std::int32_t>> touching_;  ///< per thread: its touching pairs this step
-  std::vector<std::vector<std::int32_t>> opened_;    ///< per thread: its pairs that opened this step
+  /// Pass 1's lists of one thread, sized for its whole share of the pairs.
+  struct PairLists {
+    std::vector<std::int32_t> touching;  ///< its touching pairs this step
+    std::vector<std::int32_t> opened;    ///< its pairs that opened this step
+  };
+  std::vector<PairLists> lists_;  ///< per thread
 };
 
 }  // namespace yade_ext
