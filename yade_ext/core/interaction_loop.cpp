@@ -51,13 +51,17 @@ void InteractionLoop::action(Scene& s) {
   for (int a = 0; a < nmat; ++a)
     for (int b = 0; b < nmat; ++b) batch_pair_[a * nmat + b] = batch && batch_eligible(s.phys(a, b));
   const std::uint8_t* __restrict batch_pair = batch_pair_.data();
+  // The scene's tables as local pointers: the lane stores below could otherwise alias the scene,
+  // and the compiler would reload its members for every pair.
+  const HystereticAdhesivePhys* __restrict phys_table = &s.phys(0, 0);  // [a * nmat + b]
+  const Mat3* __restrict image_rot = &s.image_rotation(-3);            // [image + 3]
 #ifdef _OPENMP
   const int nthreads = omp_get_max_threads();
 #else
   const int nthreads = 1;
 #endif
   if (static_cast<int>(lists_.size()) < nthreads) lists_.resize(static_cast<std::size_t>(nthreads));
-  const PairListView view{pos, radius, pair_i, pair_j, pair_image, &s.image_rotation(-3)};
+  const PairListView view{pos, radius, pair_i, pair_j, pair_image, image_rot};
 
 #pragma omp parallel reduction(min : bad) if (np > s.parallel_min)
   {
@@ -135,7 +139,7 @@ void InteractionLoop::action(Scene& s) {
       lane.wi = &angvel[i];
       const int img = pair_image[c];
       if (img != 0) {
-        const Mat3& R = s.image_rotation(img);
+        const Mat3& R = image_rot[img + 3];
         image[filled][0] = R * pos[j];
         image[filled][1] = R * vel[j];
         image[filled][2] = R * angvel[j];
@@ -150,7 +154,7 @@ void InteractionLoop::action(Scene& s) {
       lane.ai = radius[i];
       lane.aj = radius[j];
       lane.flow_per_radius = flow_per_radius[mp];
-      lane.phys = &s.phys(material[i], material[j]);
+      lane.phys = &phys_table[mp];
       lane.history = &history[c];
       lane_pair[filled] = c;
       if (++filled < kContactBatchWidth) continue;

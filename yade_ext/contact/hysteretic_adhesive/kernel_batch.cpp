@@ -144,7 +144,9 @@ void hysteretic_adhesive_batch(const ContactBatchLane (&l)[kContactBatchWidth], 
   f_hys = select(adhesive, adhesive_limit, f_hys);
   const V move = _mm256_and_pd(
       adhesive, _mm256_cmp_pd(sub(k2, k1), mul(splat(1e-12), kp), _CMP_GT_OQ));
-  max_overlap = select(move, mul(div(add(k2, kc), sub(k2, k1)), overlap), max_overlap);
+  // The division only where a lane needs it (select would discard it elsewhere: same bits).
+  if (_mm256_movemask_pd(move) != 0)
+    max_overlap = select(move, mul(div(add(k2, kc), sub(k2, k1)), overlap), max_overlap);
   const V fn = add(f_hys, mul(gamma_n, approach_rate));  // step 6
 
   // Coulomb reference: max(0, fn + kc δ) (std::max(0, x) = 0 < x ? x : 0) or |fn|.
@@ -171,12 +173,17 @@ void hysteretic_adhesive_batch(const ContactBatchLane (&l)[kContactBatchWidth], 
   const V limit_s = mul(mu_s, reference);
   const V trial_norm = _mm256_sqrt_pd(dot(trial, trial));
   const V stick = less_equal(trial_norm, limit_s);
-  const V positive = _mm256_cmp_pd(trial_norm, zero, _CMP_GT_OQ);
-  const V3 f_slip = select(positive, scale(div(mul(mu_d, reference), trial_norm), trial), V3{zero, zero, zero});
   const V3 spring_stick = add(spring, scale(vdt, vt));                    // ξ + v_t dt
-  const V3 spring_slip = divide(negate(add(f_slip, scale(gamma_t, vt))), kt);  // −(f + γt v_t)/kt
-  const V3 ft = select(stick, trial, f_slip);
-  spring = select(stick, spring_stick, spring_slip);
+  V3 ft = trial;
+  if (_mm256_movemask_pd(stick) == 0xF) {  // all four stick (the common case): no slip divisions
+    spring = spring_stick;
+  } else {
+    const V positive = _mm256_cmp_pd(trial_norm, zero, _CMP_GT_OQ);
+    const V3 f_slip = select(positive, scale(div(mul(mu_d, reference), trial_norm), trial), V3{zero, zero, zero});
+    const V3 spring_slip = divide(negate(add(f_slip, scale(gamma_t, vt))), kt);  // −(f + γt v_t)/kt
+    ft = select(stick, trial, f_slip);
+    spring = select(stick, spring_stick, spring_slip);
+  }
 
   const V3 force = add(scale(fn, n), ft);           // fn n + ft
   const V3 nxft = cross(n, ft);
