@@ -1,5 +1,6 @@
 #include "yade_ext/core/interaction_loop.hpp"
 
+#include <algorithm>
 #include <limits>
 #include <string>
 
@@ -11,6 +12,10 @@
 namespace yade_ext {
 
 using Law2 = Law2_ScGeom_HystereticAdhesivePhys_Basic;  // the registered law
+
+namespace {
+constexpr long kPairBlock = 256;  ///< pairs per block of the two-pass pair loop
+}  // namespace
 
 void InteractionLoop::action(Scene& s) {
   Interactions& I = s.interactions;
@@ -73,26 +78,14 @@ void InteractionLoop::action(Scene& s) {
     // This thread's share of the pairs (contiguous, as schedule(static); no arithmetic depends on it).
     const long begin = np * thread / team, end = np * (thread + 1) / team;
     PairLists& own = lists_[static_cast<std::size_t>(thread)];
-    // Room for every pair of the share: the lists are written without a branch on the
+    // Room for every pair of a block: the lists are written without a branch on the
     // (unpredictable) touching test.
-    if (own.touching.size() < static_cast<std::size_t>(end - begin)) {
-      own.touching.resize(static_cast<std::size_t>(end - begin));
-      own.opened.resize(static_cast<std::size_t>(end - begin));
+    if (own.touching.size() < static_cast<std::size_t>(kPairBlock)) {
+      own.touching.resize(static_cast<std::size_t>(kPairBlock));
+      own.opened.resize(static_cast<std::size_t>(kPairBlock));
     }
     std::int32_t* __restrict list = own.touching.data();
     const std::int32_t* __restrict opened = own.opened.data();
-    // Pass 1: which pairs of this share touch (the test of ig2_sphere_sphere) and which have just
-    // opened.
-    const TouchingCounts counts =
-        batch ? find_touching_pairs(view, begin, end, pair_active, list, own.opened.data())
-              : find_touching_pairs_scalar(view, begin, end, pair_active, list, own.opened.data());
-    // A contact that opened forgets all its history (physics.md §2.2, "contact breaks").
-    for (std::size_t q = 0; q < counts.opened; ++q) {
-      const std::int32_t c = opened[q];
-      history[c] = HystereticAdhesiveHistory{};
-      pair_out[c] = PairOutput{};
-      pair_spring[c] = NormalSpringState{};
-    }
 
     // Pass 2: the law for the touching pairs, four at a time where the material pair allows it.
     // Every pair's result is independent of the others and of the path, so the split between
@@ -124,50 +117,67 @@ void InteractionLoop::action(Scene& s) {
     Vec3 image[kContactBatchWidth][3];  // a seam partner's rotated x, v, ω
     std::int32_t lane_pair[kContactBatchWidth];
     ContactBatchResult result;
-    int filled = 0;
-    for (std::size_t q = 0; q < counts.touching; ++q) {
-      const std::int32_t c = list[q];
-      const Index i = pair_i[c], j = pair_j[c];
-      const int mp = material[i] * nmat + material[j];
-      if (!batch_pair[mp]) {
-        scalar_pair(c);
-        continue;
+    int filled = 0;  // lanes carry over from block to block (a lane's result depends on its pair only)
+    // The share in blocks, pass 1 then pass 2 for each: the partners' data that pass 1 loaded is
+    // still in the first-level cache when pass 2 needs it.
+    for (long block = begin; block < end; block += kPairBlock) {
+      // Pass 1: which pairs of this block touch (the test of ig2_sphere_sphere) and which have just
+      // opened.
+      const long block_end = std::min(end, block + kPairBlock);
+      const TouchingCounts counts =
+          batch ? find_touching_pairs(view, block, block_end, pair_active, list, own.opened.data())
+                : find_touching_pairs_scalar(view, block, block_end, pair_active, list, own.opened.data());
+      // A contact that opened forgets all its history (physics.md §2.2, "contact breaks").
+      for (std::size_t q = 0; q < counts.opened; ++q) {
+        const std::int32_t c = opened[q];
+        history[c] = HystereticAdhesiveHistory{};
+        pair_out[c] = PairOutput{};
+        pair_spring[c] = NormalSpringState{};
       }
-      ContactBatchLane& lane = lanes[filled];
-      lane.xi = &pos[i];
-      lane.vi = &vel[i];
-      lane.wi = &angvel[i];
-      const int img = pair_image[c];
-      if (img != 0) {
-        const Mat3& R = image_rot[img + 3];
-        image[filled][0] = R * pos[j];
-        image[filled][1] = R * vel[j];
-        image[filled][2] = R * angvel[j];
-        lane.xj = &image[filled][0];
-        lane.vj = &image[filled][1];
-        lane.wj = &image[filled][2];
-      } else {
-        lane.xj = &pos[j];
-        lane.vj = &vel[j];
-        lane.wj = &angvel[j];
-      }
-      lane.ai = radius[i];
-      lane.aj = radius[j];
-      lane.flow_per_radius = flow_per_radius[mp];
-      lane.phys = &phys_table[mp];
-      lane.history = &history[c];
-      lane_pair[filled] = c;
-      if (++filled < kContactBatchWidth) continue;
-      filled = 0;
-      hysteretic_adhesive_batch(lanes, dt, frac, result);
-      for (int k = 0; k < kContactBatchWidth; ++k) {
-        const long p = lane_pair[k];
-        PairOutput& o = pair_out[p];
-        o.force = Vec3(result.force[0][k], result.force[1][k], result.force[2][k]);
-        o.torque_i = Vec3(result.torque_i[0][k], result.torque_i[1][k], result.torque_i[2][k]);
-        o.torque_j = Vec3(result.torque_j[0][k], result.torque_j[1][k], result.torque_j[2][k]);
-        pair_spring[p] = {result.hysteretic_force[k], result.normal_stiffness[k]};
-        if ((result.flagged >> k) & 1) bad = std::min(bad, p);  // too deep or not finite
+      for (std::size_t q = 0; q < counts.touching; ++q) {
+        const std::int32_t c = list[q];
+        const Index i = pair_i[c], j = pair_j[c];
+        const int mp = material[i] * nmat + material[j];
+        if (!batch_pair[mp]) {
+          scalar_pair(c);
+          continue;
+        }
+        ContactBatchLane& lane = lanes[filled];
+        lane.xi = &pos[i];
+        lane.vi = &vel[i];
+        lane.wi = &angvel[i];
+        const int img = pair_image[c];
+        if (img != 0) {
+          const Mat3& R = image_rot[img + 3];
+          image[filled][0] = R * pos[j];
+          image[filled][1] = R * vel[j];
+          image[filled][2] = R * angvel[j];
+          lane.xj = &image[filled][0];
+          lane.vj = &image[filled][1];
+          lane.wj = &image[filled][2];
+        } else {
+          lane.xj = &pos[j];
+          lane.vj = &vel[j];
+          lane.wj = &angvel[j];
+        }
+        lane.ai = radius[i];
+        lane.aj = radius[j];
+        lane.flow_per_radius = flow_per_radius[mp];
+        lane.phys = &phys_table[mp];
+        lane.history = &history[c];
+        lane_pair[filled] = c;
+        if (++filled < kContactBatchWidth) continue;
+        filled = 0;
+        hysteretic_adhesive_batch(lanes, dt, frac, result);
+        for (int k = 0; k < kContactBatchWidth; ++k) {
+          const long p = lane_pair[k];
+          PairOutput& o = pair_out[p];
+          o.force = Vec3(result.force[0][k], result.force[1][k], result.force[2][k]);
+          o.torque_i = Vec3(result.torque_i[0][k], result.torque_i[1][k], result.torque_i[2][k]);
+          o.torque_j = Vec3(result.torque_j[0][k], result.torque_j[1][k], result.torque_j[2][k]);
+          pair_spring[p] = {result.hysteretic_force[k], result.normal_stiffness[k]};
+          if ((result.flagged >> k) & 1) bad = std::min(bad, p);  // too deep or not finite
+        }
       }
     }
     for (int k = 0; k < filled; ++k) scalar_pair(lane_pair[k]);  // fewer than four left

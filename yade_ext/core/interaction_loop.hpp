@@ -23,7 +23,7 @@ public:
 private:
   std::vector<Real> flow_per_radius_;  ///< δ*/a12 per material pair, refreshed at every step
   std::vector<std::uint8_t> batch_pair_;  ///< per material pair: through the four-contact kernel
-  /// Pass 1's lists of one thread, sized for its whole share of the pairs.
+  /// Pass 1's lists of one thread, sized for one block of pairs.
   struct PairLists {
     std::vector<std::int32_t> touching;  ///< its touching pairs this step
     std::vector<std::int32_t> opened;    ///< its pairs that opened this step
