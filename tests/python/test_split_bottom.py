@@ -336,3 +336,29 @@ def test_an_interrupted_sweep_is_continued_with_one_resume(tiny_run, tmp_path):
     res = run_cli(TINY + ["--kc-ratios", "1", "--out", str(out), "--t-end", "0.16"])
     assert res.returncode == 2 and "other parameters" in res.stderr and "t_end" in res.stderr, res.stderr
     assert json.loads((out / "sweep.json").read_text())["kc_ratios"] == [0.5, 0.0, 0.25]
+
+
+def test_checkpoint_speed_bench_measures_a_run_state_without_touching_the_run(tiny_run):
+    """bench/checkpoint_speed.py: loads a run's checkpoint as --resume would, writes nothing into the
+    run directory, and gives the same positions on 1 and 2 threads (the engine is deterministic)."""
+    bench = ROOT / "bench" / "checkpoint_speed.py"
+    before = {p: p.stat().st_mtime_ns for p in tiny_run.rglob("*")}
+    out = {}
+    for threads in (1, 2):
+        res = subprocess.run([PY, str(bench), str(tiny_run), "--threads", str(threads), "--steps", "20",
+                              "--reps", "2"], cwd=ROOT, capture_output=True, text=True, timeout=300)
+        assert res.returncode == 0, res.stderr
+        out[threads] = json.loads(res.stdout.strip().splitlines()[-1])
+        assert out[threads]["best_steps_per_s"] >= out[threads]["median_steps_per_s"] > 0
+        assert out[threads]["particles"] > 250  # the mobile particles and the rough walls
+    assert out[1]["positions_sha256"] == out[2]["positions_sha256"]
+    assert {p: p.stat().st_mtime_ns for p in tiny_run.rglob("*")} == before
+
+
+def test_checkpoint_speed_bench_refuses_bad_input(tmp_path):
+    bench = ROOT / "bench" / "checkpoint_speed.py"
+    res = subprocess.run([PY, str(bench), str(tmp_path)], cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert res.returncode != 0 and "no config.json and checkpoint/state.npz" in res.stderr
+    res = subprocess.run([PY, str(bench), str(tmp_path), "--steps", "0"], cwd=ROOT, capture_output=True,
+                         text=True, timeout=120)
+    assert res.returncode != 0 and "--steps = 0 is invalid: must be >= 1" in res.stderr
