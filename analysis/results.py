@@ -65,7 +65,9 @@ def row_of(summary, stats=None):
         low = min(slabs, key=lambda b: b["z"])
         row.update(R_c_bottom=low["R_c"], W_bottom=low["W"], z_bottom_slab=low["z"])
     if stats:
-        row.update(wall_time_s=stats.get("wall_time_s"), particle_steps_per_s=stats.get("particle_steps_per_s"),
+        row.update(wall_time_s=stats.get("wall_time_s"), cpu_time_s=stats.get("cpu_time_s"),
+                   cpu_time_from_step=stats.get("cpu_time_from_step"),
+                   particle_steps_per_s=stats.get("particle_steps_per_s"),
                    threads=stats.get("threads"), n_particles=stats.get("n_particles"),
                    n_wall_particles=stats.get("n_wall_particles"))
     return row

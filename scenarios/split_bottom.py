@@ -601,6 +601,8 @@ class Run:
         state["phi_start"] = self.phi_start
         state["t_phi_start"] = np.array(self.t_phi_start)
         state["wall_time_s"] = np.array(self.wall_time)
+        state["cpu_time_s"] = np.array(self.cpu_time)
+        state["cpu_time_from_step"] = np.array(self.cpu_from_step)
         for k, v in self.averager.get_state().items():
             state["averager__" + k] = np.asarray(v)
         for name, (_, av) in self.variants.items():
@@ -633,7 +635,11 @@ class Run:
                 atomic_json(d / "config.json", c)
             atomic_npz(d / "fields.npz", {k: np.asarray(v) for k, v in av.fields().items()})
 
-    def run(self, phi_start=None, t_phi_start=0.0, wall_time=0.0):
+    def run(self, phi_start=None, t_phi_start=0.0, wall_time=0.0, cpu_time=None, cpu_from_step=None):
+        """Runs to t_end. wall_time: seconds already spent (a resumed run), pauses included;
+        cpu_time: the process's CPU seconds (all threads) already spent since step cpu_from_step,
+        which a stopped (SIGSTOP) process does not accrue; None: counted from the current step on
+        (a run resumed from a checkpoint that did not record it)."""
         scene, cfg = self.scene, self.cfg
         n_end = int(round(cfg["t_end"] / scene.dt))
         ck_every = max(1, int(round(cfg["checkpoint_interval"] / scene.dt)))
@@ -641,15 +647,18 @@ class Run:
         self.phi_start = phi_start if phi_start is not None else np.zeros(len(scene))
         self.t_phi_start = t_phi_start
         self.wall_time = wall_time
+        self.cpu_time = 0.0 if cpu_time is None else cpu_time
+        self.cpu_from_step = int(scene.step) if cpu_time is None else int(cpu_from_step)
         progress = 0 if self.quiet else max(1, ck_every // 4)
         while scene.step < n_end:
             # Chunk boundaries: checkpoints and the start of the averaging window.
             nxt = min(n_end, (scene.step // ck_every + 1) * ck_every)
             if scene.step < n_avg_start < nxt:
                 nxt = n_avg_start
-            t0 = time.time()
+            t0, c0 = time.time(), time.process_time()
             scene.run(nxt - scene.step, progress_every=progress)
             self.wall_time += time.time() - t0
+            self.cpu_time += time.process_time() - c0
             if scene.step == n_avg_start:
                 self.phi_start = scene.phi_unwrapped
                 self.t_phi_start = scene.time
@@ -679,6 +688,7 @@ class Run:
         stats = dict(host="yade_ext", n_particles=int(mob.sum()), n_wall_particles=int((~mob).sum()),
                      n_lost_below_floor=n_lost,
                      steps=int(scene.step), wall_time_s=self.wall_time,
+                     cpu_time_s=self.cpu_time, cpu_time_from_step=self.cpu_from_step,
                      particle_steps_per_s=n_all * scene.step / max(self.wall_time, 1e-9),
                      threads=int(cfg["threads"]), fill_height=H, fill_height_settled=self.fill_height,
                      dt=scene.dt, t_end=scene.time, n_snapshots=int(self.averager.n_snapshots),
@@ -766,6 +776,10 @@ def resume_run(ye, run_dir: Path, quiet: bool, overrides: dict | None = None):
         scene_state["state_version"] = int(scene_state["state_version"])
         phi_start, t_phi_start = st["phi_start"], float(st["t_phi_start"])
         wall_time = float(st["wall_time_s"])
+        # CPU time: recorded from checkpoint version 1 builds of 2026-12-17 on; older checkpoints
+        # count it from this resumption (cpu_time_from_step says from where).
+        cpu_time = float(st["cpu_time_s"]) if "cpu_time_s" in st else None
+        cpu_from_step = int(st["cpu_time_from_step"]) if "cpu_time_from_step" in st else None
     except (KeyError, TypeError, ValueError) as e:
         raise ConfigError(f"{ck}: checkpoint is incomplete or corrupted ({type(e).__name__}: {e})")
     log = make_logger(run_dir / "log.txt", quiet)
@@ -773,7 +787,8 @@ def resume_run(ye, run_dir: Path, quiet: bool, overrides: dict | None = None):
     r.setup(scene_state, averager_state, resuming=True, sensitivity_state=sensitivity_state)
     r.scene.dt = float(scene_state["dt"])
     log(f"resumed at t = {r.scene.time:.4g} s (step {r.scene.step})")
-    r.run(phi_start=phi_start, t_phi_start=t_phi_start, wall_time=wall_time)
+    r.run(phi_start=phi_start, t_phi_start=t_phi_start, wall_time=wall_time, cpu_time=cpu_time,
+          cpu_from_step=cpu_from_step)
     return run_dir
 
 

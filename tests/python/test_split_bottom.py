@@ -186,6 +186,32 @@ def test_sigkill_then_resume_is_bitwise_identical(tiny_run, tmp_path):
         sa = np.load(tiny_run / "sensitivity" / name / "fields.npz")
         sb = np.load(out / "sensitivity" / name / "fields.npz")
         assert sa["sigma"].tobytes() == sb["sigma"].tobytes(), name
+    # CPU time is carried by the checkpoint: counted from the start of the shear run, as wall time.
+    stats = json.loads((out / "run_stats.json").read_text())
+    assert stats["cpu_time_from_step"] == 0 and stats["cpu_time_s"] > 0
+
+
+def test_cpu_time_does_not_count_a_pause(tmp_path):
+    """A run stopped with SIGSTOP for 2 s counts the pause in wall_time_s (as before) but not in
+    cpu_time_s (the process's CPU seconds, all threads)."""
+    out = tmp_path / "paused"
+    proc = subprocess.Popen([PY, SCRIPT] + TINY + ["--out", str(out), "--threads", "1"], cwd=ROOT,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    # The log line of the first checkpoint is the last thing written before the next chunk of steps:
+    # from then on the process is inside the timed loop.
+    log = out / "log.txt"
+    deadline = time.time() + 300
+    while time.time() < deadline and proc.poll() is None and \
+            not (log.is_file() and "checkpoint t =" in log.read_text()):
+        time.sleep(0.01)
+    assert proc.poll() is None, "the run ended before its first checkpoint could be paused"
+    proc.send_signal(signal.SIGSTOP)
+    time.sleep(2.0)
+    proc.send_signal(signal.SIGCONT)
+    assert proc.wait(timeout=300) == 0, proc.stderr.read()
+    stats = json.loads((out / "run_stats.json").read_text())
+    assert stats["cpu_time_from_step"] == 0
+    assert 0 < stats["cpu_time_s"] < stats["wall_time_s"] - 1.5  # one thread: CPU ≈ wall without the pause
 
 
 def test_ctrl_c_stops_the_run_promptly_and_it_resumes_bitwise(tiny_run, tmp_path):
