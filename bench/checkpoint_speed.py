@@ -37,14 +37,7 @@ def load_run(ye, run_dir: Path, threads: int, scratch: Path):
     saved = json.loads(cfg_path.read_text())
     cfg = dict(saved["parameters"])
     cfg["threads"] = threads
-    st = sb.load_npz(ck)
-    averager = {k[len("averager__"):]: v for k, v in st.items() if k.startswith("averager__")}
-    sensitivity = {k: v for k, v in st.items() if k.startswith("sensitivity__")}
-    state = {k: v for k, v in st.items() if not k.startswith(("averager__", "sensitivity__"))}
-    for k in ("time", "dt", "wedge"):
-        state[k] = float(state[k])
-    state["step"] = int(state["step"])
-    state["state_version"] = int(state["state_version"])
+    state, averager, sensitivity = sb.split_checkpoint_state(sb.load_npz(ck))
     # Anything the engines write (VTK files where the run records them) goes to `scratch`: the
     # run's own directory stays untouched.
     run = sb.Run(ye, cfg, float(saved["kc_ratio"]), scratch, lambda *a: None, True)

@@ -735,6 +735,19 @@ def start_run(ye, cfg, kc, run_dir: Path, packing: dict, quiet: bool):
     return run_dir
 
 
+def split_checkpoint_state(st: dict) -> tuple[dict, dict, dict]:
+    """A checkpoint's arrays → (scene state with its scalars converted, averager state, sensitivity
+    averagers' state). KeyError/TypeError/ValueError where the checkpoint is incomplete."""
+    averager_state = {k[len("averager__"):]: v for k, v in st.items() if k.startswith("averager__")}
+    sensitivity_state = {k: v for k, v in st.items() if k.startswith("sensitivity__")}
+    scene_state = {k: v for k, v in st.items() if not k.startswith(("averager__", "sensitivity__"))}
+    for k in ("time", "dt", "wedge"):
+        scene_state[k] = float(scene_state[k])
+    scene_state["step"] = int(scene_state["step"])
+    scene_state["state_version"] = int(scene_state["state_version"])
+    return scene_state, averager_state, sensitivity_state
+
+
 def resume_run(ye, run_dir: Path, quiet: bool, overrides: dict | None = None):
     run_dir = Path(run_dir)
     cfg_path, ck = run_dir / "config.json", run_dir / "checkpoint" / "state.npz"
@@ -766,14 +779,8 @@ def resume_run(ye, run_dir: Path, quiet: bool, overrides: dict | None = None):
     if version != CHECKPOINT_VERSION:
         raise ConfigError(f"checkpoint version {version} in {ck} is not supported: this build reads version "
                           f"{CHECKPOINT_VERSION}; rerun from the start")
-    averager_state = {k[len("averager__"):]: v for k, v in st.items() if k.startswith("averager__")}
-    sensitivity_state = {k: v for k, v in st.items() if k.startswith("sensitivity__")}
-    scene_state = {k: v for k, v in st.items() if not k.startswith(("averager__", "sensitivity__"))}
     try:
-        for k in ("time", "dt", "wedge"):
-            scene_state[k] = float(scene_state[k])
-        scene_state["step"] = int(scene_state["step"])
-        scene_state["state_version"] = int(scene_state["state_version"])
+        scene_state, averager_state, sensitivity_state = split_checkpoint_state(st)
         phi_start, t_phi_start = st["phi_start"], float(st["t_phi_start"])
         wall_time = float(st["wall_time_s"])
         # CPU time: recorded from checkpoint version 1 builds of 2026-12-17 on; older checkpoints
