@@ -12,7 +12,7 @@ kn = our loading stiffness k1 (the packing's overlaps were made with it), the sa
 Verlet skin, gravity, μ and mass density; static wall particles not integrated, rotating ones
 driven by `fix move rotate` at the run's Ω about the z axis. The periodic wedge has no LAMMPS
 counterpart: the box is closed (boundary f f f) and the contacts across the seam are missing
-(≈ 2 % of them).
+(3.8 % of the contacts of the kc/kp = 0.2 state at t = 30 s).
 
 Then, unless --no-ours, our engine runs the same state (as bench/checkpoint_speed.py: the Luding
 law, averagers on) on --threads threads (default 1; LAMMPS on --procs MPI ranks, default 1). Prints one JSON object: LAMMPS's particle-steps/s from its
