@@ -10,9 +10,11 @@ Written to ``--out`` (small files only, no particle dumps; issue 11):
 
 * ``kc_<x>/``: summary.json, yield_locus.csv, report.md and the figures of each run;
 * ``comparison/``: comparison.md/json and the overlay of all loci and bands;
-* ``sweep.json`` and ``tables.md``: the headline numbers of every run side by side, and the
+* ``sweep.json`` and ``tables.md``: the headline numbers of every run side by side, the
   sensitivity tables — coarse-graining width (w/2, w, 2w), strain-rate threshold (γ̇_c × 0.5, 1,
-  2, 4) and averaging window (each half against the whole).
+  2, 4) and averaging window (each half against the whole) — and the locus by pressure class
+  (median |τ|/p and the mean excess strength |τ| − μ_0 p over the kc = 0 locus, at γ̇_c and
+  γ̇_c/2, the same classes for every run): where in p the adhesive strength sits.
 
 Everything is computed by the same :func:`analysis.analyse` as ``python3 -m analysis``; the tables
 are machine-written so that docs/RESULTS.md can quote them without copying numbers by hand.
@@ -26,6 +28,8 @@ import os
 import shutil
 import sys
 
+import numpy as np
+
 from .compare import write_comparison
 from .errors import AnalysisInputError
 from .output import dumps_json, write_files
@@ -36,6 +40,8 @@ from .rundir import load_run
 
 VARIANTS = ("w0.5", "w2", "first_half", "second_half")
 THRESHOLD_FACTORS = (0.5, 1.0, 2.0, 4.0)
+PRESSURE_FACTORS = (0.5, 1.0)  # γ̇_c factors of the pressure-class table
+PRESSURE_CLASSES = 5  # equal classes over (0, p_max] of the sweep, widths rounded up to 10 Pa
 KEEP = ("summary.json", "yield_locus.csv", "report.md", "yield_locus.png", "band_profile.png",
         "field_maps.png", "surface_profile.png", "particles_front.png")
 
@@ -152,6 +158,7 @@ def publish(sweep_dir, out_dir, figures=True, say=print, include_unfinished=Fals
     analyses = [analyse(r, opts) for r in runs]
     sweep = {"sweep_dir": os.path.abspath(sweep_dir), "runs": [], "width": [], "threshold": [], "window": [],
              "unfinished": unfinished_entries}
+    points = []  # (kc/kp, γ̇_c factor, p, |τ|) for the pressure-class table
     for r, a in zip(runs, analyses):
         files = {k: v for k, v in run_outputs(a).items() if k in KEEP}
         sub = os.path.join(out_dir, os.path.basename(r.path.rstrip("/")))
@@ -165,6 +172,8 @@ def publish(sweep_dir, out_dir, figures=True, say=print, include_unfinished=Fals
         for f in THRESHOLD_FACTORS:
             af = analyse(r, AnalysisOptions(gamma_dot_c=f * g0, figures=False))
             sweep["threshold"].append(dict(row_of(af.summary), factor=f))
+            if f in PRESSURE_FACTORS:
+                points.append((r.kc_ratio, f, af.locus.used("p"), af.locus.used("tau")))
         # Coarse-graining width and averaging window: the sensitivity averagers of the same run.
         for name in VARIANTS:
             vr = _load_variant(r.path, name)
@@ -176,6 +185,8 @@ def publish(sweep_dir, out_dir, figures=True, say=print, include_unfinished=Fals
             row["kc_ratio"] = r.kc_ratio
             sweep["width" if name.startswith("w") else "window"].append(row)
     for pa, rows in kept:
+        # yield_locus.csv holds the points at γ̇_c only: factor 1 of the pressure classes
+        points.append((pa.kc_ratio, 1.0, pa.locus.used("p"), pa.locus.used("tau")))
         base = row_of(pa.summary, pa.summary)  # summary.json holds the run statistics too
         base.update(preliminary=False, published_only=True)
         sweep["runs"].append(base)
@@ -186,6 +197,7 @@ def publish(sweep_dir, out_dir, figures=True, say=print, include_unfinished=Fals
     sweep["runs"] = [sweep["runs"][i] for i in order]
     for key in ("width", "threshold", "window"):
         sweep[key].sort(key=lambda r: r["kc_ratio"])
+    sweep["pressure"] = pressure_classes(points, sweep["runs"])
     items = [(a, f"kc/kp = {r.kc_ratio:g}" + ("" if run_is_finished(r) else " (preliminary)"))
              for r, a in zip(runs, analyses)] + [(pa, f"kc/kp = {pa.kc_ratio:g}") for pa, _ in kept]
     items = [items[i] for i in order]
@@ -193,6 +205,41 @@ def publish(sweep_dir, out_dir, figures=True, say=print, include_unfinished=Fals
                      figures=figures)
     write_files(out_dir, {"sweep.json": dumps_json(sweep), "tables.md": tables_markdown(sweep)})
     return sweep
+
+
+def pressure_edges(p_max, n_classes=PRESSURE_CLASSES):
+    """Class edges [Pa]: ``n_classes`` equal classes from 0, each 10 Pa × an integer wide,
+    the last one reaching ``p_max``."""
+    if not (p_max > 0 and math.isfinite(p_max)):
+        return []
+    step = 10.0 * math.ceil(p_max / n_classes / 10.0)
+    return [i * step for i in range(n_classes + 1)]
+
+
+def pressure_classes(points, runs):
+    """Rows of the pressure-class table from (kc/kp, factor, p, |τ|) point sets.
+
+    Per class [p_lo, p_hi): n, median |τ|/p, mean p, mean |τ| and the mean excess |τ| − μ_0 p,
+    with μ_0 the origin-fit μ_macro of the kc = 0 run of ``runs`` (None without one). The same
+    edges for every run (:func:`pressure_edges` of the largest p)."""
+    mu0 = next((r["mu_macro"] for r in runs if r["kc_ratio"] == 0 and r.get("mu_macro") is not None), None)
+    p_max = max((float(np.max(p)) for _, _, p, _ in points if len(p)), default=0.0)
+    edges = pressure_edges(p_max)
+    rows = []
+    for kc, factor, p, tau in sorted(points, key=lambda x: (x[0], x[1])):
+        p, tau = np.asarray(p, float), np.asarray(tau, float)
+        for lo, hi in zip(edges[:-1], edges[1:]):
+            m = (p >= lo) & (p < hi) if hi < edges[-1] else (p >= lo) & (p <= hi)
+            n = int(np.count_nonzero(m))
+            row = {"kc_ratio": kc, "factor": factor, "p_lo": lo, "p_hi": hi, "n": n,
+                   "median_mu": None, "mean_p": None, "mean_tau": None, "mean_excess": None}
+            if n:
+                row.update(median_mu=float(np.median(tau[m] / p[m])), mean_p=float(np.mean(p[m])),
+                           mean_tau=float(np.mean(tau[m])))
+                if mu0 is not None:
+                    row["mean_excess"] = row["mean_tau"] - mu0 * row["mean_p"]
+            rows.append(row)
+    return {"mu0": mu0, "edges": edges, "rows": rows}
 
 
 def _rel(x, ref):
@@ -272,6 +319,19 @@ def tables_markdown(sweep):
     for r in sweep["window"]:
         L.append(f"| {r['kc_ratio']:g} | [{r['t_avg_start']:.3g}, {r['t_end']:.3g}] | {_mu_cells(r, ref)} | "
                  f"{_band_cells(r)} |")
+    pc = sweep.get("pressure") or {}
+    if pc.get("rows"):
+        mu0 = pc.get("mu0")
+        L += ["", "## The locus by pressure class (same fields, γ̇ ≥ γ̇_c × factor)", "",
+              "Median |τ|/p per class and the mean excess strength |τ| − μ_0 p over the kc = 0 locus "
+              + (f"(μ_0 = {mu0:.4f}, its origin fit)" if mu0 is not None else "(no kc = 0 run: not given)")
+              + ". Published-only runs have their γ̇_c points only.", "",
+              "| kc/kp | factor | p [Pa] | points | median \\|τ\\|/p | mean p [Pa] | mean \\|τ\\| [Pa] | excess [Pa] |",
+              "|" + "---|" * 8]
+        for r in pc["rows"]:
+            L.append(f"| {r['kc_ratio']:g} | {r['factor']:g} | {r['p_lo']:g}–{r['p_hi']:g} | {r['n']} | "
+                     f"{_num(r['median_mu'], '.3f')} | {_num(r['mean_p'], '.0f')} | {_num(r['mean_tau'], '.1f')} | "
+                     f"{_num(r['mean_excess'], '.1f')} |")
     return "\n".join(L) + "\n"
 
 

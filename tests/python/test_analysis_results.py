@@ -161,3 +161,35 @@ def test_a_broken_published_run_is_refused_with_the_file_named(tmp_path):
     make_synthetic_run(str(second / "kc_0.5"), mu=0.2, b=1e-4, kc_ratio=0.5, noise=0.0)
     with pytest.raises(AnalysisInputError, match="summary.json"):
         results.publish(str(second), str(out), figures=False, say=lambda *a: None, keep_published=True)
+
+
+def test_pressure_edges_are_round_and_cover_p_max():
+    assert results.pressure_edges(470.0) == [0, 100, 200, 300, 400, 500]
+    assert results.pressure_edges(230.0) == [0, 50, 100, 150, 200, 250]
+    assert results.pressure_edges(40.0) == [0, 10, 20, 30, 40, 50]
+    assert results.pressure_edges(0.0) == [] and results.pressure_edges(float("nan")) == []
+
+
+def test_pressure_classes_locate_the_adhesive_strength(sweep):
+    """kc = 0: |τ| = 0.15 p, so every class has |τ|/p = 0.15 and no excess; kc = 1:
+    |τ| = 0.15 p + 2e-4 p², so |τ|/p = 0.15 + 2e-4 p grows class by class and the mean excess
+    over the kc = 0 locus is 2e-4 <p²> ≥ 2e-4 <p>²."""
+    _, out, sw, _ = sweep
+    pc = sw["pressure"]
+    assert pc["mu0"] == pytest.approx(0.15, rel=0.01)
+    assert pc["edges"][0] == 0 and len(pc["edges"]) == results.PRESSURE_CLASSES + 1
+    for factor in results.PRESSURE_FACTORS:
+        flat = [r for r in pc["rows"] if r["kc_ratio"] == 0.0 and r["factor"] == factor and r["n"]]
+        curved = [r for r in pc["rows"] if r["kc_ratio"] == 1.0 and r["factor"] == factor and r["n"]]
+        assert len(flat) >= 2 and len(curved) >= 2
+        for r in flat:
+            assert r["median_mu"] == pytest.approx(0.15, rel=0.01)
+            assert abs(r["mean_excess"]) < 0.01 * r["mean_tau"]
+        mus = [r["median_mu"] for r in curved]
+        assert mus == sorted(mus) and mus[-1] > mus[0] + 1e-4 * (curved[-1]["p_lo"] - curved[0]["p_hi"])
+        for r in curved:
+            assert r["mean_excess"] == pytest.approx(r["mean_tau"] - pc["mu0"] * r["mean_p"], rel=1e-12)
+            assert r["mean_excess"] >= 2e-4 * r["mean_p"] ** 2 * 0.98
+            assert r["median_mu"] == pytest.approx(0.15 + 2e-4 * r["mean_p"], rel=0.05)
+    md = (out / "tables.md").read_text()
+    assert "## The locus by pressure class" in md and f"(μ_0 = {pc['mu0']:.4f}" in md
