@@ -28,7 +28,6 @@ a Markdown table. Bad input: one line on stderr, exit status 2.
 """
 
 import argparse
-import json
 import math
 import os
 import sys
@@ -36,6 +35,7 @@ import sys
 import numpy as np
 
 from .errors import AnalysisInputError
+from .rundir import _load_json
 
 EXIT_BAD_INPUT = 2
 FREE = 0  # BodyKind::Free (yade_ext/core/snapshot.hpp)
@@ -66,14 +66,12 @@ def pull_off_force(max_overlap, a12, k1, kp, kc, plasticity_depth):
 
 
 def _material(run_dir):
-    path = os.path.join(run_dir, "config.json")
-    if not os.path.isfile(path):
+    config = _load_json(os.path.join(run_dir, "config.json"), required=False)
+    if config is None:
         raise AnalysisInputError(f"config.json: not found in {run_dir}")
-    try:
-        with open(path) as fh:
-            material = json.load(fh)["material"]
-    except (ValueError, KeyError, TypeError) as exc:
-        raise AnalysisInputError(f"config.json: no 'material' table in {run_dir} ({exc})") from None
+    material = config.get("material")
+    if not isinstance(material, dict):
+        raise AnalysisInputError(f"config.json: no 'material' table in {run_dir}")
     values = {}
     for key in MATERIAL_KEYS:
         v = material.get(key)

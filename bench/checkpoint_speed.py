@@ -46,6 +46,17 @@ def load_run(ye, run_dir: Path, threads: int, scratch: Path):
     return run.scene
 
 
+def time_steps(scene, steps: int, reps: int, warmup: int = 200) -> list:
+    """Run `warmup` steps, then `reps` times `steps` steps; the wall seconds of each repetition."""
+    scene.run(warmup)
+    times = []
+    for _ in range(reps):
+        t0 = time.perf_counter()
+        scene.run(steps)
+        times.append(time.perf_counter() - t0)
+    return times
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("run_dir", type=Path, help="a shear run directory with checkpoint/state.npz")
@@ -61,12 +72,7 @@ def main(argv=None) -> int:
     with tempfile.TemporaryDirectory(prefix="checkpoint_speed_") as scratch:
         scene = load_run(ye, a.run_dir, a.threads, Path(scratch))
         scene.batch_kernel = not a.scalar_kernel
-        scene.run(200)
-        rates = []
-        for _ in range(a.reps):
-            t0 = time.perf_counter()
-            scene.run(a.steps)
-            rates.append(a.steps / (time.perf_counter() - t0))
+        rates = [a.steps / t for t in time_steps(scene, a.steps, a.reps)]
     n = len(np.asarray(scene.positions))
     print(json.dumps({
         "run_dir": str(a.run_dir), "particles": n, "threads": a.threads, "steps": a.steps, "reps": a.reps,

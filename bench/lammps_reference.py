@@ -31,7 +31,6 @@ import shutil
 import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 import numpy as np
@@ -200,12 +199,7 @@ def main(argv=None) -> int:
         ye = sb.import_engine()
         with tempfile.TemporaryDirectory(prefix="lammps_reference_ours_") as scratch:
             scene = checkpoint_speed.load_run(ye, a.run_dir, a.threads, Path(scratch))
-            scene.run(200)
-            times = []
-            for _ in range(a.reps):
-                t0 = time.perf_counter()
-                scene.run(a.steps)
-                times.append(time.perf_counter() - t0)
+            times = checkpoint_speed.time_steps(scene, a.steps, a.reps)
         n = out["particles"]
         out["ours"] = {"threads": a.threads, "best_time_s": min(times), "all_times_s": times,
                        "particle_steps_per_s": n * a.steps / min(times),
