@@ -39,8 +39,10 @@ from .report import run_outputs
 from .rundir import load_run
 
 VARIANTS = ("w0.5", "w2", "first_half", "second_half")
-THRESHOLD_FACTORS = (0.5, 1.0, 2.0, 4.0)
-PRESSURE_FACTORS = (0.5, 1.0)  # γ̇_c factors of the pressure-class table
+# γ̇_c factors of the threshold table; 0.25 for the strongly adhesive runs, whose wide bands reach
+# γ̇_c only near the split (the shear length t_av·γ̇ is then ≈ 1 on the reduced preset's window)
+THRESHOLD_FACTORS = (0.25, 0.5, 1.0, 2.0, 4.0)
+PRESSURE_FACTORS = (0.25, 0.5, 1.0)  # γ̇_c factors of the pressure-class table
 PRESSURE_CLASSES = 5  # equal classes over (0, p_max] of the sweep, widths rounded up to 10 Pa
 KEEP = ("summary.json", "yield_locus.csv", "report.md", "yield_locus.png", "band_profile.png",
         "field_maps.png", "surface_profile.png", "particles_front.png")
@@ -171,7 +173,9 @@ def publish(sweep_dir, out_dir, figures=True, say=print, include_unfinished=Fals
         g0 = a.summary["gamma_dot_c"]
         for f in THRESHOLD_FACTORS:
             af = analyse(r, AnalysisOptions(gamma_dot_c=f * g0, figures=False))
-            sweep["threshold"].append(dict(row_of(af.summary), factor=f))
+            t_av = float(r.metadata["t_end"]) - float(r.metadata["t_start"])  # the averaged window
+            sweep["threshold"].append(dict(row_of(af.summary), factor=f,
+                                           shear_length=t_av * f * g0 if g0 is not None else None))
             if f in PRESSURE_FACTORS:
                 points.append((r.kc_ratio, f, af.locus.used("p"), af.locus.used("tau")))
         # Coarse-graining width and averaging window: the sensitivity averagers of the same run.
@@ -310,9 +314,12 @@ def tables_markdown(sweep):
         L.append(f"| {r['kc_ratio']:g} | {_num(_mm(r['coarse_graining_width']), '.2f')} | {_mu_cells(r, ref)} | "
                  f"{_band_cells(r)} |")
     L += ["", "## Strain-rate threshold (same fields, γ̇_c × factor)", "",
-          "| kc/kp | factor | γ̇_c [1/s] | μ_macro | Δμ vs factor 1 | points | m | c [Pa] |", "|" + "---|" * 8]
+          "Shear length: t_av·γ̇_c over the averaging window t_av (the paper: the critical state is established where it "
+          "clearly exceeds 1).", "",
+          "| kc/kp | factor | γ̇_c [1/s] | shear length | μ_macro | Δμ vs factor 1 | points | m | c [Pa] |", "|" + "---|" * 9]
     for r in sweep["threshold"]:
-        L.append(f"| {r['kc_ratio']:g} | {r['factor']:g} | {_num(r['gamma_dot_c'])} | {_mu_cells(r, ref)} | "
+        L.append(f"| {r['kc_ratio']:g} | {r['factor']:g} | {_num(r['gamma_dot_c'])} | {_num(r.get('shear_length'), '.2g')} | "
+                 f"{_mu_cells(r, ref)} | "
                  f"{_num(r['linear_slope'], '.4f')} | {_num(r['linear_intercept'])} |")
     L += ["", "## Averaging window (same run, each half of [t_a, t_end])", "",
           "| kc/kp | window [s] | μ_macro | Δμ vs whole window | points | R_c surface [mm] | W surface [mm] |", "|" + "---|" * 7]
@@ -325,7 +332,8 @@ def tables_markdown(sweep):
         L += ["", "## The locus by pressure class (same fields, γ̇ ≥ γ̇_c × factor)", "",
               "Median |τ|/p per class and the mean excess strength |τ| − μ_0 p over the kc = 0 locus "
               + (f"(μ_0 = {mu0:.4f}, its origin fit)" if mu0 is not None else "(no kc = 0 run: not given)")
-              + ". Published-only runs have their γ̇_c points only.", "",
+              + ". Published-only runs have their γ̇_c points only. The shear length t_av·γ̇_c·factor "
+              "(the paper's criterion: ≫ 1 for an established critical state) is in the threshold table.", "",
               "| kc/kp | factor | p [Pa] | points | median \\|τ\\|/p | mean p [Pa] | mean \\|τ\\| [Pa] | excess [Pa] |",
               "|" + "---|" * 8]
         for r in pc["rows"]:

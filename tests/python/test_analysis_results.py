@@ -51,7 +51,7 @@ def test_the_kc0_locus_slope_is_recovered(sweep):
 
 
 def test_sensitivity_tables_hold_the_variants_with_their_shifts(sweep):
-    _, out, sw, _ = sweep
+    root, out, sw, _ = sweep
     by = {(r["kc_ratio"], r["variant"]): r for r in sw["width"] + sw["window"]}
     assert set(by) == {(kc, v) for kc in (0.0, 1.0) for v in results.VARIANTS}
     assert by[(0.0, "w0.5")]["mu_macro"] == pytest.approx(0.153, rel=0.01)
@@ -62,9 +62,15 @@ def test_sensitivity_tables_hold_the_variants_with_their_shifts(sweep):
     assert [r["factor"] for r in th] == list(results.THRESHOLD_FACTORS)
     g1 = next(r["gamma_dot_c"] for r in th if r["factor"] == 1.0)
     assert next(r["gamma_dot_c"] for r in th if r["factor"] == 4.0) == pytest.approx(4 * g1)
+    # Shear length t_av·γ̇_c over the averaged window of fields.npz (t_start .. t_end).
+    with np.load(root / "kc_0" / "fields.npz") as f:
+        t_av = float(f["t_end"]) - float(f["t_start"])
+    for r in th:
+        assert r["shear_length"] == pytest.approx(t_av * r["gamma_dot_c"], rel=1e-12)
     md = (out / "tables.md").read_text()
     for head in ("## Runs", "## Coarse-graining width", "## Strain-rate threshold", "## Averaging window"):
         assert head in md
+    assert "| shear length |" in md
     assert "+2.0 %" in md and "-2.0 %" in md  # w0.5 / w2 rows relative to w = <a>
 
 
