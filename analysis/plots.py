@@ -267,6 +267,40 @@ def plot_compare_loci(items, mu_reference=0.15):
     return fig
 
 
+def plot_loci_by_threshold(points, pressure, factors, gamma_dot_c=None, mu_reference=0.15):
+    """The sweep's loci at several strain-rate thresholds, one panel per factor of γ̇_c.
+
+    points: [(kc/kp, factor, p, |τ|), ...] (the pressure-class table's point sets);
+    pressure: :func:`analysis.results.pressure_classes` output, whose class means
+    (mean p, mean |τ|) are drawn as lines over the scatter (the shape of each locus);
+    gamma_dot_c: the sweep's γ̇_c [1/s] for the titles (None: factors only)."""
+    fig = Figure(figsize=(5.2 * len(factors), 4.8))
+    kcs = sorted({kc for kc, *_ in points})
+    colours = {kc: f"C{n % 10}" for n, kc in enumerate(kcs)}
+    pmax = max((float(np.max(p)) for *_, p, _ in points if len(p)), default=1.0)
+    for i, factor in enumerate(factors):
+        ax = fig.add_subplot(1, len(factors), i + 1)
+        for kc, f, p, tau in sorted(points, key=lambda x: x[0]):
+            if f != factor or not len(p):
+                continue
+            ax.scatter(p, tau, s=5, color=colours[kc], alpha=0.35, lw=0)
+            rows = [r for r in pressure.get("rows", []) if r["kc_ratio"] == kc and r["factor"] == f
+                    and r["n"]]
+            ax.plot([r["mean_p"] for r in rows], [r["mean_tau"] for r in rows], "o-", ms=4,
+                    color=colours[kc], label=f"kc/kp = {kc:g} ({len(p)} bins)")
+        pp = np.linspace(0, pmax * 1.05, 50)
+        ax.plot(pp, mu_reference * pp, "k--", lw=1, label=f"μ = {mu_reference:g} (paper)")
+        ax.set_xlabel("p [Pa]")
+        ax.set_ylabel("|τ| [Pa]")
+        ax.set_xlim(0, pmax * 1.05)
+        ax.set_ylim(bottom=0)
+        rate = f" = {factor * gamma_dot_c:.3g} 1/s" if gamma_dot_c else ""
+        ax.set_title(f"γ̇ ≥ {factor:g} γ̇_c{rate}; lines: class means")
+        ax.legend(fontsize=7, loc="upper left")
+    fig.tight_layout()
+    return fig
+
+
 def plot_compare_band(items):
     """Overlay of R_c(z) and W(z); items = [(label, ShearBand), ...]."""
     fig = Figure(figsize=(9, 4.2))

@@ -11,10 +11,12 @@ Written to ``--out`` (small files only, no particle dumps; issue 11):
 * ``kc_<x>/``: summary.json, yield_locus.csv, report.md and the figures of each run;
 * ``comparison/``: comparison.md/json and the overlay of all loci and bands;
 * ``sweep.json`` and ``tables.md``: the headline numbers of every run side by side, the
-  sensitivity tables — coarse-graining width (w/2, w, 2w), strain-rate threshold (γ̇_c × 0.5, 1,
-  2, 4) and averaging window (each half against the whole) — and the locus by pressure class
-  (median |τ|/p and the mean excess strength |τ| − μ_0 p over the kc = 0 locus, at γ̇_c and
-  γ̇_c/2, the same classes for every run): where in p the adhesive strength sits.
+  sensitivity tables — coarse-graining width (w/2, w, 2w), strain-rate threshold (γ̇_c × 0.25,
+  0.5, 1, 2, 4, with the shear length t_av·γ̇_c) and averaging window (each half against the
+  whole) — and the locus by pressure class (median |τ|/p and the mean excess strength
+  |τ| − μ_0 p over the kc = 0 locus, at γ̇_c, γ̇_c/2 and γ̇_c/4, the same classes for every run):
+  where in p the adhesive strength sits;
+* ``loci_by_threshold.png``: all loci at γ̇_c and at γ̇_c/4 with their class means.
 
 Everything is computed by the same :func:`analysis.analyse` as ``python3 -m analysis``; the tables
 are machine-written so that docs/RESULTS.md can quote them without copying numbers by hand.
@@ -43,6 +45,8 @@ VARIANTS = ("w0.5", "w2", "first_half", "second_half")
 # γ̇_c only near the split (the shear length t_av·γ̇ is then ≈ 1 on the reduced preset's window)
 THRESHOLD_FACTORS = (0.25, 0.5, 1.0, 2.0, 4.0)
 PRESSURE_FACTORS = (0.25, 0.5, 1.0)  # γ̇_c factors of the pressure-class table
+LOCI_FIGURE = "loci_by_threshold.png"  # all loci at γ̇_c and at γ̇_c/4, with the class means
+LOCI_FIGURE_FACTORS = (1.0, 0.25)
 PRESSURE_CLASSES = 5  # equal classes over (0, p_max] of the sweep, widths rounded up to 10 Pa
 KEEP = ("summary.json", "yield_locus.csv", "report.md", "yield_locus.png", "band_profile.png",
         "field_maps.png", "surface_profile.png", "particles_front.png")
@@ -207,7 +211,13 @@ def publish(sweep_dir, out_dir, figures=True, say=print, include_unfinished=Fals
     items = [items[i] for i in order]
     write_comparison([a for a, _ in items], os.path.join(out_dir, "comparison"), [lab for _, lab in items],
                      figures=figures)
-    write_files(out_dir, {"sweep.json": dumps_json(sweep), "tables.md": tables_markdown(sweep)})
+    files = {"sweep.json": dumps_json(sweep), "tables.md": tables_markdown(sweep)}
+    if figures:
+        from . import plots
+        g0 = next((r["gamma_dot_c"] for r in sweep["runs"] if r.get("gamma_dot_c")), None)
+        files[LOCI_FIGURE] = plots.png_bytes(plots.plot_loci_by_threshold(
+            points, sweep["pressure"], LOCI_FIGURE_FACTORS, g0))
+    write_files(out_dir, files)
     return sweep
 
 

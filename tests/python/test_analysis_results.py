@@ -199,3 +199,27 @@ def test_pressure_classes_locate_the_adhesive_strength(sweep):
             assert r["median_mu"] == pytest.approx(0.15 + 2e-4 * r["mean_p"], rel=0.05)
     md = (out / "tables.md").read_text()
     assert "## The locus by pressure class" in md and f"(μ_0 = {pc['mu0']:.4f}" in md
+
+
+def test_loci_by_threshold_figure_draws_each_run_at_each_factor():
+    """One panel per factor; per run a scatter and the line through its class means."""
+    from analysis import plots
+    rng = np.random.default_rng(0)
+    points = []
+    for kc in (0.0, 0.4):
+        for f in (1.0, 0.25):
+            p = rng.uniform(10, 500, 40)
+            points.append((kc, f, p, 0.2 * p + 250 * kc))
+    pc = results.pressure_classes(points, [{"kc_ratio": 0.0, "mu_macro": 0.2}])
+    fig = plots.plot_loci_by_threshold(points, pc, (1.0, 0.25), gamma_dot_c=0.24)
+    axes = fig.get_axes()
+    assert len(axes) == 2 and "0.06 1/s" in axes[1].get_title()
+    for ax in axes:
+        lines = [ln for ln in ax.get_lines() if ln.get_label().startswith("kc/kp")]
+        assert [ln.get_label() for ln in lines] == ["kc/kp = 0 (40 bins)", "kc/kp = 0.4 (40 bins)"]
+        # The class-mean line of kc/kp = 0.4 lies 100 Pa above that of kc = 0 (same p classes).
+        y0, y4 = lines[0].get_ydata(), lines[1].get_ydata()
+        assert len(y0) == results.PRESSURE_CLASSES
+        x0, x4 = lines[0].get_xdata(), lines[1].get_xdata()
+        assert np.allclose(np.asarray(y4) - 0.2 * np.asarray(x4), 100.0)
+        assert np.allclose(np.asarray(y0) - 0.2 * np.asarray(x0), 0.0, atol=1e-9)
