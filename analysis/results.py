@@ -175,9 +175,9 @@ def publish(sweep_dir, out_dir, figures=True, say=print, include_unfinished=Fals
         say(f"kc/kp = {r.kc_ratio:g}: mu_macro = {_num(base['mu_macro'], '.4g')}, R_c = {_num(base['R_c_surface'])} m")
         # Strain-rate threshold classes: the same fields, other γ̇_c.
         g0 = a.summary["gamma_dot_c"]
+        t_av = float(r.metadata["t_end"]) - float(r.metadata["t_start"])  # the averaged window
         for f in THRESHOLD_FACTORS:
             af = analyse(r, AnalysisOptions(gamma_dot_c=f * g0, figures=False))
-            t_av = float(r.metadata["t_end"]) - float(r.metadata["t_start"])  # the averaged window
             sweep["threshold"].append(dict(row_of(af.summary), factor=f,
                                            shear_length=t_av * f * g0 if g0 is not None else None))
             if f in PRESSURE_FACTORS:
