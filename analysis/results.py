@@ -230,15 +230,16 @@ def pressure_edges(p_max, n_classes=PRESSURE_CLASSES):
     return [i * step for i in range(n_classes + 1)]
 
 
-def pressure_classes(points, runs):
+def pressure_classes(points, runs, edges=None):
     """Rows of the pressure-class table from (kc/kp, factor, p, |τ|) point sets.
 
     Per class [p_lo, p_hi): n, median |τ|/p, mean p, mean |τ| and the mean excess |τ| − μ_0 p,
     with μ_0 the origin-fit μ_macro of the kc = 0 run of ``runs`` (None without one). The same
-    edges for every run (:func:`pressure_edges` of the largest p)."""
+    edges for every run: ``edges`` [Pa], or :func:`pressure_edges` of the largest p."""
     mu0 = next((r["mu_macro"] for r in runs if r["kc_ratio"] == 0 and r.get("mu_macro") is not None), None)
-    p_max = max((float(np.max(p)) for _, _, p, _ in points if len(p)), default=0.0)
-    edges = pressure_edges(p_max)
+    if edges is None:
+        p_max = max((float(np.max(p)) for _, _, p, _ in points if len(p)), default=0.0)
+        edges = pressure_edges(p_max)
     rows = []
     for kc, factor, p, tau in sorted(points, key=lambda x: (x[0], x[1])):
         p, tau = np.asarray(p, float), np.asarray(tau, float)
