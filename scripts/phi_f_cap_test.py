@@ -29,6 +29,7 @@ sys.path.insert(0, str(ROOT))
 from analysis import contact_history, results  # noqa: E402
 from analysis.errors import AnalysisInputError  # noqa: E402
 from analysis.pipeline import AnalysisOptions, analyse  # noqa: E402
+from analysis.report import _table  # noqa: E402
 from analysis.rundir import load_run  # noqa: E402
 
 FACTORS = (1.0, 0.5, 0.25)  # γ̇_c factors
@@ -88,7 +89,7 @@ def summarise(out, kc, phi_fs):
                "fits": {}, "classes": None, "contacts": None}
         points = []
         for factor in FACTORS:
-            af = analyse(run, AnalysisOptions(gamma_dot_c=factor * g0, figures=False))
+            af = a if factor == 1.0 else analyse(run, AnalysisOptions(gamma_dot_c=factor * g0, figures=False))
             row["fits"][f"{factor:g}"] = _fits(af.locus)
             points.append((kc, factor, af.locus.used("p"), af.locus.used("tau")))
         all_points.append(points)
@@ -105,36 +106,28 @@ def summarise(out, kc, phi_fs):
     return {"kc_ratio": kc, "factors": list(FACTORS), "runs": rows}
 
 
-def _n(x, fmt):
-    return "–" if x is None or (isinstance(x, float) and not math.isfinite(x)) else format(x, fmt)
-
-
 def markdown(s):
-    kc = s["kc_ratio"]
+    kc, num = s["kc_ratio"], results._num
+    fits = [[f"{r['phi_f']:g}", num(r["mu0"], ".3f"), fac, ft["n"], num(ft["mu"], ".3f"), num(ft["m"], ".3f"),
+             f"{num(ft['c'], '.1f')} ± {num(ft['c_err'], '.1f')}", f"{num(ft['b'], '.2e')} ± {num(ft['b_err'], '.1e')}"]
+            for r in s["runs"] for fac, ft in r["fits"].items()]
+    classes = [[f"{r['phi_f']:g}", f"{c['factor']:g}", f"{c['p_lo']:g}–{c['p_hi']:g}", c["n"],
+                num(c["median_mu"], ".3f"), num(c["mean_excess"], ".1f")]
+               for r in s["runs"] for c in r["classes"]["rows"]]
+    bands = [[f"{r['phi_f']:g}"] + [num(results._mm(r[k]), ".1f") for k in
+                                    ("R_c_surface_kc0", "W_surface_kc0", "R_c_surface", "W_surface")]
+             for r in s["runs"]]
     L = [f"# Plasticity depth φ_f against the curvature of the kc/kp = {kc:g} locus", "",
          "Written by `scripts/phi_f_cap_test.py`. μ_0: origin fit of the kc = 0 run with the same φ_f; "
          "excess = mean |τ| − μ_0 p per pressure class; fits over the bins with γ̇ ≥ γ̇_c × factor "
          "(c, m: |τ| = c + m p; b: |τ| = μ p + b p²; errors × the coarse-graining kernel's correlation factor, as in `python3 -m analysis`).", "",
          "## Fits", "",
-         "| φ_f | μ_0 (kc = 0) | factor | bins | μ (origin) | m | c [Pa] | b [1/Pa] |", "|" + "---|" * 8]
-    for r in s["runs"]:
-        for fac, ft in r["fits"].items():
-            L.append(f"| {r['phi_f']:g} | {_n(r['mu0'], '.3f')} | {fac} | {ft['n']} | {_n(ft['mu'], '.3f')} | "
-                     f"{_n(ft['m'], '.3f')} | {_n(ft['c'], '.1f')} ± {_n(ft['c_err'], '.1f')} | "
-                     f"{_n(ft['b'], '.2e')} ± {_n(ft['b_err'], '.1e')} |")
-    L += ["", "## Excess strength by pressure class", "",
-          "| φ_f | factor | p [Pa] | bins | median \\|τ\\|/p | excess [Pa] |", "|" + "---|" * 6]
-    for r in s["runs"]:
-        for c in r["classes"]["rows"]:
-            L.append(f"| {r['phi_f']:g} | {c['factor']:g} | {c['p_lo']:g}–{c['p_hi']:g} | {c['n']} | "
-                     f"{_n(c['median_mu'], '.3f')} | {_n(c['mean_excess'], '.1f')} |")
-    L += ["", "## Surface band", "", "| φ_f | R_c kc = 0 [mm] | W kc = 0 [mm] | R_c [mm] | W [mm] |",
-          "|" + "---|" * 5]
-    for r in s["runs"]:
-        mm = [None if x is None else 1e3 * x for x in (r["R_c_surface_kc0"], r["W_surface_kc0"],
-                                                      r["R_c_surface"], r["W_surface"])]
-        L.append(f"| {r['phi_f']:g} | " + " | ".join(_n(x, ".1f") for x in mm) + " |")
-    L += ["", f"## Contacts of the kc/kp = {kc:g} runs at their last checkpoint", ""]
+         _table(["φ_f", "μ_0 (kc = 0)", "factor", "bins", "μ (origin)", "m", "c [Pa]", "b [1/Pa]"], fits),
+         "", "## Excess strength by pressure class", "",
+         _table(["φ_f", "factor", "p [Pa]", "bins", "median |τ|/p", "excess [Pa]"], classes),
+         "", "## Surface band", "",
+         _table(["φ_f", "R_c kc = 0 [mm]", "W kc = 0 [mm]", "R_c [mm]", "W [mm]"], bands),
+         "", f"## Contacts of the kc/kp = {kc:g} runs at their last checkpoint", ""]
     for r in s["runs"]:
         L += [f"φ_f = {r['phi_f']:g}:", ""]
         L.append(contact_history.format_table(r["contacts"]) if r.get("contacts")
