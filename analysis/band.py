@@ -7,6 +7,11 @@ surface slab is the highest row in which at least ``surface_coverage`` (default 
 the columns away from the cylinders are still below the free surface — the slab just below
 the surface. Its R_c is compared with the Fenistein–van Hecke scaling
 1 - R_c / R_s = (H / R_s)^(5/2) for the fill height H.
+
+When the fit puts R_c outside the fitted r range the slab has no step inside the cell (band
+at a wall, or no band); :func:`corotating_fraction` then says how much of the bed above the
+static inner bottom turns with the outer cylinder (strong adhesion: nearly all of it, the
+shear sits on the static bottom and at the inner cylinder).
 """
 
 import math
@@ -58,6 +63,26 @@ class ErfFit:
     def centre_inside(self):
         """True when R_c lies inside the fitted r range."""
         return self.ok and self.r_min <= self.R_c <= self.r_max
+
+
+COROTATING_THRESHOLD = 0.9
+
+
+def corotating_fraction(run, mask, threshold=COROTATING_THRESHOLD):
+    """Share of the bulk above the static inner bottom (r < R_s) that turns with the outer
+    cylinder: the r-weighted (volume) fraction of the ``mask`` bins with r < R_s and
+    omega/Omega_o >= ``threshold`` [1]; NaN when there is no such bin.
+
+    A band that rises from the split to R_c at the surface leaves only the wedge between it
+    and R_s co-rotating; a bed that slides as one block over the static bottom gives ~1.
+    """
+    R_s = float(run.geometry["r_split"])
+    omega_hat = run.fields["omega"] / run.omega_drive
+    sel = mask & (run.r[:, None] < R_s) & np.isfinite(omega_hat)
+    if not np.any(sel):
+        return float("nan")
+    w = np.broadcast_to(run.r[:, None], sel.shape)[sel]
+    return float(np.sum(w * (omega_hat[sel] >= threshold)) / np.sum(w))
 
 
 def _failed(z, n, rmin, rmax, msg):
@@ -128,7 +153,9 @@ class ShearBand:
 
     ``slabs`` are the fits of each bulk grid row from the bottom up; ``surface`` is the fit
     of the surface slab; ``fill_height`` [m] with its ``fill_height_source``;
-    ``R_c_fenistein`` [m] the Fenistein–van Hecke prediction for that H.
+    ``R_c_fenistein`` [m] the Fenistein–van Hecke prediction for that H; ``corotating``
+    the share of the bed at r < R_s that turns with the outer cylinder
+    (:func:`corotating_fraction`).
     """
 
     slabs: list
@@ -139,6 +166,7 @@ class ShearBand:
     R_c_fenistein: float
     omega_drive: float
     correlation_factor: float
+    corotating: float = float("nan")
     notes: list = field(default_factory=list)
 
     @property
@@ -210,9 +238,15 @@ def fit_shear_band(run, wall_margin=None, nu_surface=NU_SURFACE, surface_coverag
     if outside:
         notes.append(f"{len(outside)} slab fits put R_c outside the fitted r range "
                      "(extrapolated band centre).")
+    corot = corotating_fraction(run, mask)
+    if surface.ok and not surface.centre_inside and corot >= 0.5:
+        notes.append(f"{100 * corot:.0f} % of the bed above the static bottom (r < R_s) turns "
+                     f"with the outer cylinder (omega/Omega_o >= {COROTATING_THRESHOLD:g}): the "
+                     "shear sits on the static bottom and at the inner cylinder, not in a band "
+                     "that the erf fits can place.")
     H, source = fill_height(run, nu_surface)
     R_s = float(run.geometry["r_split"])
     return ShearBand(slabs=slabs, surface=surface, surface_index=surf_idx,
                      fill_height=H, fill_height_source=source,
                      R_c_fenistein=fenistein_R_c(H, R_s), omega_drive=run.omega_drive,
-                     correlation_factor=factor, notes=notes)
+                     correlation_factor=factor, corotating=corot, notes=notes)

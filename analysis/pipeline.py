@@ -155,6 +155,7 @@ def summary_dict(a):
         "W_surface": s.W,
         "W_surface_err": s.W_err,
         "R_c_surface_inside": s.centre_inside,
+        "corotating_fraction": band.corotating,
         "z_surface_slab": s.z,
         "surface_fit_rms": s.rms,
         "band_correlation_factor": band.correlation_factor,
@@ -163,7 +164,8 @@ def summary_dict(a):
         "R_c_fenistein": band.R_c_fenistein,
         "R_c_fenistein_rel_diff": band.R_c_fenistein_rel_diff,
         "band_slabs": [{"z": b.z, "R_c": b.R_c, "R_c_err": b.R_c_err, "W": b.W,
-                        "W_err": b.W_err, "rms": b.rms, "n": b.n, "ok": b.ok}
+                        "W_err": b.W_err, "rms": b.rms, "n": b.n, "ok": b.ok,
+                        "inside": b.centre_inside}
                        for b in band.slabs],
         "n_particles": _stat(stats, "n_particles"),
         "n_wall_particles": _stat(stats, "n_wall_particles"),

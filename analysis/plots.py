@@ -89,10 +89,11 @@ def plot_field_maps(run, band, mask, gamma_dot_c, nu_surface=0.3):
         im = ax.pcolormesh(r, z, d.T, shading="nearest", cmap="viridis", **kw)
         fig.colorbar(im, ax=ax, label=label)
         if n == 0:
-            good = [s for s in band.slabs if s.ok]
-            ax.plot([s.R_c * MM for s in good], [s.z * MM for s in good], "w.", ms=3,
-                    label="R_c(z)")
-            ax.legend(fontsize=7, loc="lower left")
+            good = [s for s in band.slabs if s.centre_inside]  # extrapolated ones lie off the map
+            if good:
+                ax.plot([s.R_c * MM for s in good], [s.z * MM for s in good], "w.", ms=3,
+                        label="R_c(z)")
+                ax.legend(fontsize=7, loc="lower left")
         inside = data[~outside & np.isfinite(data)]
         if n == 1 and inside.size and inside.min() < gamma_dot_c < inside.max():
             ax.contour(r, z, np.where(outside, np.nan, data).T, levels=[gamma_dot_c],
@@ -141,7 +142,8 @@ def plot_surface_profile(run, band, mask):
 def plot_band(run, band):
     """R_c(z) and W(z) with their standard errors."""
     fig = Figure(figsize=(9, 4.2))
-    good = [s for s in band.slabs if s.ok and math.isfinite(s.R_c_err)]
+    good = [s for s in band.slabs if s.centre_inside and math.isfinite(s.R_c_err)]
+    out = [s for s in band.slabs if s.ok and not s.centre_inside]
     z = np.array([s.z for s in good]) * MM
     ax1, ax2 = fig.add_subplot(1, 2, 1), fig.add_subplot(1, 2, 2)
     if good:
@@ -149,11 +151,15 @@ def plot_band(run, band):
                      fmt="o", ms=3, label="R_c(z)")
         ax2.errorbar([s.W * MM for s in good], z, xerr=[s.W_err * MM for s in good],
                      fmt="o", ms=3, color="tab:green", label="W(z)")
+    if out:  # no step inside the cell: drawn at the edge of the fitted range, hollow
+        ax1.plot([min(max(s.R_c, s.r_min), s.r_max) * MM for s in out], [s.z * MM for s in out],
+                 "o", ms=4, mfc="none", color="0.5",
+                 label=f"extrapolated ({len(out)} slabs), shown at the range's edge")
     ax1.axvline(float(run.geometry["r_split"]) * MM, color="0.5", ls=":", label="R_s")
     if math.isfinite(band.R_c_fenistein) and math.isfinite(band.fill_height):
         ax1.plot([band.R_c_fenistein * MM], [band.fill_height * MM], "b*", ms=10,
                  label="Fenistein–van Hecke (surface)")
-    if band.surface.ok:
+    if band.surface.centre_inside:
         ax1.plot([band.surface.R_c * MM], [band.surface.z * MM], "rs", ms=6, mfc="none",
                  label="surface slab")
     for ax, xl in ((ax1, "R_c [mm]"), (ax2, "W [mm]")):
@@ -306,8 +312,10 @@ def plot_compare_band(items):
     fig = Figure(figsize=(9, 4.2))
     ax1, ax2 = fig.add_subplot(1, 2, 1), fig.add_subplot(1, 2, 2)
     for n, (label, band) in enumerate(items):
-        good = [s for s in band.slabs if s.ok]
+        good = [s for s in band.slabs if s.centre_inside]
         z = [s.z * MM for s in good]
+        if not good:
+            label += " (no band inside the cell)"
         ax1.plot([s.R_c * MM for s in good], z, "o-", ms=3, color=f"C{n % 10}",
                  label=label)
         ax2.plot([s.W * MM for s in good], z, "o-", ms=3, color=f"C{n % 10}",

@@ -72,7 +72,10 @@ def load_published(path):
     for k in ("p", "tau"):
         if k not in points:
             raise AnalysisInputError(f"{lp}: column {k!r} is missing")
-    slabs = [SimpleNamespace(**{**dict(z=float("nan"), R_c=float("nan"), W=float("nan"), ok=False), **s})
+    # centre_inside as analysis.band.ErfFit has it; summaries written before the slabs
+    # carried "inside" count a successful fit as inside
+    slabs = [SimpleNamespace(**{**dict(z=float("nan"), R_c=float("nan"), W=float("nan"), ok=False), **s,
+                                "centre_inside": bool(s.get("ok")) and s.get("inside", True) is not False})
              for s in summary.get("band_slabs") or [] if isinstance(s, dict)]
     locus = PublishedLocus(points, summary.get("mu_macro"), summary.get("mu_macro_err"))
     return PublishedAnalysis(path, summary, locus, SimpleNamespace(slabs=slabs))

@@ -157,10 +157,16 @@ def report_markdown(a, figure_names):
             f"{fmt(band.fill_height, 4, MM)} mm ({band.fill_height_source}) and R_s = "
             f"{fmt(float(run.geometry['r_split']), 4, MM)} mm gives R_c = "
             f"{fmt(band.R_c_fenistein, 4, MM)} mm; measured/predicted − 1 = "
-            f"{fmt(band.R_c_fenistein_rel_diff, 3)}.", "", "Per slab:", ""]
+            f"{fmt(band.R_c_fenistein_rel_diff, 3)}.", "",
+            f"Share of the bed above the static bottom (r < R_s) that turns with the outer "
+            f"cylinder (ω/Ω_o ≥ 0.9, volume-weighted over the bulk): {fmt(band.corotating, 3)}.",
+            "", "Per slab (remark 'extrapolated': R_c outside the fitted r range, no step "
+            "inside the cell):", ""]
     out.append(_table(["z [mm]", "R_c [mm]", "W [mm]", "RMS residual", "points", "remark"],
                       [[fmt(b.z, 4, MM), pm(b.R_c, b.R_c_err, 4, MM),
-                        pm(b.W, b.W_err, 4, MM), fmt(b.rms, 3), b.n, b.message]
+                        pm(b.W, b.W_err, 4, MM), fmt(b.rms, 3), b.n,
+                        "; ".join(x for x in (b.message, "" if (not b.ok or b.centre_inside)
+                                              else "extrapolated") if x)]
                        for b in band.slabs]))
 
     rst = a.rst

@@ -71,11 +71,13 @@ def row_of(summary, stats=None):
         "nonlinear_b_err", "n_locus_points", "inertial_number_max", "R_c_surface",
         "R_c_surface_err", "W_surface", "W_surface_err", "R_c_fenistein", "R_c_fenistein_rel_diff",
         "fill_height", "gamma_dot_c", "coarse_graining_width", "rst_sigma1", "rst_sigma_c",
-        "rst_ffc", "rst_phi_e_deg", "rst_cohesion", "rst_bulk_density")}
+        "rst_ffc", "rst_phi_e_deg", "rst_cohesion", "rst_bulk_density", "R_c_surface_inside",
+        "corotating_fraction")}
     slabs = [b for b in s.get("band_slabs", []) if b.get("ok")]
     if slabs:
         low = min(slabs, key=lambda b: b["z"])
-        row.update(R_c_bottom=low["R_c"], W_bottom=low["W"], z_bottom_slab=low["z"])
+        row.update(R_c_bottom=low["R_c"], W_bottom=low["W"], z_bottom_slab=low["z"],
+                   R_c_bottom_inside=low.get("inside"))
     if stats:
         row.update(wall_time_s=stats.get("wall_time_s"), cpu_time_s=stats.get("cpu_time_s"),
                    cpu_time_from_step=stats.get("cpu_time_from_step"),
@@ -273,8 +275,14 @@ def _mu_cells(r, ref):
             f"{r['n_locus_points']}")
 
 
+def _extrapolated(r, key):
+    """' (extrapolated)' when the fit put this band centre outside its r range."""
+    return " (extrapolated)" if r.get(key) is False and r.get(key.replace("_inside", "")) is not None else ""
+
+
 def _band_cells(r):
-    return f"{_num(_mm(r['R_c_surface']), '.1f')} | {_num(_mm(r['W_surface']), '.1f')}"
+    return (f"{_num(_mm(r['R_c_surface']), '.1f')}{_extrapolated(r, 'R_c_surface_inside')} | "
+            f"{_num(_mm(r['W_surface']), '.1f')}")
 
 
 def _unfinished_sentence(sweep):
@@ -300,20 +308,24 @@ def tables_markdown(sweep):
     L = ["# Sweep tables (written by `python3 -m analysis.results`)", "",
          f"Source: `{sweep['sweep_dir']}`. " + _unfinished_sentence(sweep) + _kept_sentence(sweep) + "μ_macro is the origin fit |τ| = μ p over the bins with "
          "γ̇ > γ̇_c (errors: block averages × correlation factor); c and m are the linear fit |τ| = c + m p; "
-         "b is the quadratic term of |τ| = μ p + b p²; R_c, W: erf fit of the surface band; "
-         "FvH: Fenistein–van Hecke R_c at the measured filling height H.", "",
+         "b is the quadratic term of |τ| = μ p + b p²; R_c, W: erf fit of the surface band "
+         "('extrapolated': R_c outside the fitted r range, no step inside the cell); "
+         "FvH: Fenistein–van Hecke R_c at the measured filling height H; co-rotating: share of the bed above "
+         "the static bottom (r < R_s) with ω/Ω_o ≥ 0.9.", "",
          "## Runs", "",
          "| kc/kp | μ_macro | m | c [Pa] | b [1/Pa] | points | I_max | R_c surface [mm] | W surface [mm] | "
-         "R_c bottom [mm] | W bottom [mm] | FvH R_c [mm] | H [mm] | σ1 [Pa] | σc [Pa] | ffc | φe [°] | wall time [s] |",
-         "|" + "---|" * 18]
+         "R_c bottom [mm] | W bottom [mm] | co-rotating | FvH R_c [mm] | H [mm] | σ1 [Pa] | σc [Pa] | ffc | φe [°] | wall time [s] |",
+         "|" + "---|" * 19]
     for r in sweep["runs"]:
         ffc = r.get("rst_ffc")
         L.append(
             f"| {r['kc_ratio']:g}{' (preliminary)' if r.get('preliminary') else ''}{' (published)' if r.get('published_only') else ''} | {_pm(r['mu_macro'], r['mu_macro_err'], '.4f')} | "
             f"{_pm(r['linear_slope'], r['linear_slope_err'], '.4f')} | {_pm(r['linear_intercept'], r['linear_intercept_err'])} | "
             f"{_pm(r['nonlinear_b'], r['nonlinear_b_err'])} | {r['n_locus_points']} | {_num(r['inertial_number_max'])} | "
-            f"{_pm(_mm(r['R_c_surface']), _mm(r['R_c_surface_err']), '.1f')} | {_pm(_mm(r['W_surface']), _mm(r['W_surface_err']), '.1f')} | "
-            f"{_num(_mm(r.get('R_c_bottom')), '.1f')} | {_num(_mm(r.get('W_bottom')), '.1f')} | "
+            f"{_pm(_mm(r['R_c_surface']), _mm(r['R_c_surface_err']), '.1f')}{_extrapolated(r, 'R_c_surface_inside')} | "
+            f"{_pm(_mm(r['W_surface']), _mm(r['W_surface_err']), '.1f')} | "
+            f"{_num(_mm(r.get('R_c_bottom')), '.1f')}{_extrapolated(r, 'R_c_bottom_inside')} | {_num(_mm(r.get('W_bottom')), '.1f')} | "
+            f"{_num(r.get('corotating_fraction'), '.2f')} | "
             f"{_num(_mm(r['R_c_fenistein']), '.1f')} | {_num(_mm(r['fill_height']), '.1f')} | "
             f"{_num(r['rst_sigma1'])} | {_num(r['rst_sigma_c'])} | {'∞' if ffc is None else _num(ffc)} | "
             f"{_num(r['rst_phi_e_deg'], '.1f')} | {_num(r.get('wall_time_s'), '.0f')} |")
