@@ -139,14 +139,18 @@ def _kept_published(out_dir, kc_ratios, say):
     return kept
 
 
-def publish(sweep_dir, out_dir, figures=True, say=print, include_unfinished=False, keep_published=False):
+def publish(sweep_dir, out_dir, figures=True, say=print, include_unfinished=False, keep_published=False,
+            pressure_class_width=None):
     """Analyse every finished kc_* run of ``sweep_dir`` and write the published files to ``out_dir``.
     Unfinished runs (fields.npz but no run_stats.json) are skipped and listed in sweep.json under
     ``unfinished``; with ``include_unfinished`` they are analysed too, and ``preliminary`` in their
     row says so. With ``keep_published``, runs already published in ``out_dir`` that the sweep
     directory does not hold (their run directory is gone) stay in the tables and the comparison
-    from their published files (``published_only`` in their row). Returns the sweep dictionary
-    (also written to sweep.json)."""
+    from their published files (``published_only`` in their row). ``pressure_class_width`` [Pa]
+    fixes the width of the pressure classes (default: five equal classes up to the largest p,
+    :func:`pressure_edges`). Returns the sweep dictionary (also written to sweep.json)."""
+    if pressure_class_width is not None and not (math.isfinite(pressure_class_width) and pressure_class_width > 0):
+        raise AnalysisInputError(f"--pressure-class-width must be a finite number > 0 Pa, got {pressure_class_width}")
     loaded = sorted((load_run(d) for d in glob.glob(os.path.join(sweep_dir, "kc_*"))
                      if os.path.isfile(os.path.join(d, "fields.npz"))), key=lambda r: r.kc_ratio)
     unfinished = [r for r in loaded if not run_is_finished(r)]
@@ -207,7 +211,12 @@ def publish(sweep_dir, out_dir, figures=True, say=print, include_unfinished=Fals
     sweep["runs"] = [sweep["runs"][i] for i in order]
     for key in ("width", "threshold", "window"):
         sweep[key].sort(key=lambda r: r["kc_ratio"])
-    sweep["pressure"] = pressure_classes(points, sweep["runs"])
+    edges = None
+    if pressure_class_width is not None:
+        p_max = max((float(np.max(p)) for _, _, p, _ in points if len(p)), default=0.0)
+        n = max(1, math.ceil(p_max / pressure_class_width))
+        edges = [i * pressure_class_width for i in range(n + 1)]
+    sweep["pressure"] = pressure_classes(points, sweep["runs"], edges)
     items = [(a, f"kc/kp = {r.kc_ratio:g}" + ("" if run_is_finished(r) else " (preliminary)"))
              for r, a in zip(runs, analyses)] + [(pa, f"kc/kp = {pa.kc_ratio:g}") for pa, _ in kept]
     items = [items[i] for i in order]
@@ -376,12 +385,15 @@ def main(argv=None):
     ap.add_argument("--keep-published", action="store_true",
                     help="keep runs already published in --out whose run directory the sweep directory does "
                          "not hold (from their summary.json and yield_locus.csv) in the tables and the comparison")
+    ap.add_argument("--pressure-class-width", type=float, default=None, metavar="PA",
+                    help="width [Pa] of the pressure classes of the class table (> 0; default: five equal "
+                         "classes up to the sweep's largest p)")
     ap.add_argument("-q", "--quiet", action="store_true")
     args = ap.parse_args(argv)
     try:
         publish(args.sweep_dir, args.out, figures=not args.no_figures,
                 say=(lambda *a: None) if args.quiet else print, include_unfinished=args.include_unfinished,
-                keep_published=args.keep_published)
+                keep_published=args.keep_published, pressure_class_width=args.pressure_class_width)
     except AnalysisInputError as exc:
         print(f"analysis.results: error: {exc}", file=sys.stderr)
         return 2

@@ -223,3 +223,20 @@ def test_loci_by_threshold_figure_draws_each_run_at_each_factor():
         x0, x4 = lines[0].get_xdata(), lines[1].get_xdata()
         assert np.allclose(np.asarray(y4) - 0.2 * np.asarray(x4), 100.0)
         assert np.allclose(np.asarray(y0) - 0.2 * np.asarray(x0), 0.0, atol=1e-9)
+
+
+def test_pressure_class_width_fixes_the_classes(sweep, tmp_path, capsys):
+    """--pressure-class-width keeps a published table's classes when a later run reaches higher p."""
+    root, _, sw, _ = sweep
+    sw2 = results.publish(str(root), str(tmp_path / "w"), figures=False, say=lambda *a: None,
+                          pressure_class_width=50.0)
+    e = sw2["pressure"]["edges"]
+    assert e[0] == 0 and all(b - a == pytest.approx(50.0) for a, b in zip(e[:-1], e[1:]))
+    assert len(e) > results.PRESSURE_CLASSES + 1  # narrower than the default classes
+    # every point in some class: the classes reach the largest p
+    assert sum(r["n"] for r in sw2["pressure"]["rows"]) == sum(r["n"] for r in sw["pressure"]["rows"])
+    for bad in ("0", "-10", "nan"):
+        assert results.main([str(root), "--out", str(tmp_path / "bad"), "--no-figures", "-q",
+                             "--pressure-class-width", bad]) == 2
+        assert "--pressure-class-width must be a finite number > 0 Pa" in capsys.readouterr().err
+    assert not (tmp_path / "bad").exists()
