@@ -149,8 +149,9 @@ def publish(sweep_dir, out_dir, figures=True, say=print, include_unfinished=Fals
     from their published files (``published_only`` in their row). ``pressure_class_width`` [Pa]
     fixes the width of the pressure classes (default: five equal classes up to the largest p,
     :func:`pressure_edges`). Returns the sweep dictionary (also written to sweep.json)."""
-    if pressure_class_width is not None and not (math.isfinite(pressure_class_width) and pressure_class_width > 0):
-        raise AnalysisInputError(f"--pressure-class-width must be a finite number > 0 Pa, got {pressure_class_width}")
+    lo, hi = PRESSURE_CLASS_WIDTH_RANGE
+    if pressure_class_width is not None and not (lo <= pressure_class_width <= hi):  # NaN fails too
+        raise AnalysisInputError(f"--pressure-class-width must be in [{lo:g}, {hi:g}] Pa, got {pressure_class_width}")
     loaded = sorted((load_run(d) for d in glob.glob(os.path.join(sweep_dir, "kc_*"))
                      if os.path.isfile(os.path.join(d, "fields.npz"))), key=lambda r: r.kc_ratio)
     unfinished = [r for r in loaded if not run_is_finished(r)]
@@ -230,6 +231,9 @@ def publish(sweep_dir, out_dir, figures=True, say=print, include_unfinished=Fals
             points, sweep["pressure"], LOCI_FIGURE_FACTORS, g0))
     write_files(out_dir, files)
     return sweep
+
+
+PRESSURE_CLASS_WIDTH_RANGE = (1.0, 1.0e6)  # Pa, allowed --pressure-class-width
 
 
 def pressure_edges(p_max, n_classes=PRESSURE_CLASSES):
@@ -386,7 +390,7 @@ def main(argv=None):
                     help="keep runs already published in --out whose run directory the sweep directory does "
                          "not hold (from their summary.json and yield_locus.csv) in the tables and the comparison")
     ap.add_argument("--pressure-class-width", type=float, default=None, metavar="PA",
-                    help="width [Pa] of the pressure classes of the class table (> 0; default: five equal "
+                    help="width [Pa] of the pressure classes of the class table (1 to 1e6; default: five equal "
                          "classes up to the sweep's largest p)")
     ap.add_argument("-q", "--quiet", action="store_true")
     args = ap.parse_args(argv)

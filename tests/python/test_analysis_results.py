@@ -235,8 +235,8 @@ def test_pressure_class_width_fixes_the_classes(sweep, tmp_path, capsys):
     assert len(e) > results.PRESSURE_CLASSES + 1  # narrower than the default classes
     # every point in some class: the classes reach the largest p
     assert sum(r["n"] for r in sw2["pressure"]["rows"]) == sum(r["n"] for r in sw["pressure"]["rows"])
-    for bad in ("0", "-10", "nan"):
+    for bad in ("0", "-10", "nan", "0.001", "inf"):
         assert results.main([str(root), "--out", str(tmp_path / "bad"), "--no-figures", "-q",
                              "--pressure-class-width", bad]) == 2
-        assert "--pressure-class-width must be a finite number > 0 Pa" in capsys.readouterr().err
+        assert "--pressure-class-width must be in [1, 1e+06] Pa" in capsys.readouterr().err
     assert not (tmp_path / "bad").exists()
