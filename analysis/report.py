@@ -2,6 +2,7 @@
 
 import math
 
+from .band import COROTATING_THRESHOLD
 from .output import dumps_json, write_files
 from .pipeline import FIGURES, locus_csv, render_figures, summary_dict
 
@@ -51,6 +52,12 @@ def _flatten(d, prefix=""):
             yield from _flatten(v, key + ".")
         else:
             yield key, v
+
+
+def _slab_remark(b):
+    """The fit's message, and 'extrapolated' for a successful fit with R_c outside its r range."""
+    extra = ["extrapolated"] if b.ok and not b.centre_inside else []
+    return "; ".join([b.message] * bool(b.message) + extra)
 
 
 def report_markdown(a, figure_names):
@@ -159,14 +166,13 @@ def report_markdown(a, figure_names):
             f"{fmt(band.R_c_fenistein, 4, MM)} mm; measured/predicted − 1 = "
             f"{fmt(band.R_c_fenistein_rel_diff, 3)}.", "",
             f"Share of the bed above the static bottom (r < R_s) that turns with the outer "
-            f"cylinder (ω/Ω_o ≥ 0.9, volume-weighted over the bulk): {fmt(band.corotating, 3)}.",
+            f"cylinder (ω/Ω_o ≥ {COROTATING_THRESHOLD:g}, volume-weighted over the bulk): "
+            f"{fmt(band.corotating, 3)}.",
             "", "Per slab (remark 'extrapolated': R_c outside the fitted r range, no step "
             "inside the cell):", ""]
     out.append(_table(["z [mm]", "R_c [mm]", "W [mm]", "RMS residual", "points", "remark"],
                       [[fmt(b.z, 4, MM), pm(b.R_c, b.R_c_err, 4, MM),
-                        pm(b.W, b.W_err, 4, MM), fmt(b.rms, 3), b.n,
-                        "; ".join(x for x in (b.message, "" if (not b.ok or b.centre_inside)
-                                              else "extrapolated") if x)]
+                        pm(b.W, b.W_err, 4, MM), fmt(b.rms, 3), b.n, _slab_remark(b)]
                        for b in band.slabs]))
 
     rst = a.rst

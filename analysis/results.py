@@ -32,6 +32,7 @@ import sys
 
 import numpy as np
 
+from .band import COROTATING_THRESHOLD
 from .compare import write_comparison
 from .errors import AnalysisInputError
 from .output import dumps_json, write_files
@@ -212,12 +213,7 @@ def publish(sweep_dir, out_dir, figures=True, say=print, include_unfinished=Fals
     sweep["runs"] = [sweep["runs"][i] for i in order]
     for key in ("width", "threshold", "window"):
         sweep[key].sort(key=lambda r: r["kc_ratio"])
-    edges = None
-    if pressure_class_width is not None:
-        p_max = max((float(np.max(p)) for _, _, p, _ in points if len(p)), default=0.0)
-        n = max(1, math.ceil(p_max / pressure_class_width))
-        edges = [i * pressure_class_width for i in range(n + 1)]
-    sweep["pressure"] = pressure_classes(points, sweep["runs"], edges)
+    sweep["pressure"] = pressure_classes(points, sweep["runs"], width=pressure_class_width)
     items = [(a, f"kc/kp = {r.kc_ratio:g}" + ("" if run_is_finished(r) else " (preliminary)"))
              for r, a in zip(runs, analyses)] + [(pa, f"kc/kp = {pa.kc_ratio:g}") for pa, _ in kept]
     items = [items[i] for i in order]
@@ -236,25 +232,29 @@ def publish(sweep_dir, out_dir, figures=True, say=print, include_unfinished=Fals
 PRESSURE_CLASS_WIDTH_RANGE = (1.0, 1.0e6)  # Pa, allowed --pressure-class-width
 
 
-def pressure_edges(p_max, n_classes=PRESSURE_CLASSES):
+def pressure_edges(p_max, n_classes=PRESSURE_CLASSES, width=None):
     """Class edges [Pa]: ``n_classes`` equal classes from 0, each 10 Pa × an integer wide,
-    the last one reaching ``p_max``."""
+    the last one reaching ``p_max``; with ``width`` [Pa], classes of that width from 0 up to
+    the first that reaches ``p_max`` (at least one)."""
+    if width is not None:
+        return [i * width for i in range(max(1, math.ceil(p_max / width)) + 1)]
     if not (p_max > 0 and math.isfinite(p_max)):
         return []
     step = 10.0 * math.ceil(p_max / n_classes / 10.0)
     return [i * step for i in range(n_classes + 1)]
 
 
-def pressure_classes(points, runs, edges=None):
+def pressure_classes(points, runs, edges=None, width=None):
     """Rows of the pressure-class table from (kc/kp, factor, p, |τ|) point sets.
 
     Per class [p_lo, p_hi): n, median |τ|/p, mean p, mean |τ| and the mean excess |τ| − μ_0 p,
     with μ_0 the origin-fit μ_macro of the kc = 0 run of ``runs`` (None without one). The same
-    edges for every run: ``edges`` [Pa], or :func:`pressure_edges` of the largest p."""
+    edges for every run: ``edges`` [Pa], or :func:`pressure_edges` of the largest p (with
+    ``width`` [Pa], if given)."""
     mu0 = next((r["mu_macro"] for r in runs if r["kc_ratio"] == 0 and r.get("mu_macro") is not None), None)
     if edges is None:
         p_max = max((float(np.max(p)) for _, _, p, _ in points if len(p)), default=0.0)
-        edges = pressure_edges(p_max)
+        edges = pressure_edges(p_max, width=width)
     rows = []
     for kc, factor, p, tau in sorted(points, key=lambda x: (x[0], x[1])):
         p, tau = np.asarray(p, float), np.asarray(tau, float)
@@ -324,7 +324,7 @@ def tables_markdown(sweep):
          "b is the quadratic term of |τ| = μ p + b p²; R_c, W: erf fit of the surface band "
          "('extrapolated': R_c outside the fitted r range, no step inside the cell); "
          "FvH: Fenistein–van Hecke R_c at the measured filling height H; co-rotating: share of the bed above "
-         "the static bottom (r < R_s) with ω/Ω_o ≥ 0.9.", "",
+         f"the static bottom (r < R_s) with ω/Ω_o ≥ {COROTATING_THRESHOLD:g}.", "",
          "## Runs", "",
          "| kc/kp | μ_macro | m | c [Pa] | b [1/Pa] | points | I_max | R_c surface [mm] | W surface [mm] | "
          "R_c bottom [mm] | W bottom [mm] | co-rotating | FvH R_c [mm] | H [mm] | σ1 [Pa] | σc [Pa] | ffc | φe [°] | wall time [s] |",
