@@ -41,12 +41,16 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-if str(ROOT) not in sys.path:
-    sys.path.insert(0, str(ROOT))
+for _p in (ROOT, ROOT / "scenarios"):
+    if str(_p) not in sys.path:
+        sys.path.insert(0, str(_p))
 
 import numpy as np  # noqa: E402
 
+from kill_point import kill_point  # noqa: E402
+
 CHECKPOINT_VERSION = 1
+PROGRESS_SECONDS = 10.0  # wall time between progress lines of the settling phase
 PACKING_FORMAT = 6  # bump when the preparation protocol changes (old packing.npz files are redone)
 
 # ------------------------------------------------------------------------------------------------
@@ -217,6 +221,7 @@ def atomic_write_bytes(path: Path, writer) -> None:
             writer(f)
             f.flush()
             os.fsync(f.fileno())
+        kill_point("write:" + path.name)
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
@@ -389,6 +394,7 @@ def prepare_packing(ye, cfg: dict, out: Path, log) -> dict:
     n_wall_est = int(wall_area / (math.pi * a * a) * 0.9)
     n_total = int(1.25 * (n_mobile + n_wall_est)) + 50
     pos, rad = insert_particles(cfg, n_total, rng)
+    kill_point("insertion")
     scene = build_scene(ye, cfg, 0.0, damping_factor=10.0)
     scene.add_spheres(pos, rad, material=0, kind="free")
     dt_settle = min(5 * sim_dt(ye, scene, cfg), scene.critical_dt(1.0 / 10))
@@ -397,16 +403,32 @@ def prepare_packing(ye, cfg: dict, out: Path, log) -> dict:
     log(f"settling {n_total} particles (N = {n_mobile} mobile wanted), dt = {dt_settle:.3g} s")
     chunk = max(1, int(round(0.01 / dt_settle)))
     t0 = time.time()
+    last_line = t0
     ratio = INF
+    # The shear run that follows: its steps and particle count, for the run's ETA.
+    shear_steps = int(round(cfg["t_end"] / (cfg["dt"] if cfg["dt"] > 0 else dt_settle / 5)))
+    shear_particles = n_mobile + n_wall_est
     while scene.time < cfg["settle_max_time"]:
         scene.run(chunk)
+        kill_point("settling")
         ekin, eel = scene.kinetic_energy(), scene.elastic_energy()
         ratio = ekin / eel if eel > 0 else INF
         if scene.time > 0.1 and ratio < cfg["settle_ratio"]:
             break
+        now = time.time()
+        if now - last_line >= PROGRESS_SECONDS:
+            last_line = now
+            rate = scene.step / max(now - t0, 1e-9)  # settling steps per second so far
+            settle_left = (cfg["settle_max_time"] - scene.time) / dt_settle / rate
+            shear_left = shear_steps * shear_particles / (rate * n_total)
+            getattr(log, "progress", log)(
+                f"settling: t = {scene.time:.3g} s of at most {cfg['settle_max_time']:g} s, E_kin/E_el = "
+                f"{ratio:.3g} (done below {cfg['settle_ratio']:g}), wall {now - t0:.0f} s, {rate:.0f} steps/s | "
+                f"ETA settling <= {settle_left:.0f} s, run ~ {settle_left + shear_left:.0f} s")
     log(f"settled: t = {scene.time:.3f} s, E_kin/E_el = {ratio:.3g}, wall {time.time() - t0:.1f} s")
 
     state = scene.get_state()
+    kill_point("wall_cut")
     P, R = state["position"], state["radius"]
     r = np.hypot(P[:, 0], P[:, 1])
     # Rough walls: every particle that (nearly) touches a cylinder becomes a wall particle; the
@@ -618,6 +640,7 @@ class Run:
         if self.averager.n_snapshots > 0:
             fields = self.averager.fields()
             atomic_npz(self.out / "fields.npz", {k: np.asarray(v) for k, v in fields.items()})
+            kill_point("fields_write")
             self.averager.write_vts(str(self.out / "fields.vts"))
         for name, (vcfg, av) in self.variants.items():
             if av.n_snapshots == 0:
@@ -656,9 +679,11 @@ class Run:
             if scene.step < n_avg_start < nxt:
                 nxt = n_avg_start
             t0, c0 = time.time(), time.process_time()
-            scene.run(nxt - scene.step, progress_every=progress)
+            scene.run(nxt - scene.step, progress_every=progress, progress_end_step=n_end, progress_label="shear")
             self.wall_time += time.time() - t0
             self.cpu_time += time.process_time() - c0
+            self.log_thread_decisions()
+            kill_point("shear")
             if scene.step == n_avg_start:
                 self.phi_start = scene.phi_unwrapped
                 self.t_phi_start = scene.time
@@ -666,6 +691,11 @@ class Run:
                 self.save_checkpoint()
                 self.log(f"checkpoint t = {scene.time:.4g} s (step {scene.step}), wall {self.wall_time:.1f} s")
         self.finish()
+
+    def log_thread_decisions(self):
+        """The thread governor's switches since the last call (threads = 0: chosen at run time)."""
+        for line in self.scene.pop_thread_log():
+            self.log(f"threads: {line}")
 
     def finish(self):
         scene, cfg = self.scene, self.cfg
@@ -679,6 +709,7 @@ class Run:
         atomic_npz(self.out / "particles.npz", dict(
             id=scene.ids, position=pos, velocity=scene.velocities, angular_velocity=scene.angular_velocities,
             radius=scene.radii, mass=scene.masses, kind=kinds, displacement_per_second=disp))
+        kill_point("finish")
         n_all = len(scene)
         mob = kinds == 0
         H = surface_height(pos[mob], scene.radii[mob], cfg)
@@ -717,7 +748,42 @@ def make_logger(path: Path | None, quiet: bool):
         if path is not None:
             with open(path, "a") as f:
                 f.write(line + "\n")
+
+    def progress(msg):  # progress lines go to the terminal only, not to log.txt
+        if not quiet:
+            print(f"[split_bottom] {msg}", flush=True)
+    log.progress = progress
     return log
+
+
+def write_preliminary_config(run_dir: Path, cfg: dict, kc: float) -> None:
+    """config.json before the first step (the resolved parameters, status "preparing"), so that a
+    run killed while its packing is made is a run directory that ``--resume`` restarts. start_run
+    replaces it with the complete one (averaging, rough-layer sizes) once the packing exists."""
+    run_dir.mkdir(parents=True, exist_ok=True)
+    if not (run_dir / "config.json").is_file():
+        atomic_json(run_dir / "config.json", run_config_json(cfg, kc, dict(status="preparing")))
+
+
+def clear_previous_run(run_dir: Path, log) -> None:
+    """A run started afresh into a directory that held one: its config.json, checkpoint and
+    run_stats.json go (a later --resume must continue this run, not the old one); its settled
+    packing.npz stays and is reused if it matches."""
+    old = [p for p in (run_dir / "config.json", run_dir / "run_stats.json") if p.is_file()]
+    if old or (run_dir / "checkpoint").is_dir():
+        log(f"{run_dir} held an earlier run: its config.json, run_stats.json and checkpoint/ are replaced")
+    for p in old:
+        p.unlink()
+    if (run_dir / "checkpoint").is_dir():
+        shutil.rmtree(run_dir / "checkpoint")
+
+
+def remove_stale_temporaries(run_dir: Path) -> None:
+    """Temporary files of atomic writes that a killed process left behind (never read)."""
+    for d in (run_dir, run_dir / "checkpoint"):
+        if d.is_dir():
+            for tmp in d.glob(".*.tmp"):
+                tmp.unlink(missing_ok=True)
 
 
 def start_run(ye, cfg, kc, run_dir: Path, packing: dict, quiet: bool):
@@ -749,12 +815,20 @@ def split_checkpoint_state(st: dict) -> tuple[dict, dict, dict]:
 
 
 def resume_run(ye, run_dir: Path, quiet: bool, overrides: dict | None = None):
+    """Continue the run in run_dir from its last checkpoint; a run killed before its first
+    checkpoint starts again from the beginning (its packing reused if it was finished), a finished
+    run is left as it is."""
     run_dir = Path(run_dir)
     cfg_path, ck = run_dir / "config.json", run_dir / "checkpoint" / "state.npz"
     if not cfg_path.is_file():
-        raise ConfigError(f"--resume {run_dir}: no config.json there (not a run directory)")
-    if not ck.is_file():
-        raise ConfigError(f"--resume {run_dir}: no checkpoint/state.npz to resume from")
+        raise ConfigError(f"--resume {run_dir}: no config.json there (not a run directory: a run writes it "
+                          "before its first step, so none was started here; start one with --out)")
+    if (run_dir / "checkpoint").exists() and not (run_dir / "checkpoint").is_dir():
+        raise ConfigError(f"--resume {run_dir}: checkpoint/state.npz is unreadable (checkpoint is not a directory)")
+    if (run_dir / "checkpoint").is_dir() and not ck.is_file() and any((run_dir / "checkpoint").iterdir()) \
+            and not all(p.name.endswith(".tmp") for p in (run_dir / "checkpoint").iterdir()):
+        raise ConfigError(f"--resume {run_dir}: checkpoint/ holds no checkpoint/state.npz but other files; "
+                          "move them away or start the run again with --out")
     try:
         saved = json.loads(cfg_path.read_text())
         cfg = dict(saved["parameters"])
@@ -768,6 +842,18 @@ def resume_run(ye, run_dir: Path, quiet: bool, overrides: dict | None = None):
     if overrides:
         cfg.update({k: v for k, v in overrides.items() if v is not None and k == "threads"})
     validate(cfg)
+    log = make_logger(run_dir / "log.txt", quiet)
+    if run_is_finished(run_dir):
+        log(f"--resume {run_dir}: the run is finished (run_stats.json); nothing to do")
+        return run_dir
+    remove_stale_temporaries(run_dir)
+    if not ck.is_file():
+        sweep_dir = run_dir.parent if (run_dir.parent / SWEEP_FILE).is_file() else run_dir
+        log(f"--resume {run_dir}: no checkpoint yet (stopped before the first one); starting the run again "
+            "from the beginning")
+        packing = packing_for(ye, cfg, sweep_dir, log)
+        start_run(ye, cfg, kc, run_dir, packing, quiet)
+        return run_dir
     try:
         st = load_npz(ck)
     except Exception as e:  # noqa: BLE001 - corrupted or foreign file
@@ -789,7 +875,6 @@ def resume_run(ye, run_dir: Path, quiet: bool, overrides: dict | None = None):
         cpu_from_step = int(st["cpu_time_from_step"]) if "cpu_time_from_step" in st else None
     except (KeyError, TypeError, ValueError) as e:
         raise ConfigError(f"{ck}: checkpoint is incomplete or corrupted ({type(e).__name__}: {e})")
-    log = make_logger(run_dir / "log.txt", quiet)
     r = Run(ye, cfg, kc, run_dir, log, quiet)
     r.setup(scene_state, averager_state, resuming=True, sensitivity_state=sensitivity_state)
     r.scene.dt = float(scene_state["dt"])
@@ -993,8 +1078,22 @@ def parse_ratios(text: str) -> list[float]:
     return vals
 
 
+def drop_preliminary_config(run_dir: Path | None) -> None:
+    """After refused input: the config.json that write_preliminary_config wrote goes again (a
+    refused run leaves no run directory behind to resume)."""
+    if run_dir is None:
+        return
+    path = Path(run_dir) / "config.json"
+    try:
+        if json.loads(path.read_text()).get("status") == "preparing":
+            path.unlink()
+    except (OSError, ValueError, AttributeError):
+        pass
+
+
 def main(argv=None) -> int:
     ap = build_parser()
+    preliminary = None  # the run directory whose preliminary config.json this call wrote
     ns = ap.parse_args(argv)
     for key, value in vars(ns).items():  # Python 3.11 argparse turns "--flag=--" into []
         if isinstance(value, list):
@@ -1044,22 +1143,30 @@ def main(argv=None) -> int:
             all_ratios = sweep_ratios(out, cfg, ratios)
         out.mkdir(parents=True, exist_ok=True)
         log = make_logger(out / "log.txt", ns.quiet)
+        if ns.kc_ratios is not None:  # written before the first step: --resume works from here on
+            write_sweep_json(out, cfg, all_ratios)
+        else:
+            clear_previous_run(out, log)  # a fresh run: nothing of an older run in --out is continued
+            write_preliminary_config(out, cfg, ratios[0])
+            preliminary = out
         packing = packing_for(ye, cfg, out, log)
         if ns.kc_ratios is not None:
-            write_sweep_json(out, cfg, all_ratios)
             for kc in ratios:
                 start_run(ye, cfg, kc, sweep_run_dir(out, kc), packing, ns.quiet)
         else:
             start_run(ye, cfg, ratios[0], out, packing, ns.quiet)
         return 0
     except ConfigError as e:
+        drop_preliminary_config(preliminary)
         print(f"split_bottom.py: error: {e}", file=sys.stderr)
         return 2
     except ValueError as e:  # ParameterError from the engine
+        drop_preliminary_config(preliminary)
         print(f"split_bottom.py: error: {e}", file=sys.stderr)
         return 2
     except RuntimeError as e:
         if type(e).__name__ == "BlowUpError":  # the last good checkpoint is kept
+            drop_preliminary_config(preliminary)  # blown up while settling: nothing to resume
             print(f"split_bottom.py: run stopped: {e}", file=sys.stderr)
             return 3
         print(f"split_bottom.py: error: {e}", file=sys.stderr)

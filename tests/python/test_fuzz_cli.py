@@ -366,7 +366,8 @@ def sb_resume_cases(rng):
              run_dir_files(config=js({"parameters": sb.PRESETS["smoke"]}))),
         Case("split_bottom", "resume-config-no-parameters", R, groups("config.json"),
              run_dir_files(config=js({"kc_ratio": 0.0}))),
-        Case("split_bottom", "resume-no-checkpoint", R, groups("checkpoint/state.npz"), run_dir_files(checkpoint=None)),
+        # (a run directory without a checkpoint is not bad input: --resume starts it again,
+        # tests/python/test_resume_any_phase.py)
         Case("split_bottom", "resume-checkpoint-is-dir", R, groups("checkpoint/state.npz"),
              run_dir_files(checkpoint=None, extra=(("run/checkpoint/state.npz", None),))),
         Case("split_bottom", "resume-checkpoint-empty", R, groups("state.npz"), run_dir_files(checkpoint=b"")),

@@ -352,8 +352,9 @@ def test_config_json_is_a_valid_config_file_and_round_trips(tiny):
     assert {k: again[k] for k in sb.PARAM} == {k: saved["parameters"][k] for k in sb.PARAM}
 
 
-def test_config_json_is_written_only_after_the_run_is_set_up(tiny, tmp_path, monkeypatch, capsys):
-    """The engine refuses the set-up (ParameterError): status 2, and no config.json claims a run."""
+def test_a_refused_set_up_leaves_no_config_json(tiny, tmp_path, monkeypatch, capsys):
+    """The engine refuses the set-up (ParameterError): status 2, and no config.json claims a run
+    (the preliminary one written before the packing is removed again)."""
     packing = sb.unpack_state(sb.load_npz(tiny / "packing.npz"))
     monkeypatch.setattr(sb, "packing_for", lambda ye_, cfg, out, log: packing)
 

@@ -8,6 +8,24 @@
 namespace yade_ext {
 
 
+/// Threads OpenMP would use by default: OMP_NUM_THREADS, else the cores this process may run on.
+inline int available_threads() {
+#ifdef _OPENMP
+  return omp_get_max_threads();
+#else
+  return 1;
+#endif
+}
+
+/// Sets the team size of the following parallel regions (no effect without OpenMP).
+inline void set_team_size(int threads) {
+#ifdef _OPENMP
+  omp_set_num_threads(threads);
+#else
+  (void)threads;
+#endif
+}
+
 /// Sets the OpenMP thread count for the lifetime of the object (0 = leave unchanged).
 class ThreadScope {
 public:

@@ -192,12 +192,22 @@ void Scene::run(long n, long progress_every, const std::function<bool()>& interr
     e.throw_if_any();
   }
   check();
-  ThreadScope thread_scope(threads);
+  // threads = 0: the governor picks the team size (thread_governor.hpp); its state carries over
+  // from one run() call to the next, so that a run made of many short calls is measured as one.
+  const bool governed = threads == 0;
+  if (governed && thread_governor.max_threads() != available_threads())
+    thread_governor.reset(available_threads(), thread_governor.options);
+  ThreadScope thread_scope(governed ? thread_governor.threads() : threads);
+  int team = governed ? thread_governor.threads() : threads;
   const auto t0 = std::chrono::steady_clock::now();
   auto last_poll = t0;
+  auto last_line = t0;
   const long step0 = step;
+  long line_step = step;
+  const long end_step = progress.end_step > step ? progress.end_step : step + n;
   for (long k = 0; k < n; ++k) {
-    auto te = std::chrono::steady_clock::now();
+    const auto step_start = std::chrono::steady_clock::now();
+    auto te = step_start;
     for (auto& e : engines) {
       if (e->dead) continue;
       e->action(*this);
@@ -207,6 +217,13 @@ void Scene::run(long n, long progress_every, const std::function<bool()>& interr
     }
     time += dt;
     ++step;
+    if (governed) {
+      thread_governor.record_step(std::chrono::duration<double>(te - step_start).count(), step);
+      if (thread_governor.threads() != team) {
+        team = thread_governor.threads();
+        set_team_size(team);
+      }
+    }
     // Poll for an interrupt (Ctrl-C from Python) on wall time, so that a long run stops promptly
     // whatever its progress interval; one clock read per step is already paid above.
     if (interrupt && te - last_poll > std::chrono::milliseconds(200)) {
@@ -214,14 +231,19 @@ void Scene::run(long n, long progress_every, const std::function<bool()>& interr
       if (interrupt()) break;
     }
     if (progress_every > 0 && (step - step0) % progress_every == 0) {
-      const double wall =
-          std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      const double rate = (step - step0) / std::max(wall, 1e-9);
-      const double eta = (n - k - 1) / std::max(rate, 1e-9);
+      // The rate since the previous line (the team size may have changed), the ETA of the phase.
+      const auto now = std::chrono::steady_clock::now();
+      const double rate = (step - line_step) / std::max(std::chrono::duration<double>(now - last_line).count(), 1e-9);
+      last_line = now;
+      line_step = step;
+      const double eta_end = (end_step - step) / std::max(rate, 1e-9);
+      const double eta_call = (n - k - 1) / std::max(rate, 1e-9);
+      const char* label = progress.label.empty() ? "run" : progress.label.c_str();
       std::printf(
-          "step %ld  t = %.6g s  wall %.1f s  ETA %.1f s  %.0f steps/s  %.3g particle-steps/s  "
-          "Ekin = %.4g J  contacts = %zu\n",
-          step, time, wall, eta, rate, rate * size(), kinetic_energy(), contact_count());
+          "%s: step %ld of %ld (%.1f %%)  t = %.6g s  ETA %s %.0f s (next stop %.0f s)  %.0f steps/s  "
+          "%.3g particle-steps/s  %d thread%s  Ekin = %.4g J  contacts = %zu\n",
+          label, step, end_step, 100.0 * step / std::max(end_step, 1L), time, label, eta_end, eta_call, rate,
+          rate * size(), team, team == 1 ? "" : "s", kinetic_energy(), contact_count());
       std::fflush(stdout);
       if (interrupt && interrupt()) break;
     }

@@ -9,6 +9,7 @@
 #include "yade_ext/core/engine.hpp"
 #include "yade_ext/core/interactions.hpp"
 #include "yade_ext/core/snapshot.hpp"
+#include "yade_ext/core/thread_governor.hpp"
 #include "yade_ext/core/types.hpp"
 #include "yade_ext/core/walls.hpp"
 
@@ -82,6 +83,13 @@ public:
   /// `interrupt` (optional) is polled after a step at most every 0.2 s of wall time (and at
   /// progress lines); returning true stops the run early, after a complete step.
   void run(long n, long progress_every = 0, const std::function<bool()>& interrupt = {});
+  /// What the progress lines say: the phase's name and the step at which the phase (the whole
+  /// run, across several run() calls) ends, for its ETA; 0 = the end of this call.
+  struct Progress {
+    std::string label;
+    long end_step = 0;
+  };
+  Progress progress;
 
   // ---- diagnostics ------------------------------------------------------------------------------
   Real kinetic_energy() const;   ///< of free particles, translation + rotation [J]
@@ -94,7 +102,10 @@ public:
   void particle_snapshot(ParticleSnapshot& out) const;  ///< in id order
   void contact_snapshot(ContactSnapshot& out) const;    ///< active contacts only
 
-  int threads = 0;  ///< OpenMP threads for run(); 0 = OpenMP default
+  /// OpenMP threads for run(); 0 = chosen at run time by `thread_governor`, between 1 and the
+  /// available cores (OMP_NUM_THREADS or the CPU affinity), from the measured step rate.
+  int threads = 0;
+  ThreadGovernor thread_governor;
   /// Loops shorter than this run serially: a parallel region costs microseconds, which dominates
   /// small scenes (tests, contact probes). Results do not depend on it (bitwise).
   long parallel_min = 1024;

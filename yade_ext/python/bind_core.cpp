@@ -373,8 +373,33 @@ void bind_core(py::module_& m) {
                     [](Scene& s, py::object g) { s.gravity = to_vec3(g, "gravity"); })
       .def_property("threads", [](const Scene& s) { return s.threads; },
                     [](Scene& s, int t) {
-                      if (t < 0) throw ParameterError("Scene.threads = " + std::to_string(t) + " is invalid: must be >= 0 (0 = all cores)");
-                      s.threads = t; })
+                      if (t < 0) throw ParameterError("Scene.threads = " + std::to_string(t) + " is invalid: must be >= 0 (0 = chosen at run time)");
+                      s.threads = t; },
+                    "OpenMP threads of run(); 0 = chosen at run time from the measured step rate (1 to the "
+                    "available cores; switches never change a bit of the results)")
+      .def_property_readonly("thread_team", [](const Scene& s) {
+                               return s.threads > 0 ? s.threads : s.thread_governor.chosen(); },
+                             "team size in use: Scene.threads, or the governor's current choice")
+      .def("pop_thread_log", [](Scene& s) { return s.thread_governor.pop_log(); },
+           "the thread governor's decisions since the last call (switches and the first choice), one line each")
+      .def_property("thread_epoch_seconds", [](const Scene& s) { return s.thread_governor.options.epoch_seconds; },
+                    [](Scene& s, double v) {
+                      if (!(v >= 0) || !std::isfinite(v))
+                        throw ParameterError("Scene.thread_epoch_seconds = " + num(v) + " is invalid: must be >= 0");
+                      s.thread_governor.options.epoch_seconds = v; },
+                    "wall time of one measurement epoch of the thread governor [s]")
+      .def_property("thread_epoch_min_steps", [](const Scene& s) { return s.thread_governor.options.min_epoch_steps; },
+                    [](Scene& s, long v) {
+                      if (v < 1) throw ParameterError("Scene.thread_epoch_min_steps = " + std::to_string(v) + " is invalid: must be >= 1");
+                      s.thread_governor.options.min_epoch_steps = v; },
+                    "fewest steps of one measurement epoch of the thread governor")
+      .def_property("thread_switch_margin", [](const Scene& s) { return s.thread_governor.options.switch_margin; },
+                    [](Scene& s, double v) {
+                      if (!(v >= 0) || !std::isfinite(v))
+                        throw ParameterError("Scene.thread_switch_margin = " + num(v) + " is invalid: must be >= 0");
+                      s.thread_governor.options.switch_margin = v; },
+                    "the governor switches when a probe's step rate exceeds the current one by this factor "
+                    "(0: at every probe, for tests)")
       .def_readwrite("parallel_min", &Scene::parallel_min, "loops shorter than this run serially")
       .def_readwrite("batch_kernel", &Scene::batch_kernel,
                      "evaluate touching contacts four at a time with the AVX2 kernel where the CPU has it "
@@ -392,7 +417,9 @@ void bind_core(py::module_& m) {
       .def("critical_dt", &Scene::critical_dt, py::arg("fraction") = 1.0 / 50)
       .def("check", &Scene::check)
       .def("run",
-           [](Scene& s, long n, long progress_every) {
+           [](Scene& s, long n, long progress_every, long progress_end_step, const std::string& progress_label) {
+             s.progress.end_step = progress_end_step;
+             s.progress.label = progress_label;
              // Ctrl-C: the loop polls Python's signal handlers (GIL taken briefly, at most every
              // 0.2 s) and stops after a complete step; KeyboardInterrupt is then raised here.
              bool interrupted = false;
@@ -406,9 +433,11 @@ void bind_core(py::module_& m) {
              }
              if (interrupted) throw py::error_already_set();
            },
-           py::arg("steps"), py::arg("progress_every") = 0,
+           py::arg("steps"), py::arg("progress_every") = 0, py::arg("progress_end_step") = 0,
+           py::arg("progress_label") = "",
            "Run `steps` steps in C++ with the GIL released; a progress line every `progress_every` steps "
-           "(0: none). Ctrl-C (SIGINT) stops it within about 0.2 s, after a complete step, and raises "
+           "(0: none), labelled `progress_label`, with the ETA to step `progress_end_step` (the end of the "
+           "phase; 0: of this call) and to the end of this call. Ctrl-C (SIGINT) stops it within about 0.2 s, after a complete step, and raises "
            "KeyboardInterrupt.")
       .def("__len__", &Scene::size)
       .def_property_readonly("positions", [](const Scene& s) { return vec_array(s, s.pos); })
