@@ -9,6 +9,7 @@ BUILD="${YADE_EXT_BUILD_DIR:-$ROOT/build}"
 echo "== C++ tests (ctest) =="
 ( cd "$BUILD" && ctest --output-on-failure -j "$(nproc)" -E '^pytest$' ) ; cpp=$?
 echo "== Python tests (pytest) =="
-/usr/bin/python3 -m pytest -q -p no:cacheprovider tests/python "$@" ; py=$?
+# -rs: every skipped test is listed with its reason
+/usr/bin/python3 -m pytest -q -rs -p no:cacheprovider tests/python "$@" ; py=$?
 echo "== summary: C++ tests $([ $cpp = 0 ] && echo passed || echo FAILED), Python tests $([ $py = 0 ] && echo passed || echo FAILED) =="
 [ $cpp = 0 ] && [ $py = 0 ]

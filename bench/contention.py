@@ -14,7 +14,7 @@ engine's thread governor picks the team size at run time (its learning time is i
 measurement). A competitor is a Python busy loop that stops by itself after the point's time.
 
 End to end (unless --no-end-to-end): ``scenarios/split_bottom.py --preset quick`` (shortened to
---t-end 1.5 s, from the cached packing) with its default threads and with --threads 1 and 2, with
+--t-end 0.5 s, from the cached packing) with its default threads and with --threads 1 and 2, with
 one competitor: wall time of the shear phase from run_stats.json.
 """
 from __future__ import annotations
@@ -113,13 +113,13 @@ def point(size: str, threads: int, extra: dict, seconds: float, competitors: int
 
 
 def end_to_end(threads: int | None, competitors: int) -> dict:
-    """scenarios/split_bottom.py --preset quick --t-end 1.5 from the cached packing."""
+    """scenarios/split_bottom.py --preset quick --t-end 0.5 from the cached packing."""
     out = Path(tempfile.mkdtemp(prefix="contention_e2e_")) / "run"
     out.mkdir()
     cached = ROOT / "bench" / "cache" / "quick" / "packing.npz"
     shutil.copy(cached, out / "packing.npz")
-    args = [PY, str(ROOT / "scenarios" / "split_bottom.py"), "--preset", "quick", "--t-end", "1.5",
-            "--t-avg-start", "1.0", "--out", str(out), "--quiet"]
+    args = [PY, str(ROOT / "scenarios" / "split_bottom.py"), "--preset", "quick", "--t-end", "0.5",
+            "--t-avg-start", "0.3", "--out", str(out), "--quiet"]
     if threads is not None:
         args += ["--threads", str(threads)]
     procs = start_competitors(competitors, 900)
@@ -161,7 +161,7 @@ def table(rows: list, e2e: list, meta: dict) -> str:
         lines.append(f"- {r['competitors']} competitor(s): ends on {r['final_team']} thread(s); "
                      + ("; ".join(r["decisions"][:3]) or "no decision logged"))
     if e2e:
-        lines += ["", "End to end, `scenarios/split_bottom.py --preset quick --t-end 1.5` with one competitor:", "",
+        lines += ["", "End to end, `scenarios/split_bottom.py --preset quick --t-end 0.5` with one competitor:", "",
                   "| --threads | shear wall [s] | steps/s |", "|---|---|---|"]
         for r in e2e:
             lines.append(f"| {r['threads_flag']} | {r['shear_wall_s']:.1f} | {r['steps_per_s']:.0f} |")

@@ -96,7 +96,7 @@ PARAMETERS = [
     ("coulomb_reference", "", str, ("shifted", "absolute"),
      "Coulomb limit mu*max(0, f_n + kc delta) (shifted, Luding 2008) or mu*|f_n| (absolute, YADE)"),
     ("seed", "1", int, (0, 2**63 - 1, False, False), "random seed"),
-    ("threads", "1", int, (0, 1024, False, False), "OpenMP threads (0 = all cores)"),
+    ("threads", "1", int, (0, 1024, False, False), "OpenMP threads (0 = chosen at run time from the measured step rate, 1 to all cores; results are the same bits)"),
 ]
 PARAM = {p[0]: p for p in PARAMETERS}
 
@@ -180,6 +180,10 @@ def validate(cfg: dict) -> None:
                           f">= 12 largest radii = {12 * a_max:g} m")
         if cfg["t_avg_start"] >= cfg["t_end"]:
             errors.append(f"t_avg_start = {cfg['t_avg_start']} is invalid: must be < t_end = {cfg['t_end']}")
+        elif cfg["sensitivity"] and cfg["t_end"] - cfg["t_avg_start"] <= cfg["avg_interval"]:
+            # sensitivity_variants: each half of the window must hold a snapshot
+            errors.append(f"t_end - t_avg_start = {cfg['t_end'] - cfg['t_avg_start']:g} s is invalid with sensitivity = 1: "
+                          f"must be > avg_interval = {cfg['avg_interval']:g} s (each half of the window needs a snapshot)")
         arc = math.radians(cfg["wedge"]) * cfg["r_inner"]
         if cfg["wedge"] < 360 and arc < 4 * a_max:
             errors.append(f"wedge = {cfg['wedge']} deg is invalid: the arc at r_inner ({arc:g} m) must be "

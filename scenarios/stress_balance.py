@@ -363,7 +363,7 @@ def main(argv=None) -> int:
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--preset", default="quick", help="smoke | quick | reduced | paper (default quick)")
     ap.add_argument("--out", required=True, help="run directory")
-    ap.add_argument("--threads", default="1", help="OpenMP threads (0 = all cores; default 1)")
+    ap.add_argument("--threads", default="1", help="OpenMP threads (0 = chosen at run time; default 1)")
     ap.add_argument("--radii", default=None, help="cylinder radii R in mm, comma-separated (default: six "
                                                    "between the rough walls)")
     ap.add_argument("--heights", default=None, help="plane heights z0 in mm (default 0.25, 0.5, 0.75 H)")

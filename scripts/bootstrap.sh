@@ -4,7 +4,7 @@
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 PACKAGES=(
-  g++ cmake make pkg-config          # compiler and build system
+  g++ cmake make ninja-build pkg-config  # compiler and build system (Ninja: a no-op build in 0.1 s)
   libeigen3-dev                      # small vectors/tensors
   libvtk9-dev python3-vtk9           # VTK files (C++ writer, Python reader in tests)
   pybind11-dev python3-dev           # the Python module
@@ -15,8 +15,10 @@ PACKAGES=(
   yade                               # the independent reference (law cross-check, YADE host)
 )
 missing=()
+# One dpkg-query for all packages (./run.sh calls this every time: it must cost nothing).
+installed="$(dpkg-query -W -f='${Package} ${Status}\n' "${PACKAGES[@]}" 2>/dev/null | awk '/install ok installed/ {print $1}')"
 for p in "${PACKAGES[@]}"; do
-  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+  grep -qx -- "$p" <<<"$installed" || missing+=("$p")
 done
 if ((${#missing[@]})); then
   echo "[bootstrap] installing from Debian: ${missing[*]}"
@@ -31,7 +33,9 @@ if ((${#missing[@]})); then
 fi
 BUILD="${YADE_EXT_BUILD_DIR:-$ROOT/build}"
 if [ ! -f "$BUILD/CMakeCache.txt" ]; then
-  cmake -S "$ROOT" -B "$BUILD" -DCMAKE_BUILD_TYPE=Release -DPython3_EXECUTABLE=/usr/bin/python3 >/dev/null
+  generator=()
+  command -v ninja >/dev/null && generator=(-G Ninja)
+  cmake -S "$ROOT" -B "$BUILD" "${generator[@]}" -DCMAKE_BUILD_TYPE=Release -DPython3_EXECUTABLE=/usr/bin/python3 >/dev/null
 fi
 echo "[bootstrap] building in $BUILD"
 cmake --build "$BUILD" -j "$(nproc)" 2>&1 | grep -E "error|warning|Error" || true

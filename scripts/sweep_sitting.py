@@ -14,8 +14,8 @@
         running or not, and the last checkpoint of every run.
 
 Usage
-    /usr/bin/python3 scripts/sweep_sitting.py start runs/reduced_sweep /work/runs/reduced_sweep --threads 2
-    /usr/bin/python3 scripts/sweep_sitting.py stop runs/reduced_sweep /work/runs/reduced_sweep
+    /usr/bin/python3 scripts/sweep_sitting.py start runs/reduced_sweep results/reduced_sweep
+    /usr/bin/python3 scripts/sweep_sitting.py stop runs/reduced_sweep results/reduced_sweep
 """
 from __future__ import annotations
 
@@ -86,6 +86,8 @@ def describe(state) -> str:
 
 
 def start(carried: Path, run_dir: Path, threads: int, other_bits: bool, say=print) -> int:
+    # Absolute: the resumed run starts in the repository root, not in the caller's directory.
+    carried, run_dir = Path(carried).resolve(), Path(run_dir).resolve()
     if _pid(run_dir) is not None:
         raise SittingError(f"{run_dir}: a sitting is already running (pid {_pid(run_dir)}); stop it first")
     fp_file = carried / FINGERPRINT
@@ -109,7 +111,8 @@ def start(carried: Path, run_dir: Path, threads: int, other_bits: bool, say=prin
                              "--threads", str(threads)], stdout=log, stderr=subprocess.STDOUT,
                             stdin=subprocess.DEVNULL, start_new_session=True, cwd=ROOT)
     (run_dir / "sitting.pid").write_text(f"{proc.pid}\n")
-    say(f"resumed {run_dir} on {threads} thread(s): pid {proc.pid}, output in {run_dir / 'sitting.log'}")
+    team = f"{threads} thread(s)" if threads > 0 else "threads chosen at run time"
+    say(f"resumed {run_dir} on {team}: pid {proc.pid}, output in {run_dir / 'sitting.log'}")
     return proc.pid
 
 
@@ -148,7 +151,7 @@ def main(argv=None) -> int:
     s = sub.add_parser("start", help="check the build, restore, resume in the background")
     s.add_argument("carried")
     s.add_argument("run_dir")
-    s.add_argument("--threads", type=int, default=2)
+    s.add_argument("--threads", type=int, default=0, help="threads of the resumed run (default 0: chosen at run time)")
     s.add_argument("--other-bits", action="store_true", help="resume although the engine fingerprint differs")
     t = sub.add_parser("stop", help="wait for a checkpoint, stop, save into the repository")
     t.add_argument("carried")
@@ -160,7 +163,7 @@ def main(argv=None) -> int:
     try:
         if ns.cmd == "start":
             if ns.threads < 0:
-                raise SittingError("--threads must be >= 0 (0 = all cores)")
+                raise SittingError("--threads must be >= 0 (0 = chosen at run time)")
             start(Path(ns.carried), Path(ns.run_dir), ns.threads, ns.other_bits)
         elif ns.cmd == "stop":
             if not ns.wait_minutes >= 0:

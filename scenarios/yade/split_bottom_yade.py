@@ -43,9 +43,6 @@ Run (YADE uses /usr/bin/python3; the threads are YADE's OpenMP threads, the scri
 yade with -j when --threads asks for another number)::
 
     yade -x -n scenarios/yade/split_bottom_yade.py --preset smoke --out results/yade_smoke
-    yade -x -n scenarios/yade/split_bottom_yade.py --preset smoke --wedge 360 --r-inner 0.005 \\
-        --r-split 0.015 --r-outer 0.025 --n-particles 1000 --settle-max-time 0.15 --dt 2e-5 \\
-        --t-end 0.1 --t-avg-start 0.04 --avg-interval 0.01 --threads 1 --out /tmp/yade_tiny
     yade -x -n scenarios/yade/split_bottom_yade.py --sign-check      # 2-sphere stress sign test
 
 Outputs
@@ -53,9 +50,10 @@ Outputs
     inspection), fields.npz + fields.vts, particles.npz, run_stats.json (host "yade"), log.txt.
     No checkpoints and no --resume.
 
-Run time (one thread, 2 shared cores; YADE does ~0.3-0.9 M particle-steps/s): the tiny run
-above 15-40 s; the comparison cell of scenarios/yade/README.md (N = 3000 in the ring) 40 min;
---preset smoke becomes the full ring with N = 9000: a few hours.
+Run time (YADE does ~0.3-0.9 M particle-steps/s on one thread): --preset smoke (a full ring of
+1000 particles, 0.1 s of shear) is measured in scenarios/yade/README.md; the comparison cell of
+that README (N = 3000 in the ring) 40 min; --preset smoke_ring (N = 9000) and the larger presets
+take hours.
 """
 from __future__ import annotations
 
@@ -99,6 +97,18 @@ MOBILE_MASK, WALL_MASK, AVOID_MASK = 3, 6, 4
 MOBILE, STATIC, ROTATING, SMOOTH = 0, 1, 2, 3
 #: Flags of split_bottom.py that have no meaning here.
 NOT_HERE = ("checkpoint_interval", "vtk_interval", "coulomb_reference")
+#: This host's presets: name -> (preset of split_bottom.py, overrides). "smoke" is a small full
+#: ring (R = 5/15/25 mm, N = 1000) that finishes in well under a minute here, for tests and a first
+#: look; "smoke_ring" is split_bottom.py's smoke wedge as the full ring it stands for (N = 9000).
+#: quick, reduced and paper are split_bottom.py's, as full rings.
+YADE_PRESETS = {
+    "smoke": ("smoke", dict(wedge=360.0, r_inner=0.005, r_split=0.015, r_outer=0.025, n_particles=1000,
+                            settle_max_time=0.15, dt=2e-5, t_end=0.1, t_avg_start=0.04, avg_interval=0.01)),
+    "smoke_ring": ("smoke", {}),
+    "quick": ("quick", {}),
+    "reduced": ("reduced", {}),
+    "paper": ("paper", {}),
+}
 
 
 class ConfigError(ValueError):
@@ -114,7 +124,9 @@ def build_parser() -> argparse.ArgumentParser:
         description="Split-bottom ring shear cell in real YADE (LudingMat), same presets and "
                     "run-directory format as scenarios/split_bottom.py. Run as "
                     "'yade -x -n scenarios/yade/split_bottom_yade.py ARGS'.")
-    ap.add_argument("--preset", default="quick", help="smoke | quick | reduced | paper (default quick)")
+    ap.add_argument("--preset", default="quick",
+                    help="smoke (a 1000-particle ring, < 1 min) | smoke_ring (split_bottom.py's smoke as the "
+                         "full ring, N = 9000) | quick | reduced | paper (full rings; default quick)")
     ap.add_argument("--out", default=None, help="run directory (default results/yade_<preset>_kc<ratio>)")
     ap.add_argument("--quiet", action="store_true", help="no progress lines")
     ap.add_argument("--phi-boundary", choices=("ring", "walls"), default="ring",
@@ -127,15 +139,25 @@ def build_parser() -> argparse.ArgumentParser:
     for name, unit, typ, rng, doc in sb.PARAMETERS:
         if name in NOT_HERE:
             continue
-        default_txt = ", ".join(f"{k}: {sb.PRESETS[k][name]}" for k in sb.PRESETS)
+        default_txt = ", ".join(f"{k}: {preset_values(k)[name]}" for k in YADE_PRESETS)
         ap.add_argument("--" + name.replace("_", "-"), dest=name, type=str, default=None,
-                        help=f"{doc} [{unit or '-'}], {sb._describe(sb.PARAM[name])}; presets: {default_txt}")
+                        help=f"{doc} [{unit or '-'}], {sb._describe(sb.PARAM[name])}; presets: {default_txt}"
+                        .replace("%", "%%"))  # argparse %-formats help strings
     ap.set_defaults(**{k: None for k in NOT_HERE})
     return ap
 
 
+def preset_values(name: str) -> dict:
+    base, over = YADE_PRESETS[name]
+    return dict(sb.PRESETS[base], **over)
+
+
 def resolve(ns) -> dict:
-    cfg = sb.resolve(ns.preset, sb.parse_overrides(ns))
+    if ns.preset not in YADE_PRESETS:
+        raise ConfigError(f"preset = {ns.preset!r} is invalid: must be one of {', '.join(YADE_PRESETS)}")
+    base, over = YADE_PRESETS[ns.preset]
+    cfg = sb.resolve(base, dict(over, **sb.parse_overrides(ns)))
+    cfg["preset"] = ns.preset
     cfg["coulomb_reference"] = "absolute"  # YADE: mu |f_n|
     cfg["phi_boundary"] = ns.phi_boundary
     cfg["requested_wedge"] = cfg["wedge"]
@@ -156,15 +178,37 @@ def resolve(ns) -> dict:
     return cfg
 
 
-def threads_wanted(cfg) -> int:
+THREADS_ENV = "SPLIT_BOTTOM_YADE_THREADS"  # the team size chosen before the re-execution, and why
+
+
+def threads_wanted(cfg) -> tuple[int, str]:
+    """YADE's OpenMP team size and the reason. --threads N: N. threads = 0 (the default): the cores
+    that the 1-minute load average leaves free, at least 1: YADE fixes its team at start, and a team
+    larger than the free cores waits at every barrier for a descheduled thread and runs many times
+    slower than one thread (bench/results/contention.md shows it for our engine)."""
     n = int(cfg["threads"])
-    return n if n > 0 else (os.cpu_count() or 1)
+    if n > 0:
+        return n, f"--threads {n}"
+    if os.environ.get(THREADS_ENV):
+        want, _, why = os.environ[THREADS_ENV].partition(" ")
+        return int(want), why
+    cores = os.cpu_count() or 1
+    busy = os.getloadavg()[0]
+    want = max(1, min(cores, int(cores - busy + 0.5)))
+    return want, (f"threads = 0: {want} of {cores} cores (1-minute load average {busy:.2f} before the start; "
+                  "give --threads N to choose)")
+
+
+def O_num_threads() -> int:
+    from yade import O
+    return int(O.numThreads)
 
 
 def maybe_reexec(cfg, argv) -> None:
     """YADE fixes its OpenMP threads at start (-j): start again with the wanted number."""
     from yade import O
-    want = threads_wanted(cfg)
+    want, why = threads_wanted(cfg)
+    os.environ[THREADS_ENV] = f"{want} {why}"
     if O.numThreads == want or os.environ.get(REEXEC_ENV):
         return
     yade = shutil.which("yade") or "/usr/bin/yade"
@@ -366,13 +410,20 @@ class YadeCell:
         O.dt = dt_settle
         chunk = max(1, int(round(0.01 / dt_settle)))
         ratio = math.inf
-        t0 = time.time()
+        t0 = last_line = time.time()
         while O.time < cfg["settle_max_time"]:
             O.run(chunk, True)
             ekin, eel = self.kinetic_energy(), self.elastic_energy()
             ratio = ekin / eel if eel > 0 else math.inf
             if O.time > 0.1 and ratio < cfg["settle_ratio"]:
                 break
+            now = time.time()
+            if now - last_line >= sb.PROGRESS_SECONDS:
+                last_line = now
+                left = (cfg["settle_max_time"] - O.time) / max(O.time / (now - t0), 1e-30)
+                getattr(self.log, "progress", self.log)(
+                    f"settling: t = {O.time:.3g} s of at most {cfg['settle_max_time']:g} s, E_kin/E_el = {ratio:.3g} "
+                    f"(done below {cfg['settle_ratio']:g}), wall {now - t0:.0f} s | ETA settling <= {left:.0f} s")
         self.log(f"settled: t = {O.time:.3f} s, E_kin/E_el = {ratio:.3g}, wall {time.time() - t0:.1f} s")
         return ratio, time.time() - t0
 
@@ -674,6 +725,7 @@ def run(cfg, out: Path, log, quiet):
     t_phi_start = 0.0
     wall = engine = snap_s = 0.0
     n_wrapped = 0
+    step_first = cell.step
     while cell.step < n_end:
         s = cell.step
         nxt = min(n_end, (s // every + 1) * every, (s // wrap_every + 1) * wrap_every)
@@ -707,7 +759,9 @@ def run(cfg, out: Path, log, quiet):
             snap_s += time.time() - t2
         wall += time.time() - t0
         if not quiet and (s % report_every == 0 or s == n_end):
-            log(f"t = {cell.time:.4g} s (step {s}/{n_end}), wall {wall:.1f} s, snapshots {averager.n_snapshots}")
+            eta = (n_end - s) * wall / max(s - step_first, 1)
+            log(f"shear: t = {cell.time:.4g} s (step {s}/{n_end}, {100 * s / n_end:.1f} %), wall {wall:.1f} s, "
+                f"ETA shear {eta:.0f} s, snapshots {averager.n_snapshots}")
         if not math.isfinite(sum(O.bodies[i].state.pos[2] for i in cell.sphere_ids((MOBILE,))[:50])):
             raise RuntimeError(f"non-finite positions at t = {cell.time:.4g} s")
 
@@ -841,6 +895,7 @@ def main(argv) -> int:
             raise ConfigError(f"--out {out} is invalid: exists and is not a directory")
         out.mkdir(parents=True, exist_ok=True)
         log = sb.make_logger(out / "log.txt", ns.quiet)
+        log(f"[yade] threads: {O_num_threads()} ({threads_wanted(cfg)[1]})")
         run(cfg, out, lambda msg: log("[yade] " + msg), ns.quiet)
         return 0
     except (ConfigError, sb.ConfigError) as e:

@@ -186,13 +186,6 @@ def test_compressed_contact_gives_positive_pressure(two_spheres):
 
 # ---- the two hosts give the same bits ----------------------------------------------------------
 
-def _has_scene_api():
-    return hasattr(ye, "Scene") and hasattr(ye.Scene, "add_sphere") and hasattr(
-        ye, "HystereticAdhesiveMat")
-
-
-@pytest.mark.skipif(not _has_scene_api(), reason="yade_ext.Scene.add_sphere or "
-                    "yade_ext.HystereticAdhesiveMat not bound yet")
 def test_numpy_host_and_engine_give_identical_fields():
     scene = ye.Scene()
     m = scene.add_material(ye.HystereticAdhesiveMat())
@@ -273,7 +266,7 @@ def test_run_fields_are_written_atomically_and_read_by_the_analysis(small_packin
         np.testing.assert_array_equal(back[key], f[key], err_msg=key)
     # The contract with analysis/: load_run accepts the file.
     import json
-    analysis_rundir = pytest.importorskip("analysis.rundir")
+    import analysis.rundir as analysis_rundir
     cfg = dict(kc_ratio=0.0, material=dict(density=2000.0),
                geometry=dict(r_inner=0.02, r_split=0.04, r_outer=0.05), mean_radius=1e-3,
                f_rotation=0.01)
@@ -284,7 +277,7 @@ def test_run_fields_are_written_atomically_and_read_by_the_analysis(small_packin
 
 
 def test_fields_vts_holds_the_same_values(small_packing, tmp_path):
-    vtk_xml = pytest.importorskip("vtkmodules.vtkIOXML")
+    import vtkmodules.vtkIOXML as vtk_xml
     from vtkmodules.util.numpy_support import vtk_to_numpy
 
     sp = small_packing

@@ -28,8 +28,8 @@ import yade_ext as ye  # noqa: E402
 SCRIPT = os.path.join(REPO, "scenarios", "yade", "law_probe_yade.py")
 RTOL, ATOL = 1e-9, 1e-12  # [1], [N]
 
-pytestmark = pytest.mark.skipif(shutil.which("yade") is None,
-                                reason="the `yade` command (Debian package yade) is not on PATH")
+# YADE is a dependency (scripts/bootstrap.sh installs it): without it these tests fail, not skip.
+assert shutil.which("yade"), "the `yade` command (Debian package yade, installed by scripts/bootstrap.sh) is not on PATH"
 
 # name: (kp, k1, kc, phi_f, gamma_n, path in units of the radius)
 SCENARIOS = {

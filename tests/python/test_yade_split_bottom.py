@@ -20,12 +20,12 @@ ROOT = Path(__file__).resolve().parents[2]
 PY = "/usr/bin/python3"
 SCRIPT = str(ROOT / "scenarios" / "yade" / "split_bottom_yade.py")
 YADE = shutil.which("yade")
-pytestmark = pytest.mark.skipif(YADE is None, reason="'yade' is not on PATH (Debian package yade)")
+# YADE is a dependency (scripts/bootstrap.sh installs it): without it these tests fail, not skip.
+assert shutil.which("yade"), "the `yade` command (Debian package yade, installed by scripts/bootstrap.sh) is not on PATH"
 
 N_TINY, DT_TINY, T_END_TINY = 1000, 2e-5, 0.1
-TINY = ["--preset", "smoke", "--wedge", "360", "--r-inner", "0.005", "--r-split", "0.015", "--r-outer", "0.025",
-        "--n-particles", str(N_TINY), "--settle-max-time", "0.15", "--dt", str(DT_TINY), "--t-end", str(T_END_TINY),
-        "--t-avg-start", "0.04", "--avg-interval", "0.01", "--threads", "1", "--quiet"]
+# The host's smoke preset: a full ring of 1000 particles (R = 5/15/25 mm), 0.1 s of shear.
+TINY = ["--preset", "smoke", "--threads", "1", "--quiet"]
 
 
 def run_yade(args, timeout=300):
@@ -81,19 +81,26 @@ def test_config_records_the_parameter_mapping(yade_run):
 
 
 def test_ring_mode_scales_n_to_the_full_ring():
-    """--preset smoke (20 deg, N = 500) becomes the full ring with 500 x 18 = 9000 particles:
-    checked without running (the argument parsing and resolution only)."""
+    """--preset smoke_ring (split_bottom.py's smoke: 20 deg, N = 500) becomes the full ring with
+    500 x 18 = 9000 particles; --preset smoke is the small ring of the tests: checked without
+    running (the argument parsing and resolution only)."""
     import sys
     sys.path.insert(0, str(ROOT / "scenarios"))
     import importlib.util
     spec = importlib.util.spec_from_file_location("split_bottom_yade", SCRIPT)
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
-    cfg = mod.resolve(mod.build_parser().parse_args(["--preset", "smoke"]))
-    assert cfg["wedge"] == 360.0 and cfg["n_particles"] == 9000
+    cfg = mod.resolve(mod.build_parser().parse_args(["--preset", "smoke_ring"]))
+    assert cfg["wedge"] == 360.0 and cfg["n_particles"] == 9000 and cfg["preset"] == "smoke_ring"
     assert cfg["requested_wedge"] == 20.0 and cfg["requested_n_particles"] == 500
-    cfg = mod.resolve(mod.build_parser().parse_args(["--preset", "smoke", "--phi-boundary", "walls"]))
+    cfg = mod.resolve(mod.build_parser().parse_args(["--preset", "smoke_ring", "--phi-boundary", "walls"]))
     assert cfg["wedge"] == 20.0 and cfg["n_particles"] == 500
+    cfg = mod.resolve(mod.build_parser().parse_args(["--preset", "smoke"]))
+    assert (cfg["wedge"], cfg["n_particles"], cfg["dt"], cfg["t_end"]) == (360.0, N_TINY, DT_TINY, T_END_TINY)
+    cfg = mod.resolve(mod.build_parser().parse_args(["--preset", "smoke", "--n-particles", "800"]))
+    assert cfg["n_particles"] == 800  # flags override the preset
+    with pytest.raises(mod.ConfigError, match="preset"):
+        mod.resolve(mod.build_parser().parse_args(["--preset", "nonsense"]))
 
 
 def test_particles_mobile_count_and_prescribed_rotation(yade_run):

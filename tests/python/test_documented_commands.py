@@ -1,0 +1,321 @@
+"""Every command that README.md and the other documentation files show runs as written.
+
+Each test runs one documented command through the entry point the documentation shows (./run.sh,
+``python3 -m analysis ...``, ``yade -x -n ...``), on a tiny cell: the documented words, with the
+flags that make the run small appended, in a sandbox (a directory of links to this repository,
+so that default output paths such as results/quick_kc0 land in the sandbox), and checks the exit
+status and the files it promises. ``test_every_documented_command_is_run_here`` fails when the
+documentation shows a command (by signature: program and flags, tests/python/documented_commands.py)
+that no test below runs, or when a test below runs one that the documentation no longer shows.
+"""
+from __future__ import annotations
+
+import json
+import os
+import shlex
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import documented_commands as dc  # noqa: E402
+
+ROOT = dc.ROOT
+sys.path.insert(0, str(ROOT / "scenarios"))
+import kill_point  # noqa: E402
+
+# Flags that shrink a scenario run to a few seconds (any preset's geometry).
+SMALL = ["--n-particles", "400", "--t-end", "0.24", "--t-avg-start", "0.08", "--checkpoint-interval", "0.08",
+         "--settle-max-time", "0.3", "--quiet"]
+YADE_SMALL = ["--quiet"]  # the YADE host's smoke preset is its small cell already
+# Signatures that are not run here, with the reason.
+NOT_RUN_HERE = {"./test.sh": "it runs this suite itself; CI runs it (.ci/run) on a clean clone"}
+RUN_HERE: dict[str, str] = {}  # signature -> test function, filled by @documents
+
+
+def documents(*signatures):
+    def mark(fn):
+        for s in signatures:
+            RUN_HERE[s] = fn.__name__
+        return fn
+    return mark
+
+
+@pytest.fixture(scope="module")
+def sandbox(tmp_path_factory):
+    """A directory of links to the repository's top-level entries (not results/)."""
+    box = tmp_path_factory.mktemp("sandbox")
+    for entry in ROOT.iterdir():
+        if entry.name not in ("results", ".git"):
+            (box / entry.name).symlink_to(entry)
+    return box
+
+
+def run(box: Path, command: str, signature: str, extra=(), env_extra=None, timeout=900, check=True):
+    """Runs a documented command (its signature checked) in the sandbox with `extra` flags."""
+    assert dc.signature(command) == signature, (dc.signature(command), signature)
+    words = shlex.split(command)
+    if words[0] == "yade":
+        words = [words[0], "-j", "1"] + words[1:]  # one thread: the suite may run beside other work
+    env = {k: v for k, v in os.environ.items() if k != kill_point.ENV}
+    env.update(env_extra or {})
+    res = subprocess.run(words + list(extra), cwd=box, env=env, capture_output=True, text=True, timeout=timeout)
+    if check:
+        assert res.returncode == 0, f"{command}: status {res.returncode}\n{res.stdout[-2000:]}\n{res.stderr[-3000:]}"
+    return res
+
+
+def assert_run_files(d: Path, analysed=True):
+    in_sweep = (d.parent / "sweep.json").is_file()  # a sweep's packing.npz is in the sweep directory
+    assert (d.parent if in_sweep else d).joinpath("packing.npz").is_file()
+    for name in ("config.json", "fields.npz", "fields.vts", "particles.npz", "run_stats.json",
+                 "checkpoint/state.npz", "log.txt"):
+        assert (d / name).is_file(), f"{d}: {name} missing"
+    if analysed:
+        for name in ("report.md", "summary.json", "yield_locus.csv", "yield_locus.png"):
+            assert (d / name).is_file(), f"{d}: {name} missing"
+        assert "mu_macro" in json.loads((d / "summary.json").read_text())
+
+
+# ------------------------------------------------------------------------------------------------
+def test_every_documented_command_is_run_here():
+    documented = {}
+    for path, cmd in dc.documented_commands():
+        documented.setdefault(dc.signature(cmd), f"{path}: {cmd}")
+    missing = [f"{s!r} ({where})" for s, where in sorted(documented.items())
+               if s not in RUN_HERE and s not in NOT_RUN_HERE]
+    assert not missing, "documented but run by no test in this file:\n" + "\n".join(missing)
+    stale = sorted(set(RUN_HERE) - set(documented))
+    assert not stale, f"run here but no longer documented: {stale}"
+
+
+def test_the_extraction_finds_fenced_shell_commands_only():
+    text = ("x\n```\n./run.sh --preset smoke \\\n   --out d   # a comment\n$ python3 -m analysis D\nls -l\n```\n"
+            "```python\n./run.sh --not-shell\n```\n")
+    assert dc.commands_in(text) == ["./run.sh --preset smoke --out d", "python3 -m analysis D"]
+    assert dc.signature("./run.sh --preset smoke --out d") == "./run.sh --out --preset"
+    assert dc.signature("/usr/bin/python3 scripts/carry_runs.py save A B") == "python3 scripts/carry_runs.py save"
+    assert dc.signature("yade -x -n scenarios/yade/x.py --help") == "yade scenarios/yade/x.py --help"
+
+
+# ------------------------------------------------------------------------------------------------
+# ./run.sh: one run, a sweep, resume, help
+# ------------------------------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def default_run(sandbox):
+    run(sandbox, "./run.sh", "./run.sh", SMALL)
+    return sandbox / "results" / "quick_kc0"
+
+
+@documents("./run.sh")
+def test_run_sh_runs_the_quick_preset_into_results_quick_kc0(default_run):
+    assert_run_files(default_run)
+    assert json.loads((default_run / "config.json").read_text())["preset"] == "quick"
+
+
+@documents("./run.sh --kc-ratio --out --preset")
+def test_run_sh_with_preset_kc_ratio_and_out(sandbox):
+    run(sandbox, "./run.sh --preset smoke --kc-ratio 0.4 --out results/smoke04",
+        "./run.sh --kc-ratio --out --preset", SMALL)
+    d = sandbox / "results" / "smoke04"
+    assert_run_files(d)
+    assert json.loads((d / "config.json").read_text())["kc_ratio"] == 0.4
+
+
+@pytest.fixture(scope="module")
+def quick_sweep(sandbox):
+    # The documented sweep with two of its values (each run is the same command).
+    run(sandbox, "./run.sh --preset quick --kc-ratios 0,0.4", "./run.sh --kc-ratios --preset", SMALL)
+    return sandbox / "results" / "quick_sweep"
+
+
+@documents("./run.sh --kc-ratios --preset")
+def test_run_sh_sweep_writes_every_run_and_the_comparison(quick_sweep):
+    for kc in ("kc_0", "kc_0.4"):
+        assert_run_files(quick_sweep / kc)
+    assert (quick_sweep / "packing.npz").is_file() and (quick_sweep / "sweep.json").is_file()
+    assert (quick_sweep / "comparison" / "comparison.md").is_file()
+
+
+@documents("./run.sh --resume")
+def test_run_sh_resume_of_a_run_and_of_a_sweep(sandbox, default_run, quick_sweep):
+    res = run(sandbox, "./run.sh --resume results/quick_kc0", "./run.sh --resume")
+    assert "report: results/quick_kc0/report.md" in res.stdout
+    res = run(sandbox, "./run.sh --resume results/quick_sweep", "./run.sh --resume")
+    assert "comparison in results/quick_sweep/comparison/" in res.stdout
+    # (a run killed in any phase: tests/python/test_resume_any_phase.py)
+
+
+@documents("./run.sh --help")
+def test_run_sh_help_lists_every_flag(sandbox):
+    res = run(sandbox, "./run.sh --help", "./run.sh --help")
+    import split_bottom as sb
+    for name in sb.PARAM:
+        assert "--" + name.replace("_", "-") in res.stdout
+
+
+# ------------------------------------------------------------------------------------------------
+# scenarios/split_bottom.py as docs/RESULTS.md and the YADE README show it
+# ------------------------------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def direct_sweep(sandbox):
+    run(sandbox, "/usr/bin/python3 scenarios/split_bottom.py --preset quick --kc-ratios 0,0.4 --sensitivity 1 "
+        "--threads 1 --out results/quick_sweep_direct",
+        "python3 scenarios/split_bottom.py --kc-ratios --out --preset --sensitivity --threads", SMALL)
+    return sandbox / "results" / "quick_sweep_direct"
+
+
+@documents("python3 scenarios/split_bottom.py --kc-ratios --out --preset --sensitivity --threads")
+def test_split_bottom_sweep_with_sensitivity(direct_sweep):
+    for kc in ("kc_0", "kc_0.4"):
+        assert_run_files(direct_sweep / kc, analysed=False)
+        for v in ("w0.5", "w2", "first_half", "second_half"):
+            assert (direct_sweep / kc / "sensitivity" / v / "fields.npz").is_file()
+
+
+@documents("python3 scenarios/split_bottom.py --kc-ratios --out --preset",
+           "python3 scenarios/split_bottom.py --resume")
+def test_split_bottom_reduced_sweep_killed_then_resumed(sandbox):
+    # The reduced preset's sweep as docs/RESULTS.md starts it, killed after its first checkpoint
+    # and continued as the next sitting did; in a smaller ring (R_o = 45 mm) of the preset's 30°.
+    res = run(sandbox, "/usr/bin/python3 scenarios/split_bottom.py --preset reduced --kc-ratios 0 "
+              "--out results/reduced_sweep", "python3 scenarios/split_bottom.py --kc-ratios --out --preset",
+              SMALL + ["--n-particles", "300", "--r-split", "0.03", "--r-outer", "0.045"],
+              env_extra={kill_point.ENV: "shear:2"}, check=False)
+    assert res.returncode == -signal.SIGKILL, res.stderr[-2000:]
+    run(sandbox, "/usr/bin/python3 scenarios/split_bottom.py --resume results/reduced_sweep",
+        "python3 scenarios/split_bottom.py --resume")
+    assert_run_files(sandbox / "results" / "reduced_sweep" / "kc_0", analysed=False)
+
+
+@documents("python3 scenarios/split_bottom.py --out")
+def test_split_bottom_with_flags_and_out(sandbox):
+    flags = "--preset smoke --kc-ratio 0.2"  # the README's $FLAGS: any flags of the scenario
+    run(sandbox, f"/usr/bin/python3 scenarios/split_bottom.py {flags} --out results/ours_rs".replace(f"{flags} ", ""),
+        "python3 scenarios/split_bottom.py --out", shlex.split(flags) + SMALL)
+    assert_run_files(sandbox / "results" / "ours_rs", analysed=False)
+
+
+# ------------------------------------------------------------------------------------------------
+# The analysis
+# ------------------------------------------------------------------------------------------------
+@documents("python3 -m analysis")
+def test_analysis_of_one_run_and_of_several(sandbox, quick_sweep):
+    d = quick_sweep / "kc_0"
+    for name in ("report.md", "summary.json"):
+        (d / name).unlink()
+    run(sandbox, "/usr/bin/python3 -m analysis results/quick_sweep/kc_0", "python3 -m analysis")
+    assert (d / "report.md").is_file() and (d / "summary.json").is_file()
+    run(sandbox, "/usr/bin/python3 -m analysis results/quick_sweep/kc_0 results/quick_sweep/kc_0.4",
+        "python3 -m analysis")
+    assert (quick_sweep / "comparison" / "comparison.json").is_file()
+
+
+@documents("python3 -m analysis.results --out", "python3 -m analysis.results --keep-published --out",
+           "python3 -m analysis.results --keep-published --out --pressure-class-width")
+def test_publishing_a_sweep(sandbox, quick_sweep):
+    run(sandbox, "/usr/bin/python3 -m analysis.results results/quick_sweep --out results/published",
+        "python3 -m analysis.results --out")
+    pub = sandbox / "results" / "published"
+    assert (pub / "tables.md").is_file() and (pub / "sweep.json").is_file()
+    run(sandbox, "/usr/bin/python3 -m analysis.results results/quick_sweep --out results/published --keep-published",
+        "python3 -m analysis.results --keep-published --out")
+    run(sandbox, "/usr/bin/python3 -m analysis.results results/quick_sweep --out results/published "
+        "--keep-published --pressure-class-width 110",
+        "python3 -m analysis.results --keep-published --out --pressure-class-width")
+    assert "110" in (pub / "tables.md").read_text()
+
+
+@documents("python3 -m analysis.contact_history --r-range-mm")
+def test_contact_history_of_a_run(sandbox, quick_sweep):
+    res = run(sandbox, "/usr/bin/python3 -m analysis.contact_history results/quick_sweep/kc_0.4 --r-range-mm 35,75",
+              "python3 -m analysis.contact_history --r-range-mm")
+    assert res.stdout.strip()
+
+
+# ------------------------------------------------------------------------------------------------
+# The YADE host
+# ------------------------------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def yade_smoke(sandbox):
+    run(sandbox, "yade -x -n scenarios/yade/split_bottom_yade.py --preset smoke --out results/yade_smoke",
+        "yade scenarios/yade/split_bottom_yade.py --out --preset", YADE_SMALL)
+    return sandbox / "results" / "yade_smoke"
+
+
+@documents("yade scenarios/yade/split_bottom_yade.py --out --preset")
+def test_yade_smoke_preset_and_its_analysis(sandbox, yade_smoke):
+    for name in ("config.json", "fields.npz", "particles.npz", "run_stats.json"):
+        assert (yade_smoke / name).is_file()
+    run(sandbox, "/usr/bin/python3 -m analysis results/yade_smoke", "python3 -m analysis")
+    assert (yade_smoke / "report.md").is_file()
+
+
+@documents("yade scenarios/yade/split_bottom_yade.py --out")
+def test_yade_with_flags_and_out(sandbox):
+    flags = "--preset smoke --t-end 0.06"
+    run(sandbox, "yade -x -n scenarios/yade/split_bottom_yade.py --out results/yade_rs",
+        "yade scenarios/yade/split_bottom_yade.py --out", shlex.split(flags) + YADE_SMALL)
+    assert (sandbox / "results" / "yade_rs" / "fields.npz").is_file()
+
+
+@documents("yade scenarios/yade/split_bottom_yade.py --help", "yade scenarios/yade/split_bottom_yade.py --sign-check")
+def test_yade_help_and_sign_check(sandbox):
+    res = run(sandbox, "yade -x -n scenarios/yade/split_bottom_yade.py --help",
+              "yade scenarios/yade/split_bottom_yade.py --help")
+    assert "--preset" in res.stdout and "smoke_ring" in res.stdout
+    res = run(sandbox, "yade -x -n scenarios/yade/split_bottom_yade.py --sign-check",
+              "yade scenarios/yade/split_bottom_yade.py --sign-check")
+    assert '"ok": true' in res.stdout
+
+
+@documents("python3 -m analysis --compare --out", "python3 -m analysis --compare --gamma-dot-c --out")
+def test_compare_ours_with_yade(sandbox, quick_sweep, yade_smoke):
+    run(sandbox, "/usr/bin/python3 -m analysis --compare results/quick_sweep/kc_0 results/yade_smoke "
+        "--out results/ours_vs_yade", "python3 -m analysis --compare --out")
+    assert (sandbox / "results" / "ours_vs_yade" / "comparison.md").is_file()
+    run(sandbox, "/usr/bin/python3 -m analysis --compare results/quick_sweep/kc_0 results/yade_smoke "
+        "--gamma-dot-c 0.4 --out results/cmp_rs", "python3 -m analysis --compare --gamma-dot-c --out")
+    assert (sandbox / "results" / "cmp_rs" / "comparison.md").is_file()
+
+
+# ------------------------------------------------------------------------------------------------
+# runs/README.md: a sweep carried from one sitting to the next
+# ------------------------------------------------------------------------------------------------
+@documents("python3 scripts/sweep_sitting.py start", "python3 scripts/sweep_sitting.py status",
+           "python3 scripts/sweep_sitting.py stop", "python3 scripts/carry_runs.py restore")
+def test_a_carried_sweep_is_continued_stopped_saved_and_restored(sandbox):
+    sys.path.insert(0, str(ROOT / "scripts"))
+    import carry_runs
+    import engine_fingerprint
+
+    first = sandbox / "results" / "smoke_sweep"
+    long_small = SMALL + ["--t-end", "0.8", "--checkpoint-interval", "0.04"]
+    res = run(sandbox, "./run.sh --preset smoke --kc-ratios 0", "./run.sh --kc-ratios --preset", long_small,
+              env_extra={kill_point.ENV: "shear:2"}, check=False)
+    assert res.returncode == 128 + signal.SIGKILL, res.stderr[-2000:]
+    carried = sandbox / "results" / "carried"
+    carry_runs.carry(first, carried, compress=True, prune=True, say=lambda *a: None)
+    (carried / "FINGERPRINT").write_text(engine_fingerprint.fingerprint() + "\n")
+    run(sandbox, "/usr/bin/python3 scripts/sweep_sitting.py start results/carried results/second",
+        "python3 scripts/sweep_sitting.py start")
+    second = sandbox / "results" / "second"
+    t0 = time.time()
+    while "checkpoint t = 0.12" not in (second / "kc_0" / "log.txt").read_text():
+        assert time.time() - t0 < 300, "the resumed run wrote no new checkpoint"
+        time.sleep(0.2)
+    res = run(sandbox, "/usr/bin/python3 scripts/sweep_sitting.py status results/second",
+              "python3 scripts/sweep_sitting.py status")
+    assert res.stdout.strip()
+    run(sandbox, "/usr/bin/python3 scripts/sweep_sitting.py stop results/carried results/second",
+        "python3 scripts/sweep_sitting.py stop")
+    run(sandbox, "/usr/bin/python3 scripts/carry_runs.py restore results/carried results/third",
+        "python3 scripts/carry_runs.py restore")
+    third = sandbox / "results" / "third"
+    assert (third / "sweep.json").is_file() and (third / "kc_0" / "checkpoint" / "state.npz").is_file()
+    run(sandbox, "./run.sh --resume results/third", "./run.sh --resume")
+    assert_run_files(third / "kc_0")
