@@ -9,7 +9,7 @@ PACKAGES=(
   libvtk9-dev python3-vtk9           # VTK files (C++ writer, Python reader in tests)
   pybind11-dev python3-dev           # the Python module
   python3-numpy python3-scipy python3-matplotlib  # analysis, fits, plots
-  python3-pytest                     # Python tests
+  python3-pytest python3-pytest-xdist  # Python tests (xdist: one worker per core in ./test.sh)
   libgtest-dev libgmock-dev          # C++ tests
   libbenchmark-dev                   # microbenchmarks
   yade                               # the independent reference (law cross-check, YADE host)

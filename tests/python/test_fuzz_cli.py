@@ -712,11 +712,14 @@ def test_invalid_input_is_refused_cleanly(case, tmp_path, guarded):
     run_case(case, tmp_path)
 
 
-@pytest.mark.parametrize("case", [pytest.param(c, marks=pytest.mark.xfail(
-    strict=True, reason="known robustness bug (see the comment in known_bug_cases); fixed? move it to the cases"))
-    for c in KNOWN_BUGS], ids=[f"{c.cli}-{c.kind}" for c in KNOWN_BUGS])
-def test_known_robustness_bugs(case, tmp_path, guarded):
-    run_case(case, tmp_path)
+def test_known_robustness_bugs_still_fail(tmp_path, guarded):
+    """Each case of KNOWN_BUGS (none at present) must still show its bug: once one is fixed, this
+    fails and the case moves to the cases above. One test, not a parametrisation, so that an empty
+    list is a pass and not a skipped test."""
+    for k, case in enumerate(KNOWN_BUGS):
+        (tmp_path / str(k)).mkdir()
+        with pytest.raises(AssertionError):
+            run_case(case, tmp_path / str(k))
 
 
 SUBPROCESS_SAMPLE = [CASES[k] for k in np.linspace(0, len(CASES) - 1, 12).astype(int)]

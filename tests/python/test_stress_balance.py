@@ -105,7 +105,7 @@ def test_bad_input_is_refused_with_the_parameter_named(tmp_path, args, message):
 def smoke_balance(tmp_path_factory):
     out = tmp_path_factory.mktemp("balance") / "run"
     # The smoke cell, frictionless contacts: the full and the paper's stress are the same tensor.
-    res = subprocess.run([PY, SCRIPT, "--preset", "smoke", "--out", str(out), "--quiet", "--threads", "2",
+    res = subprocess.run([PY, SCRIPT, "--preset", "smoke", "--out", str(out), "--quiet", "--threads", "0",
                           "--param", "friction=0"], capture_output=True, text=True, timeout=900)
     assert res.returncode == 0, res.stderr
     return json.loads((out / "stress_balance.json").read_text())
