@@ -1,6 +1,7 @@
 // ThreadGovernor: the OpenMP team size chosen at run time from the measured step rate.
 //
-// Why: each step has about ten parallel regions, each closed by a barrier. When another program
+// Why: each step has eight parallel regions (two more at a neighbour-list rebuild), each closed by
+// a barrier. When another program
 // keeps a core busy, a team as large as the machine waits at every barrier for a thread the
 // kernel has descheduled, and a run becomes 10-80x slower than on one thread. A static choice
 // cannot be right both on an idle and on a loaded machine, so the engine measures: it runs most
