@@ -66,7 +66,12 @@ void InteractionLoop::action(Scene& s) {
   const int nthreads = 1;
 #endif
   if (static_cast<int>(lists_.size()) < nthreads) lists_.resize(static_cast<std::size_t>(nthreads));
-  const PairListView view{pos, radius, pair_i, pair_j, pair_image, image_rot};
+  // Periodic box: images are translations T(n) moving at U(n) (Lees–Edwards, periodic_box.hpp).
+  const bool box = s.box.enabled;
+  if (box) s.box.image_tables(box_shift_, box_velocity_);
+  const Vec3* __restrict box_shift = box_shift_;
+  const Vec3* __restrict box_velocity = box_velocity_;
+  const PairListView view{pos, radius, pair_i, pair_j, pair_image, image_rot, box ? box_shift : nullptr};
 
 #pragma omp parallel reduction(min : bad) if (np > s.parallel_min)
   {
@@ -95,7 +100,10 @@ void InteractionLoop::action(Scene& s) {
       const int img = pair_image[c];
       // Partner j as seen by i: through its periodic image for a seam pair.
       Vec3 xj = pos[j], vj = vel[j], wj = angvel[j];
-      if (img != 0) {
+      if (img != 0 && box) {
+        xj = pos[j] + box_shift[img + kBoxImageOffset];
+        vj = vel[j] + box_velocity[img + kBoxImageOffset];
+      } else if (img != 0) {
         const Mat3& R = s.image_rotation(img);
         xj = R * pos[j];
         vj = R * vel[j];
@@ -147,7 +155,13 @@ void InteractionLoop::action(Scene& s) {
         lane.vi = &vel[i];
         lane.wi = &angvel[i];
         const int img = pair_image[c];
-        if (img != 0) {
+        if (img != 0 && box) {
+          image[filled][0] = pos[j] + box_shift[img + kBoxImageOffset];
+          image[filled][1] = vel[j] + box_velocity[img + kBoxImageOffset];
+          lane.xj = &image[filled][0];
+          lane.vj = &image[filled][1];
+          lane.wj = &angvel[j];
+        } else if (img != 0) {
           const Mat3& R = image_rot[img + 3];
           image[filled][0] = R * pos[j];
           image[filled][1] = R * vel[j];
@@ -248,7 +262,8 @@ void InteractionLoop::action(Scene& s) {
       const PairOutput& o = pair_out[c];
       const bool as_j = (e & 1) != 0;
       // One branch, taken only for a seam pair seen from j (rare), not one on the side (random).
-      if (as_j & (pair_image[c] != 0)) {  // back to j's frame
+      // (A box image is a translation: no frame change.)
+      if (as_j & (pair_image[c] != 0) & !box) {  // back to j's frame
         const Mat3 Rt = s.image_rotation(pair_image[c]).transpose();
         f -= Rt * o.force;
         t += Rt * o.torque_j;

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "yade_ext/core/engine.hpp"
+#include "yade_ext/core/periodic_box.hpp"
 #include "yade_ext/core/types.hpp"
 
 namespace yade_ext {
@@ -29,6 +30,7 @@ private:
     std::vector<std::int32_t> opened;    ///< its pairs that opened this step
   };
   std::vector<PairLists> lists_;  ///< per thread
+  Vec3 box_shift_[kBoxImageCodes], box_velocity_[kBoxImageCodes];  ///< periodic box images T, U
 };
 
 }  // namespace yade_ext

@@ -288,14 +288,15 @@ void Scene::contact_snapshot(ContactSnapshot& out) const {
     const auto& h = I.pair_history[c];
     if (!(h.max_overlap > 0)) continue;
     Index i = I.pair_i[c], j = I.pair_j[c];
-    const Mat3& R = image_rotation(I.pair_image[c]);
-    Vec3 xi = pos[i], xj = R * pos[j];
+    // A box image is a translation (periodic_box.hpp); a wedge image a rotation.
+    const Mat3& R = box.enabled ? image_rotation(0) : image_rotation(I.pair_image[c]);
+    Vec3 xi = pos[i], xj = box.enabled ? Vec3(pos[j] + box.image_shift(I.pair_image[c])) : Vec3(R * pos[j]);
     Vec3 f = I.pair_out[c].force;
     const bool i_free = kind[i] == BodyKind::Free, j_free = kind[j] == BodyKind::Free;
     if (!i_free && j_free) {
       // Report the mobile body as i: express in j's frame.
       const Mat3 Rt = R.transpose();
-      const Vec3 xi_j = Rt * xi;
+      const Vec3 xi_j = box.enabled ? Vec3(xi - box.image_shift(I.pair_image[c])) : Vec3(Rt * xi);
       xi = pos[j];
       xj = xi_j;
       f = -(Rt * f);

@@ -8,6 +8,7 @@
 #include "yade_ext/contact/hysteretic_adhesive/physics.hpp"
 #include "yade_ext/core/engine.hpp"
 #include "yade_ext/core/interactions.hpp"
+#include "yade_ext/core/periodic_box.hpp"
 #include "yade_ext/core/snapshot.hpp"
 #include "yade_ext/core/types.hpp"
 #include "yade_ext/core/walls.hpp"
@@ -60,6 +61,9 @@ public:
   Real wedge_angle() const { return wedge_; }
   /// Rotation by s·Θ about e_z (s in [−3, 3]).
   const Mat3& image_rotation(int s) const { return image_rot_[s + 3]; }
+  /// Fully periodic box with Lees–Edwards images (periodic_box.hpp); off unless enabled. With the
+  /// box on, pair_image holds box image codes (translations) instead of wedge rotations.
+  PeriodicBox box;
 
   // ---- time -------------------------------------------------------------------------------------
   Real time = 0;

@@ -15,14 +15,6 @@ bool record_less(const HistoryRecord& a, const HistoryRecord& b) {
   return std::tie(a.id_i, a.id_j, a.image) < std::tie(b.id_i, b.id_j, b.image);
 }
 
-const HystereticAdhesiveHistory* find_record(const std::vector<HistoryRecord>& recs, Id a, Id b,
-                                             int image) {
-  HistoryRecord key{a, b, image, {}};
-  auto it = std::lower_bound(recs.begin(), recs.end(), key, record_less);
-  if (it != recs.end() && it->id_i == a && it->id_j == b && it->image == image) return &it->history;
-  return nullptr;
-}
-
 /// Distance from x to the half-plane {y = 0, x >= 0} (the seam φ = 0), infinite in z.
 inline Real seam_distance(const Vec3& x) {
   return x.x() >= 0 ? std::abs(x.y()) : std::hypot(x.x(), x.y());
@@ -36,6 +28,53 @@ void permute(std::vector<T>& v, const std::vector<Index>& order) {
 }
 
 }  // namespace
+
+void sort_history(std::vector<HistoryRecord>& records) {
+  std::sort(records.begin(), records.end(), record_less);
+}
+
+const HystereticAdhesiveHistory* find_record(const std::vector<HistoryRecord>& recs, Id a, Id b,
+                                             int image) {
+  HistoryRecord key{a, b, image, {}};
+  auto it = std::lower_bound(recs.begin(), recs.end(), key, record_less);
+  if (it != recs.end() && it->id_i == a && it->id_j == b && it->image == image) return &it->history;
+  return nullptr;
+}
+
+void reorder_particles(Scene& s, const std::vector<Index>& order) {
+  permute(s.pos, order); permute(s.vel, order); permute(s.angvel, order);
+  permute(s.force, order); permute(s.torque, order); permute(s.radius, order);
+  permute(s.mass, order); permute(s.inv_mass, order); permute(s.inv_inertia, order);
+  permute(s.material, order); permute(s.kind, order); permute(s.kin_omega, order);
+  permute(s.kin_origin, order); permute(s.wrap, order); permute(s.id, order);
+  s.rebuild_index_of_id();
+}
+
+void build_incidence(Interactions& I, std::size_t n) {
+  const std::size_t np = I.pairs(), nw = I.wall_particle.size();
+  I.incidence_offset.assign(n + 1, 0);
+  for (std::size_t c = 0; c < np; ++c) {
+    ++I.incidence_offset[static_cast<std::size_t>(I.pair_i[c]) + 1];
+    ++I.incidence_offset[static_cast<std::size_t>(I.pair_j[c]) + 1];
+  }
+  for (std::size_t p = 0; p < n; ++p) I.incidence_offset[p + 1] += I.incidence_offset[p];
+  I.incidence.resize(2 * np);
+  {
+    std::vector<std::int32_t> pos(I.incidence_offset.begin(), I.incidence_offset.end() - 1);
+    for (std::size_t c = 0; c < np; ++c) {
+      I.incidence[pos[I.pair_i[c]]++] = static_cast<std::int32_t>(2 * c);
+      I.incidence[pos[I.pair_j[c]]++] = static_cast<std::int32_t>(2 * c + 1);
+    }
+  }
+  I.wall_incidence_offset.assign(n + 1, 0);
+  for (std::size_t c = 0; c < nw; ++c) ++I.wall_incidence_offset[static_cast<std::size_t>(I.wall_particle[c]) + 1];
+  for (std::size_t p = 0; p < n; ++p) I.wall_incidence_offset[p + 1] += I.wall_incidence_offset[p];
+  I.wall_incidence.resize(nw);
+  {
+    std::vector<std::int32_t> pos(I.wall_incidence_offset.begin(), I.wall_incidence_offset.end() - 1);
+    for (std::size_t c = 0; c < nw; ++c) I.wall_incidence[pos[I.wall_particle[c]]++] = static_cast<std::int32_t>(c);
+  }
+}
 
 void collect_history(const Scene& s, std::vector<HistoryRecord>& out) {
   out.clear();
@@ -66,6 +105,9 @@ Real VerletCollider::effective_skin(const Scene& s) const {
 void VerletCollider::action(Scene& s) {
   if (!(skin >= 0) || !std::isfinite(skin)) {
     throw ParameterError("VerletCollider.skin = " + num(skin) + " is invalid: must be >= 0 (0 = automatic)");
+  }
+  if (s.box.enabled) {
+    throw ParameterError("VerletCollider does not handle the periodic box (Scene.box): use PeriodicBoxCollider");
   }
   if (s.force_rebuild || s.interactions.incidence_offset.size() != s.size() + 1) {
     rebuild(s);
@@ -127,7 +169,7 @@ void VerletCollider::rebuild(Scene& s) {
       }
     }
   }
-  std::sort(records_.begin(), records_.end(), record_less);
+  sort_history(records_);
 
   // 3. Cell geometry: the cell edge is at least the largest pair cut-off 2 a_max + skin.
   Real amax = 0;
@@ -203,12 +245,7 @@ void VerletCollider::rebuild(Scene& s) {
     std::sort(order.begin(), order.end(), [&](Index a, Index b) {
       return key[a] != key[b] ? key[a] < key[b] : s.id[a] < s.id[b];
     });
-    permute(s.pos, order); permute(s.vel, order); permute(s.angvel, order);
-    permute(s.force, order); permute(s.torque, order); permute(s.radius, order);
-    permute(s.mass, order); permute(s.inv_mass, order); permute(s.inv_inertia, order);
-    permute(s.material, order); permute(s.kind, order); permute(s.kin_omega, order);
-    permute(s.kin_origin, order); permute(s.wrap, order); permute(s.id, order);
-    s.rebuild_index_of_id();
+    reorder_particles(s, order);
     make_entries();  // same set of entries, now in the new storage order
   }
   ++rebuilds_since_sort_;
@@ -306,28 +343,7 @@ void VerletCollider::rebuild(Scene& s) {
   I.wall_active.assign(nw, 1);
 
   // 8. Incidence lists (fixed order: pair index) for the per-particle force sums.
-  I.incidence_offset.assign(n + 1, 0);
-  for (std::size_t c = 0; c < np; ++c) {
-    ++I.incidence_offset[static_cast<std::size_t>(I.pair_i[c]) + 1];
-    ++I.incidence_offset[static_cast<std::size_t>(I.pair_j[c]) + 1];
-  }
-  for (std::size_t p = 0; p < n; ++p) I.incidence_offset[p + 1] += I.incidence_offset[p];
-  I.incidence.resize(2 * np);
-  {
-    std::vector<std::int32_t> pos(I.incidence_offset.begin(), I.incidence_offset.end() - 1);
-    for (std::size_t c = 0; c < np; ++c) {
-      I.incidence[pos[I.pair_i[c]]++] = static_cast<std::int32_t>(2 * c);
-      I.incidence[pos[I.pair_j[c]]++] = static_cast<std::int32_t>(2 * c + 1);
-    }
-  }
-  I.wall_incidence_offset.assign(n + 1, 0);
-  for (std::size_t c = 0; c < nw; ++c) ++I.wall_incidence_offset[static_cast<std::size_t>(I.wall_particle[c]) + 1];
-  for (std::size_t p = 0; p < n; ++p) I.wall_incidence_offset[p + 1] += I.wall_incidence_offset[p];
-  I.wall_incidence.resize(nw);
-  {
-    std::vector<std::int32_t> pos(I.wall_incidence_offset.begin(), I.wall_incidence_offset.end() - 1);
-    for (std::size_t c = 0; c < nw; ++c) I.wall_incidence[pos[I.wall_particle[c]]++] = static_cast<std::int32_t>(c);
-  }
+  build_incidence(I, n);
 
   s.ref_pos = s.pos;
   s.force_rebuild = false;

@@ -30,5 +30,14 @@ private:
 
 /// All active contact histories of the scene as id-keyed records (pair: id_i < id_j).
 void collect_history(const class Scene& scene, std::vector<HistoryRecord>& out);
+/// Sorts records by (id_i, id_j, image), the order find_record searches.
+void sort_history(std::vector<HistoryRecord>& records);
+/// The history of (a, b, image) in sorted records, or nullptr.
+const HystereticAdhesiveHistory* find_record(const std::vector<HistoryRecord>& records, Id a, Id b,
+                                             int image);
+/// Puts particle order[k] at storage index k (every per-particle array) and refreshes index_of_id.
+void reorder_particles(class Scene& scene, const std::vector<Index>& order);
+/// Incidence lists of the pair and wall-pair lists (fixed order: pair index) for n particles.
+void build_incidence(Interactions& interactions, std::size_t n);
 
 }  // namespace yade_ext

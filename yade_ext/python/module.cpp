@@ -13,6 +13,7 @@ void bind_contact(py::module_& m);    // bind_contact.cpp: materials, law kernel
 void bind_core(py::module_& m);       // bind_core.cpp: Scene, engines
 void bind_averaging(py::module_& m);  // bind_averaging.cpp: ToroidalAverager, NumPy host
 void bind_io(py::module_& m);         // bind_io.cpp: VTK recorder and writers
+void bind_periodic_box(py::module_& m);  // bind_periodic_box.cpp: Lees-Edwards box, its engines
 }  // namespace yade_ext
 
 PYBIND11_MODULE(_yade_ext, m) {
@@ -23,4 +24,5 @@ PYBIND11_MODULE(_yade_ext, m) {
   yade_ext::bind_core(m);
   yade_ext::bind_averaging(m);
   yade_ext::bind_io(m);
+  yade_ext::bind_periodic_box(m);
 }

@@ -15,6 +15,7 @@
 #include <cstdint>
 
 #include "yade_ext/contact/hysteretic_adhesive/physics.hpp"
+#include "yade_ext/core/periodic_box.hpp"
 #include "yade_ext/core/types.hpp"
 
 namespace yade_ext {
@@ -71,6 +72,9 @@ struct PairListView {
   const std::int32_t* pair_j;
   const std::int8_t* pair_image;
   const Mat3* image_rotation;  ///< [image + 3]: the rotation of the partner's periodic image
+  /// Periodic box (periodic_box.hpp): [image + kBoxImageOffset], the translation of the partner's
+  /// image; nullptr for the wedge, whose images are rotations.
+  const Vec3* image_shift = nullptr;
 };
 
 struct TouchingCounts {
@@ -82,7 +86,9 @@ struct TouchingCounts {
 inline bool pair_touching(const PairListView& v, long c) {
   const std::int32_t i = v.pair_i[c], j = v.pair_j[c];
   const int img = v.pair_image[c];
-  const Vec3 xj = img != 0 ? Vec3(v.image_rotation[img + 3] * v.pos[j]) : v.pos[j];
+  const Vec3 xj = img == 0 ? v.pos[j]
+                  : v.image_shift ? Vec3(v.pos[j] + v.image_shift[img + kBoxImageOffset])
+                                  : Vec3(v.image_rotation[img + 3] * v.pos[j]);
   const Real d2 = (v.pos[i] - xj).squaredNorm();
   const Real sum = v.radius[i] + v.radius[j];
   return !(d2 >= sum * sum || d2 <= 0);
