@@ -55,6 +55,7 @@ import split_bottom as sb  # noqa: E402  (material flags, validation, file helpe
 
 INF = sb.INF
 ConfigError = sb.ConfigError
+CHECKPOINT_VERSION = 1
 
 # ------------------------------------------------------------------------------------------------
 # Parameters. The material (and dt, seed, threads) entries are split_bottom's own, by import: same
@@ -84,6 +85,8 @@ OWN = [
     ("prep_max_time", "s", float, (0, INF, True, False), "longest preparation time"),
     ("sample_strain", "1", float, (0, INF, True, False), "shear strain between time-series samples"),
     ("n_blocks", "1", int, (2, 1000, False, False), "blocks for the block-averaged standard errors"),
+    ("checkpoint_strain", "1", float, (0, INF, False, False),
+     "shear strain between checkpoints (checkpoint/state.npz; 0 = none); --resume continues bitwise"),
 ]
 PARAMETERS = [sb.PARAM[k] for k in SHARED] + OWN
 PARAM = {p[0]: p for p in PARAMETERS}
@@ -94,12 +97,14 @@ PRESETS = {
     "smoke": dict(PAPER_MATERIAL, dt=5e-6, n_particles=150, pressure=100.0, shear_rate=0.0,
                   inertial_number=0.05, strain=0.3, steady_strain=0.1, control="stress",
                   servo_time=0.01, compression_rate=5.0, initial_packing_fraction=0.3,
-                  settle_ratio=1e-2, prep_max_time=0.5, sample_strain=0.005, n_blocks=5),
+                  settle_ratio=1e-2, prep_max_time=0.5, sample_strain=0.005, n_blocks=5,
+                  checkpoint_strain=0.1),
     # A measurement: 2000 particles, I = 1e-2, strain 2 with the first 0.5 cut.
     "standard": dict(PAPER_MATERIAL, dt=0.0, n_particles=2000, pressure=100.0, shear_rate=0.0,
                      inertial_number=0.01, strain=2.0, steady_strain=0.5, control="stress",
                      servo_time=0.01, compression_rate=2.0, initial_packing_fraction=0.3,
-                     settle_ratio=1e-3, prep_max_time=3.0, sample_strain=0.01, n_blocks=10),
+                     settle_ratio=1e-3, prep_max_time=3.0, sample_strain=0.01, n_blocks=10,
+                     checkpoint_strain=0.1),
 }
 
 
@@ -286,8 +291,11 @@ def prepare(ye, cfg: dict, log):
     deform.target_stress = p0
     deform.gain = servo_gain(cfg)
     deform.max_strain_rate = rate
+    log(f"compressed to p = {p:.4g} Pa at t = {scene.time:.4f} s, phi = {packing_fraction(scene):.4f}; "
+        f"mean-stress servo (gain {deform.gain:.3g} 1/(Pa s))")
     ratio = INF
     settled = False
+    next_log = scene.time + 0.1 * cfg["prep_max_time"]
     while scene.time < cfg["prep_max_time"]:
         scene.run(chunk)
         p = float(np.trace(deform.take_average()["stress"]) / 3)
@@ -296,6 +304,10 @@ def prepare(ye, cfg: dict, log):
         if abs(p - p0) < 0.02 * p0 and ratio < cfg["settle_ratio"]:
             settled = True
             break
+        if scene.time >= next_log:
+            next_log += 0.1 * cfg["prep_max_time"]
+            log(f"  t = {scene.time:.4f} s: p = {p:.4g} Pa, phi = {packing_fraction(scene):.4f}, "
+                f"E_kin/E_el = {ratio:.3g}, wall {time.time() - t0:.1f} s")
     facts = dict(time=scene.time, steps=scene.step, p=p, kinetic_elastic_ratio=ratio, settled=settled,
                  phi=packing_fraction(scene), box_size=[float(x) for x in scene.periodic_box.size],
                  wall_time_s=time.time() - t0)
@@ -376,35 +388,88 @@ def write_csv(path: Path, rows: list[dict]) -> None:
     sb.atomic_write_bytes(path, writer)
 
 
-def shear(ye, scene, cfg: dict, out: Path, log) -> list[dict]:
+def setup_shear(ye, scene, cfg: dict):
+    """Engines and box of the shear phase (material with its kc, no Cundall damping, the servo or
+    constant volume). Returns the PeriodicBoxDeformation engine."""
     gamma_dot = shear_rate(cfg)
     scene.set_material(0, sb.make_material(ye, cfg, cfg["kc_ratio"]))
-    engines, deform, integ = make_engines(ye, cfg, damping=0.0)
+    engines, deform, _ = make_engines(ye, cfg, damping=0.0)
     scene.engines = engines
-    box = scene.periodic_box
-    box.shear_rate = gamma_dot
-    box.shear_strain = 0.0
+    scene.periodic_box.shear_rate = gamma_dot
     if cfg["control"] == "stress":
         deform.control = "normal_stress"
         deform.target_stress = cfg["pressure"]
         deform.gain = servo_gain(cfg)
         deform.max_strain_rate = gamma_dot
-    ye.add_streaming_velocity(scene)  # start on the linear profile
-    steps_per_sample = max(1, int(round(cfg["sample_strain"] / (gamma_dot * scene.dt))))
-    n_samples = int(math.ceil(cfg["strain"] / (gamma_dot * scene.dt) / steps_per_sample - 1e-9))
-    log(f"shear: gamma_dot = {gamma_dot:.4g} 1/s, I(p0) = {inertial_number(gamma_dot, cfg['pressure'], cfg):.3g}, "
-        f"control = {cfg['control']}, {n_samples} samples of {steps_per_sample} steps")
-    rows = []
+    return deform
+
+
+def sampling(cfg: dict, dt: float) -> tuple[int, int, int]:
+    """Steps per sample, number of samples, samples per checkpoint (0: none)."""
+    gamma_dot = shear_rate(cfg)
+    steps_per_sample = max(1, int(round(cfg["sample_strain"] / (gamma_dot * dt))))
+    n_samples = int(math.ceil(cfg["strain"] / (gamma_dot * dt) / steps_per_sample - 1e-9))
+    per_checkpoint = (max(1, int(round(cfg["checkpoint_strain"] / cfg["sample_strain"])))
+                      if cfg["checkpoint_strain"] > 0 else 0)
+    return steps_per_sample, n_samples, per_checkpoint
+
+
+def save_checkpoint(ye, scene, rows: list[dict], out: Path) -> None:
+    """Scene state with the contact history, the box, the samples so far (taken at a sample
+    boundary, where the stress sums are empty); then the neighbour list is rebuilt at the next step,
+    as after a resume, so that both continue bitwise alike."""
+    ck = out / "checkpoint"
+    ck.mkdir(exist_ok=True)
+    st = state_arrays(ye, scene)
+    st["checkpoint_version"] = np.array(CHECKPOINT_VERSION)
+    st["box_shear_strain"] = np.array(scene.periodic_box.shear_strain)
+    for k in COLUMNS:
+        st["row__" + k] = np.array([r[k] for r in rows], dtype=np.int64 if k == "samples" else float)
+    sb.atomic_npz(ck / "state.npz", st)
+    scene.force_rebuild = True
+
+
+def scene_from_state(ye, cfg: dict, st: dict, kc_ratio: float):
+    """A scene rebuilt from state_arrays() (a packing or a checkpoint)."""
+    scene_state = {k: v for k, v in st.items() if not k.startswith(("row__", "box_", "checkpoint_"))}
+    for k in ("time", "dt", "wedge"):
+        scene_state[k] = float(scene_state[k])
+    scene_state["step"] = int(scene_state["step"])
+    scene_state["state_version"] = int(scene_state["state_version"])
+    size = [float(x) for x in st["box_size"]]
+    scene = make_scene(ye, cfg, size[0], kc_ratio)
+    scene.set_state(scene_state)
+    scene.set_periodic_box_size(size)
+    scene.periodic_box.shear_offset = float(st["box_shear_offset"])
+    return scene
+
+
+def shear_loop(ye, scene, deform, cfg: dict, out: Path, log, rows: list[dict]) -> list[dict]:
+    steps_per_sample, n_samples, per_checkpoint = sampling(cfg, scene.dt)
     t0 = time.time()
-    for k in range(n_samples):
+    for k in range(len(rows), n_samples):
         scene.run(steps_per_sample)
         rows.append(sample_row(ye, scene, deform))
-        if (k + 1) % max(1, n_samples // 10) == 0 or k + 1 == n_samples:
+        last = k + 1 == n_samples
+        if (k + 1) % max(1, n_samples // 10) == 0 or last:
             r = rows[-1]
             log(f"strain {r['strain']:.3f}: sigma_yy = {r['sigma_yy']:.4g} Pa, p = {r['p']:.4g} Pa, "
                 f"mu = {r['mu']:.4f}, phi = {r['phi']:.4f}, Z = {r['coordination']:.2f}, wall {time.time() - t0:.1f} s")
+        if per_checkpoint and (k + 1) % per_checkpoint == 0 and not last:
             write_csv(out / "timeseries.csv", rows)
+            save_checkpoint(ye, scene, rows, out)
     return rows
+
+
+def shear(ye, scene, cfg: dict, out: Path, log) -> list[dict]:
+    gamma_dot = shear_rate(cfg)
+    deform = setup_shear(ye, scene, cfg)
+    scene.periodic_box.shear_strain = 0.0
+    ye.add_streaming_velocity(scene)  # start on the linear profile
+    steps_per_sample, n_samples, _ = sampling(cfg, scene.dt)
+    log(f"shear: gamma_dot = {gamma_dot:.4g} 1/s, I(p0) = {inertial_number(gamma_dot, cfg['pressure'], cfg):.3g}, "
+        f"control = {cfg['control']}, {n_samples} samples of {steps_per_sample} steps")
+    return shear_loop(ye, scene, deform, cfg, out, log, [])
 
 
 def state_arrays(ye, scene) -> dict:
@@ -431,6 +496,10 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--out", default=None, help="run directory (default results/simple_shear_<preset>)")
     ap.add_argument("--config", default=None, metavar="FILE",
                     help="JSON object of parameters (names as in config.json 'parameters'); flags override it")
+    ap.add_argument("--resume", default=None, metavar="DIR", help="continue a stopped run from its last checkpoint")
+    ap.add_argument("--packing", default=None, metavar="FILE",
+                    help="start the shear from another run's packing.npz (its preparation reused; the same "
+                         "n_particles and pressure are expected)")
     ap.add_argument("--quiet", action="store_true", help="no progress lines")
     for name, unit, typ, rng, doc in PARAMETERS:
         flag = "--" + name.replace("_", "-")
@@ -489,7 +558,7 @@ def make_logger(path: Path, quiet: bool):
     return log
 
 
-def run(ye, cfg: dict, out: Path, quiet: bool, argv: list[str]) -> dict:
+def run(ye, cfg: dict, out: Path, quiet: bool, argv: list[str], packing: Path | None = None) -> dict:
     out.mkdir(parents=True, exist_ok=True)
     log = make_logger(out / "log.txt", quiet)
     gamma_dot = shear_rate(cfg)
@@ -501,20 +570,74 @@ def run(ye, cfg: dict, out: Path, quiet: bool, argv: list[str]) -> dict:
         conventions=dict(axes="x flow, y gradient, z vorticity; Lees-Edwards images across the y faces",
                          stress="compression positive; sigma = (sum m v'v' + sum f l)/V; sigma_xy symmetrised",
                          inertial_number="I = gamma_dot d / sqrt(p/rho), d = 2 <a>")))
-    scene, prep = prepare(ye, cfg, log)
-    sb.atomic_npz(out / "packing.npz", state_arrays(ye, scene))
-    t0 = time.time()
+    if packing is None:
+        scene, prep = prepare(ye, cfg, log)
+        sb.atomic_npz(out / "packing.npz", dict(state_arrays(ye, scene), preparation=np.array(json.dumps(prep))))
+    else:
+        scene, prep = packing_scene(ye, cfg, packing, out, log)
+    sb.atomic_json(out / "preparation.json", prep)
     rows = shear(ye, scene, cfg, out, log)
+    return finish(cfg, out, log, scene, rows, prep)
+
+
+def packing_scene(ye, cfg: dict, path: Path, out: Path, log):
+    """The prepared state of another run's packing.npz (one preparation, several shear rates)."""
+    st = sb.load_npz(path)
+    scene = scene_from_state(ye, cfg, st, 0.0)
+    if len(scene) != cfg["n_particles"]:
+        raise ConfigError(f"--packing {path}: holds {len(scene)} particles, n_particles = {cfg['n_particles']}")
+    prep = dict(json.loads(str(st["preparation"])), packing=str(path))
+    sb.atomic_npz(out / "packing.npz", st)
+    log(f"packing from {path}: N = {len(scene)}, phi = {packing_fraction(scene):.4f}, t = {scene.time:.4f} s")
+    return scene, prep
+
+
+def finish(cfg: dict, out: Path, log, scene, rows: list[dict], prep: dict) -> dict:
     write_csv(out / "timeseries.csv", rows)
-    summary = summarise(rows, cfg, gamma_dot)
+    summary = summarise(rows, cfg, shear_rate(cfg))
     summary["preparation"] = prep
-    summary["shear_wall_time_s"] = time.time() - t0
     summary["shear_steps"] = int(scene.step - prep["steps"])
     sb.atomic_json(out / "summary.json", summary)
     log(f"steady state (strain >= {cfg['steady_strain']:g}): mu = {summary['mu']['mean']:.4f} +- "
         f"{summary['mu']['stderr']:.4f}, mu_yy = {summary['mu_yy']['mean']:.4f} +- {summary['mu_yy']['stderr']:.4f}, "
         f"phi = {summary['phi']['mean']:.4f} +- {summary['phi']['stderr']:.4f}, I = {summary['inertial_number']:.3g}")
     return summary
+
+
+def resume(ye, run_dir: Path, quiet: bool, threads) -> dict:
+    """Continue a run from checkpoint/state.npz: bitwise the same as an uninterrupted run."""
+    cfg_path, ck = run_dir / "config.json", run_dir / "checkpoint" / "state.npz"
+    if not cfg_path.is_file():
+        raise ConfigError(f"--resume {run_dir}: no config.json there (not a run directory)")
+    if not ck.is_file():
+        raise ConfigError(f"--resume {run_dir}: no checkpoint/state.npz to resume from (the run stopped before "
+                          "its first checkpoint: start it again)")
+    try:
+        cfg = dict(json.loads(cfg_path.read_text())["parameters"])
+        prep = json.loads((run_dir / "preparation.json").read_text())
+    except (OSError, ValueError, KeyError, TypeError) as e:
+        raise ConfigError(f"--resume {run_dir}: config.json or preparation.json is unreadable ({type(e).__name__}: {e})")
+    if threads is not None:
+        cfg["threads"] = threads
+    validate(cfg)
+    try:
+        st = sb.load_npz(ck)
+        version = int(st["checkpoint_version"])
+    except Exception as e:  # noqa: BLE001 - corrupted or foreign file
+        raise ConfigError(f"--resume {run_dir}: checkpoint/state.npz is unreadable ({e})")
+    if version != CHECKPOINT_VERSION:
+        raise ConfigError(f"checkpoint version {version} in {ck} is not supported: this build reads version "
+                          f"{CHECKPOINT_VERSION}")
+    log = make_logger(run_dir / "log.txt", quiet)
+    scene = scene_from_state(ye, cfg, st, cfg["kc_ratio"])
+    deform = setup_shear(ye, scene, cfg)
+    scene.periodic_box.shear_strain = float(st["box_shear_strain"])
+    n_rows = len(st["row__strain"])
+    rows = [{k: (int(st["row__" + k][q]) if k == "samples" else float(st["row__" + k][q])) for k in COLUMNS}
+            for q in range(n_rows)]
+    log(f"resumed at strain {scene.periodic_box.shear_strain:.4f} (step {scene.step}, {n_rows} samples)")
+    rows = shear_loop(ye, scene, deform, cfg, run_dir, log, rows)
+    return finish(cfg, run_dir, log, scene, rows, prep)
 
 
 def main(argv=None) -> int:
@@ -536,14 +659,25 @@ def main(argv=None) -> int:
             over = from_file
         if not isinstance(preset, str):
             raise ConfigError(f"preset = {preset!r} is invalid: must be one of {', '.join(PRESETS)}")
+        if ns.resume:
+            given = [k for k in over if k != "threads"] + [f for f in ("--preset", "--out", "--config", "--packing")
+                                                           if any(a == f or a.startswith(f + "=") for a in argv)]
+            if given:
+                raise ConfigError("with --resume only --threads (and --quiet) may be given; the run's parameters come "
+                                  f"from its config.json (got {', '.join(given)})")
+            resume(sb.import_engine(), Path(ns.resume), ns.quiet, over.get("threads"))
+            return 0
         cfg = resolve(preset, over)
+        packing = Path(ns.packing) if ns.packing else None
+        if packing is not None and not packing.is_file():
+            raise ConfigError(f"--packing {packing} is invalid: no such file")
         out = Path(ns.out) if ns.out else ROOT / "results" / f"simple_shear_{preset}"
         if out.exists() and not out.is_dir():
             raise ConfigError(f"--out {out} is invalid: exists and is not a directory")
         if (out / "config.json").exists():
             raise ConfigError(f"--out {out} is invalid: it already holds a run (config.json); choose another --out")
         ye = sb.import_engine()
-        run(ye, cfg, out, ns.quiet, argv)
+        run(ye, cfg, out, ns.quiet, argv, packing)
         return 0
     except ConfigError as e:
         print(f"simple_shear.py: error: {e}", file=sys.stderr)

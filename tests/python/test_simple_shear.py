@@ -157,3 +157,61 @@ def test_box_stress_equals_sum_over_the_contact_list():
     expected_n = np.einsum("ci,cj->ij", fn, l) / V
     assert np.allclose(measured["contact_normal"], expected_n, rtol=1e-9, atol=tol)
     assert not np.allclose(expected_n, expected, rtol=1e-3, atol=1e-3 * np.abs(expected).max())
+
+
+def test_resume_after_sigkill_is_bitwise_identical(smoke_run, tmp_path):
+    """Killed after its first checkpoint, then resumed (on 1 thread): the same time series and
+    summary as the uninterrupted smoke run (2 threads), byte for byte."""
+    import os
+    import signal
+    import time
+    out = tmp_path / "killed"
+    # A longer shear than the smoke preset's, so that the kill lands mid-run; the series up to
+    # strain 0.3 is the smoke run's (the same steps, the same checkpoints).
+    args = ["--preset", "smoke", "--strain", "0.6", "--steady-strain", "0.1", "--quiet", "--out", str(out)]
+    proc = subprocess.Popen([PY, SCRIPT] + args, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            start_new_session=True)
+    ck = out / "checkpoint" / "state.npz"
+    deadline = time.time() + 300
+    while not ck.exists() and proc.poll() is None and time.time() < deadline:
+        time.sleep(0.01)
+    assert proc.poll() is None, "the run ended before it could be killed"
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    assert not (out / "summary.json").exists()
+    res = run_cli(["--resume", str(out), "--threads", "1", "--quiet"])
+    assert res.returncode == 0, res.stderr
+    full = tmp_path / "full"
+    res = run_cli(args[:-1] + [str(full), "--threads", "2"])
+    assert res.returncode == 0, res.stderr
+    assert (out / "timeseries.csv").read_bytes() == (full / "timeseries.csv").read_bytes()
+    a = json.loads((out / "summary.json").read_text())
+    b = json.loads((full / "summary.json").read_text())
+    for d in (a, b):
+        d["preparation"].pop("wall_time_s")
+    assert a == b
+    # The first 0.3 of strain is the smoke run's series.
+    smoke = (smoke_run / "timeseries.csv").read_text().splitlines()
+    assert (full / "timeseries.csv").read_text().splitlines()[: len(smoke)] == smoke
+
+
+def test_resume_refuses_other_flags_and_missing_checkpoint(smoke_run, tmp_path):
+    res = run_cli(["--resume", str(smoke_run), "--pressure", "50"])
+    assert res.returncode == 2 and "--resume" in res.stderr
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    res = run_cli(["--resume", str(empty)])
+    assert res.returncode == 2 and "config.json" in res.stderr
+
+
+def test_packing_is_reused_for_another_shear_rate(smoke_run, tmp_path):
+    out = tmp_path / "faster"
+    res = run_cli(["--preset", "smoke", "--inertial-number", "0.08", "--packing", str(smoke_run / "packing.npz"),
+                   "--quiet", "--out", str(out)])
+    assert res.returncode == 0, res.stderr
+    a, b = np.load(smoke_run / "packing.npz"), np.load(out / "packing.npz")
+    assert np.array_equal(a["position"], b["position"])
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["preparation"]["packing"].endswith("packing.npz")
+    cfg = json.loads((out / "config.json").read_text())
+    assert cfg["derived"]["inertial_number_target_pressure"] == pytest.approx(0.08)
