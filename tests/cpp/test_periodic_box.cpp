@@ -414,6 +414,27 @@ TEST(PeriodicBox, OneAndTwoThreadsAreBitwiseIdentical) {
   EXPECT_EQ(std::memcmp(sa.data(), sb.data(), sizeof(Mat3)), 0);
 }
 
+TEST(PeriodicBox, FourContactKernelGivesTheScalarKernelsBitsThroughTheImages) {
+  // Pairs through translated images go four at a time through the AVX2 kernel where the CPU has
+  // it: the same bits as the scalar kernel.
+  auto run = [](bool batch) {
+    Scene s;
+    dense_sheared(s, 30.0, 8);
+    box_engines(s, 0);
+    s.batch_kernel = batch;
+    s.run(1000);
+    return s;
+  };
+  const Scene a = run(true), b = run(false);
+  EXPECT_EQ(std::memcmp(a.pos.data(), b.pos.data(), a.size() * sizeof(Vec3)), 0);
+  EXPECT_EQ(std::memcmp(a.vel.data(), b.vel.data(), a.size() * sizeof(Vec3)), 0);
+  EXPECT_EQ(std::memcmp(a.angvel.data(), b.angvel.data(), a.size() * sizeof(Vec3)), 0);
+  int images = 0;
+  for (std::size_t c = 0; c < a.interactions.pairs(); ++c)
+    images += a.interactions.pair_image[c] != 0 && a.interactions.pair_history[c].max_overlap > 0;
+  EXPECT_GT(images, 20);  // many touching pairs through the faces
+}
+
 TEST(PeriodicBox, BoxStressIsTheSumOfForceTimesBranchOverVolume) {
   // Hand-built: A–B overlap inside the box along a slanted line; B–C through the top face (C near
   // the bottom, its image above shifted by Δ); linear elastic frictionless law (k1 = kp = k), so
