@@ -580,12 +580,24 @@ def run(ye, cfg: dict, out: Path, quiet: bool, argv: list[str], packing: Path | 
     return finish(cfg, out, log, scene, rows, prep)
 
 
+def check_packing(path: Path, cfg: dict) -> None:
+    """A --packing file must be another run's packing.npz with n_particles particles (checked before
+    anything is written)."""
+    try:
+        st = sb.load_npz(path)
+        n = len(st["radius"])
+        json.loads(str(st["preparation"]))
+        float(st["box_shear_offset"]), len(st["box_size"])
+    except Exception as e:  # noqa: BLE001 - missing, corrupted or foreign file
+        raise ConfigError(f"--packing {path} is invalid: not a simple_shear packing.npz ({type(e).__name__}: {e})")
+    if n != cfg["n_particles"]:
+        raise ConfigError(f"--packing {path} is invalid: it holds {n} particles, n_particles = {cfg['n_particles']}")
+
+
 def packing_scene(ye, cfg: dict, path: Path, out: Path, log):
     """The prepared state of another run's packing.npz (one preparation, several shear rates)."""
     st = sb.load_npz(path)
     scene = scene_from_state(ye, cfg, st, 0.0)
-    if len(scene) != cfg["n_particles"]:
-        raise ConfigError(f"--packing {path}: holds {len(scene)} particles, n_particles = {cfg['n_particles']}")
     prep = dict(json.loads(str(st["preparation"])), packing=str(path))
     sb.atomic_npz(out / "packing.npz", st)
     log(f"packing from {path}: N = {len(scene)}, phi = {packing_fraction(scene):.4f}, t = {scene.time:.4f} s")
@@ -669,8 +681,8 @@ def main(argv=None) -> int:
             return 0
         cfg = resolve(preset, over)
         packing = Path(ns.packing) if ns.packing else None
-        if packing is not None and not packing.is_file():
-            raise ConfigError(f"--packing {packing} is invalid: no such file")
+        if packing is not None:
+            check_packing(packing, cfg)
         out = Path(ns.out) if ns.out else ROOT / "results" / f"simple_shear_{preset}"
         if out.exists() and not out.is_dir():
             raise ConfigError(f"--out {out} is invalid: exists and is not a directory")

@@ -19,6 +19,7 @@
 #include "yade_ext/core/periodic_box.hpp"
 #include "yade_ext/core/periodic_box_collider.hpp"
 #include "yade_ext/core/scene.hpp"
+#include "yade_ext/core/verlet_collider.hpp"
 
 using namespace yade_ext;
 
@@ -552,4 +553,20 @@ TEST(PeriodicBox, RefusesBadInput) {
   w.dt = 1e-6;
   box_engines(w, 0.1e-3);
   EXPECT_THROW(w.run(1), ParameterError);  // no box enabled
+  Scene v;
+  v.add_material(material(100, 500, 20, 0.5, 0, 0));
+  enable_periodic_box(v, Vec3(0.01, 0.01, 0.01));
+  v.add_sphere(Vec3(0.005, 0.005, 0.005), 1e-3, 0, BodyKind::Free);
+  v.set_wedge(0.5);  // a wedge set after the box
+  v.dt = 1e-6;
+  box_engines(v, 0.1e-3);
+  EXPECT_THROW(v.run(1), ParameterError);
+  Scene u;
+  u.add_material(material(100, 500, 20, 0.5, 0, 0));
+  enable_periodic_box(u, Vec3(0.01, 0.01, 0.01));
+  u.add_sphere(Vec3(0.005, 0.005, 0.005), 1e-3, 0, BodyKind::Free);
+  u.dt = 1e-6;
+  u.engines = {std::make_shared<ForceResetter>(), std::make_shared<VerletCollider>(),
+               std::make_shared<InteractionLoop>(), std::make_shared<NewtonIntegrator>()};
+  EXPECT_THROW(u.run(1), ParameterError);  // the wedge collider refuses the box
 }

@@ -204,6 +204,18 @@ def test_resume_refuses_other_flags_and_missing_checkpoint(smoke_run, tmp_path):
     assert res.returncode == 2 and "config.json" in res.stderr
 
 
+def test_bad_packing_is_refused_before_anything_is_written(smoke_run, tmp_path):
+    bad = tmp_path / "bad.npz"
+    bad.write_bytes(b"not an npz")
+    for args in (["--packing", str(bad)], ["--packing", str(tmp_path / "missing.npz")],
+                 ["--packing", str(smoke_run / "packing.npz"), "--n-particles", "200"]):
+        out = tmp_path / "run"
+        res = run_cli(["--preset", "smoke"] + args + ["--out", str(out)])
+        assert res.returncode == 2, res.stderr
+        assert len(res.stderr.strip().splitlines()) == 1 and "--packing" in res.stderr
+        assert not out.exists()
+
+
 def test_packing_is_reused_for_another_shear_rate(smoke_run, tmp_path):
     out = tmp_path / "faster"
     res = run_cli(["--preset", "smoke", "--inertial-number", "0.08", "--packing", str(smoke_run / "packing.npz"),

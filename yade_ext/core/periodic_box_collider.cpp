@@ -52,6 +52,10 @@ void PeriodicBoxCollider::action(Scene& s) {
     throw ParameterError("PeriodicBoxCollider needs the periodic box: call enable_periodic_box (Python: "
                          "Scene.set_periodic_box) first");
   }
+  if (s.wedge_angle() != 0) {
+    throw ParameterError("PeriodicBoxCollider: the periodic box has no wedge (Scene.wedge = " +
+                         num(s.wedge_angle()) + " must be 0)");
+  }
   if (!s.walls.empty()) {
     throw ParameterError("PeriodicBoxCollider: the periodic box has no walls (found " +
                          std::to_string(s.walls.size()) + ")");
