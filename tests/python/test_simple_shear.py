@@ -227,3 +227,22 @@ def test_packing_is_reused_for_another_shear_rate(smoke_run, tmp_path):
     assert summary["preparation"]["packing"].endswith("packing.npz")
     cfg = json.loads((out / "config.json").read_text())
     assert cfg["derived"]["inertial_number_target_pressure"] == pytest.approx(0.08)
+
+
+def test_constant_volume_shear_from_a_config_file(smoke_run, tmp_path):
+    """control = volume (from --config): the box keeps its size; σ_yy is free to move."""
+    conf = tmp_path / "c.json"
+    conf.write_text(json.dumps({"control": "volume", "strain": 0.1, "steady_strain": 0.05, "preset": "smoke"}))
+    out = tmp_path / "vol"
+    res = run_cli(["--config", str(conf), "--packing", str(smoke_run / "packing.npz"), "--quiet", "--out", str(out)])
+    assert res.returncode == 0, res.stderr
+    ts = read_series(out / "timeseries.csv")
+    height = np.load(smoke_run / "packing.npz")["box_size"][1]
+    assert np.all(ts["box_height"] == height)
+    assert np.ptp(ts["sigma_yy"]) > 0
+    cfg = json.loads((out / "config.json").read_text())
+    assert cfg["parameters"]["control"] == "volume"
+    # An unknown key in a config file is refused.
+    conf.write_text(json.dumps({"pressur": 100}))
+    res = run_cli(["--config", str(conf), "--out", str(tmp_path / "no")])
+    assert res.returncode == 2 and "pressur" in res.stderr and not (tmp_path / "no").exists()
