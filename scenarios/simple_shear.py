@@ -99,11 +99,12 @@ PRESETS = {
                   servo_time=0.01, compression_rate=5.0, initial_packing_fraction=0.3,
                   settle_ratio=1e-2, prep_max_time=0.5, sample_strain=0.005, n_blocks=5,
                   checkpoint_strain=0.1),
-    # A measurement: 2000 particles, I = 1e-2, strain 2 with the first 0.5 cut.
-    "standard": dict(PAPER_MATERIAL, dt=0.0, n_particles=2000, pressure=100.0, shear_rate=0.0,
+    # A measurement: 2000 particles, I = 1e-2, strain 2 with the first 0.5 cut; dt = 4e-6 s as the
+    # split-bottom quick and reduced presets (t_c/29 of the lightest pair).
+    "standard": dict(PAPER_MATERIAL, dt=4e-6, n_particles=2000, pressure=100.0, shear_rate=0.0,
                      inertial_number=0.01, strain=2.0, steady_strain=0.5, control="stress",
                      servo_time=0.01, compression_rate=2.0, initial_packing_fraction=0.3,
-                     settle_ratio=1e-3, prep_max_time=3.0, sample_strain=0.01, n_blocks=10,
+                     settle_ratio=1e-2, prep_max_time=1.0, sample_strain=0.01, n_blocks=10,
                      checkpoint_strain=0.1),
 }
 
