@@ -246,3 +246,39 @@ def test_constant_volume_shear_from_a_config_file(smoke_run, tmp_path):
     conf.write_text(json.dumps({"pressur": 100}))
     res = run_cli(["--config", str(conf), "--out", str(tmp_path / "no")])
     assert res.returncode == 2 and "pressur" in res.stderr and not (tmp_path / "no").exists()
+
+
+@pytest.mark.parametrize("gamma_dot, steps", [(30.0, 4000), (100.0, 4000)])
+def test_power_balance_checks_the_shear_stress(gamma_dot, steps):
+    """An elastic, frictionless, undamped packing sheared at constant volume: the energy of the
+    fluctuations grows by the work of the shear, dE'/dt = −γ̇ V σ_xy (compression positive; SLLOD's
+    energy balance), E' = E_kin (relative to the mean flow) + E_el. Checks σ_xy of the box stress
+    and the work done through the moving images against energies computed without it."""
+    rng = np.random.default_rng(5)
+    s = ye.Scene()
+    s.add_material(ye.HystereticAdhesiveMat(loading_stiffness=1000, unloading_stiffness_max=1000, normal_viscosity=0,
+                                            tangential_viscosity=0, static_friction=0, dynamic_friction=0))
+    L = np.array([0.016, 0.014, 0.015])
+    s.set_periodic_box(tuple(L))
+    s.gravity = (0, 0, 0)
+    n = 6
+    g = [(np.arange(n) + 0.5) * L[k] / n for k in range(3)]
+    P = np.array(np.meshgrid(*g, indexing="ij")).reshape(3, -1).T + rng.normal(0, 5e-5, (n ** 3, 3))
+    s.add_spheres(P, 0.52 * L.min() / n * (1 + 0.05 * rng.uniform(-1, 1, n ** 3)))
+    box = s.periodic_box
+    box.shear_rate = gamma_dot
+    ye.add_streaming_velocity(s)
+    s.dt = s.critical_dt()
+    d = ye.PeriodicBoxDeformation(measure=True)
+    s.engines = [ye.ForceResetter(), ye.PeriodicBoxCollider(), ye.InteractionLoop(), d, ye.NewtonIntegrator()]
+    s.run(1)
+    d.take_average()
+    e0 = ye.box_kinetic_energy(s) + s.elastic_energy()
+    s.run(steps)
+    av = d.take_average()
+    S = av["stress"]
+    work = -gamma_dot * box.volume * s.dt * av["samples"] * 0.5 * (S[0, 1] + S[1, 0])
+    gain = ye.box_kinetic_energy(s) + s.elastic_energy() - e0
+    assert work > 0.03 * e0  # the shear did real work
+    assert gain == pytest.approx(work, rel=0.03)
+    assert box.volume == pytest.approx(np.prod(L), rel=1e-12)
