@@ -1,4 +1,4 @@
-"""The shear band: erf fits of omega/Omega_o against r per height slab (physics.md §4).
+"""The shear band: erf fits of omega/Omega_o against r per height slab (docs/PHYSICS.md §4).
 
 omega_hat(r) = omega / Omega_o = 1/2 + 1/2 erf((r - R_c) / W)        [Fenistein & van Hecke]
 

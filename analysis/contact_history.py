@@ -2,12 +2,12 @@
 overlap δ_max is to the plastic limit δ*, and the pull-off force that δ_max gives.
 
 Why: the adhesive strength of the bed is carried by the contacts' pull-off forces, which the
-Luding law makes grow with δ_max until δ_max reaches δ* (physics.md §0.1, §2.2, §2.4). Whether the
+Luding law makes grow with δ_max until δ_max reaches δ* (docs/PHYSICS.md §0.1, §2.2, §2.4). Whether the
 deep contacts sit at that cap explains how the yield locus of an adhesive run bends
 (docs/RESULTS.md, kc/kp = 0.2).
 
 Per contact between two free particles (wall particles and analytic walls excluded), Luding 2008 as in
-physics.md §2.2:
+docs/PHYSICS.md §2.2:
 
     a12  = 2 a_i a_j / (a_i + a_j)
     δ*   = kp / (kp − k1) · φ_f · a12                     (plastic limit)
@@ -49,7 +49,7 @@ def pull_off_force(max_overlap, a12, k1, kp, kc, plasticity_depth):
     """Largest attractive force [N] of contacts compressed to ``max_overlap`` (arrays, SI).
 
     Returns (f_adh, delta_star, cap): the pull-off force, the plastic limit δ* and the pull-off
-    force at δ_max ≥ δ* (physics.md §2.2 and §2.4). Without plasticity (kp ≤ k1) or
+    force at δ_max ≥ δ* (docs/PHYSICS.md §2.2 and §2.4). Without plasticity (kp ≤ k1) or
     adhesion (kc = 0) there is none: f_adh = cap = 0 and δ* = inf.
     """
     dmax = np.asarray(max_overlap, dtype=float)

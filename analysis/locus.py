@@ -1,4 +1,4 @@
-"""The yield locus |tau|(p) of the sheared bins and its fits (physics.md §0.1, §6.4, §7).
+"""The yield locus |tau|(p) of the sheared bins and its fits (docs/PHYSICS.md §0.1, §6.4, §7).
 
 Points are the bulk bins (:func:`analysis.selection.bulk_mask`) with strain rate
 gamma_dot >= gamma_dot_c and p > 0. Fits (ordinary least squares, unweighted):
@@ -7,7 +7,7 @@ gamma_dot >= gamma_dot_c and p > 0. Fits (ordinary least squares, unweighted):
 * with an intercept, tau = c + m p;
 * quadratic through the origin, tau = mu_0 p + b p^2 — the non-linear form for adhesive
   runs: the adhesive force grows with the contact overlap, which grows with p, so
-  tau ~ mu p + O(p^2) (physics.md §7.2); b > 0 means the locus bends upward;
+  tau ~ mu p + O(p^2) (docs/PHYSICS.md §7.2); b > 0 means the locus bends upward;
 * power law, tau = A (p / 1 Pa)^n, as a second non-linear description.
 
 Neighbouring bins are correlated by the coarse-graining kernel, so the OLS standard errors
@@ -28,7 +28,7 @@ from .selection import bulk_mask, default_gamma_dot_c, NU_SURFACE
 MU_REFERENCE = 0.15
 #: Fig. 2-like strain-rate classes as multiples of gamma_dot_c.
 CLASS_FACTORS = (0.5, 1.0, 2.0, 4.0)
-#: inertial number above which a bin is not quasi-static (physics.md §3.6).
+#: inertial number above which a bin is not quasi-static (docs/PHYSICS.md §3.6).
 INERTIAL_LIMIT = 1e-2
 
 
@@ -54,7 +54,7 @@ def kernel_correlation_factor(width, dr, dz=None, kernel=""):
 
 
 def inertial_number(strain_rate, p, mean_radius, material_density):
-    """Local inertial number I = gamma_dot * 2<a> * sqrt(rho_p / p) [1] (physics.md §3.6).
+    """Local inertial number I = gamma_dot * 2<a> * sqrt(rho_p / p) [1] (docs/PHYSICS.md §3.6).
 
     Args:
         strain_rate: gamma_dot [1/s]; p: pressure [Pa] (inf where p <= 0);

@@ -145,7 +145,7 @@ def report_markdown(a, figure_names):
     out.append(_table(["form", "parameters (SI; b in 1/Pa, A in Pa, c in Pa)", "R²", "n",
                        "remark"], fits))
     out += ["", "The non-linear form for adhesive runs is τ = μp + bp² (adhesion grows with "
-            "the contact overlap and so with p, physics.md §7.2); b > 0 means the locus "
+            "the contact overlap and so with p, docs/PHYSICS.md §7.2); b > 0 means the locus "
             "bends upward. The power law is a second description.", ""]
     out.append(f"Local inertial number I = γ̇ · 2⟨a⟩ · √(ρ_p/p) with ⟨a⟩ = "
                f"{fmt(run.mean_radius, 3, MM)} mm, ρ_p = {fmt(run.material_density)} "

@@ -36,7 +36,7 @@ REQUIRED_PARTICLES = ("position", "radius", "kind", "displacement_per_second")
 NUMERIC_METADATA = ("t_start", "t_end", "n_snapshots", "width", "cutoff", "wedge_angle",
                     "n_blocks")
 
-#: reference drive of the paper: f_o = 0.01 1/s [physics.md §3.5].
+#: reference drive of the paper: f_o = 0.01 1/s [docs/PHYSICS.md §3.5].
 PAPER_F_ROTATION = 0.01
 
 
@@ -116,7 +116,7 @@ class Run:
 
     @property
     def strain_rate_half(self):
-        """True when the strain_rate field carries the 1/2 of physics.md §5 (default True)."""
+        """True when the strain_rate field carries the 1/2 of docs/PHYSICS.md §5 (default True)."""
         v = self.metadata.get("strain_rate_half")
         return True if v is None else bool(v)
 

@@ -1,6 +1,6 @@
 """Which grid points are bulk material: walls, free surface, fill height, gamma_dot_c.
 
-Conventions follow physics.md §6.4: keep bins at least ``wall_margin`` (default 2w, w the
+Conventions follow docs/PHYSICS.md §6.4: keep bins at least ``wall_margin`` (default 2w, w the
 coarse-graining width) from the inner and outer cylinder and from the bottom z = 0, with
 volume fraction >= ``nu_surface`` (default 0.3) and below the local free-surface height.
 """
@@ -9,9 +9,9 @@ import math
 
 import numpy as np
 
-#: the paper's strain-rate threshold at f_o = 0.01 1/s [1/s] (physics.md §7.1).
+#: the paper's strain-rate threshold at f_o = 0.01 1/s [1/s] (docs/PHYSICS.md §7.1).
 PAPER_GAMMA_DOT_C = 0.12
-#: volume fraction below which a bin counts as above the free surface (physics.md §6.4).
+#: volume fraction below which a bin counts as above the free surface (docs/PHYSICS.md §6.4).
 NU_SURFACE = 0.3
 
 
@@ -19,7 +19,7 @@ def default_gamma_dot_c(run):
     """Strain-rate threshold gamma_dot_c [1/s] for ``run``.
 
     0.12 1/s at the paper's drive, scaled by omega_drive / (2 pi 0.01 1/s); doubled when
-    the strain_rate field lacks the 1/2 of physics.md §5 (``strain_rate_half`` false).
+    the strain_rate field lacks the 1/2 of docs/PHYSICS.md §5 (``strain_rate_half`` false).
     """
     g = PAPER_GAMMA_DOT_C * run.drive_ratio
     if not run.strain_rate_half:
@@ -117,7 +117,7 @@ def fill_height(run, nu_surface=NU_SURFACE):
 
 
 def bulk_mask(run, wall_margin=None, nu_surface=NU_SURFACE):
-    """(nr, nz) bool: bins inside the material and away from walls (physics.md §6.4).
+    """(nr, nz) bool: bins inside the material and away from walls (docs/PHYSICS.md §6.4).
 
     True where r - r_inner >= margin, r_outer - r >= margin, z >= margin (margins counted from
     the inside of the rough wall layers, :func:`wall_layer`, :func:`bottom_layer`),

@@ -9,7 +9,7 @@ particles.npz exactly in the format of docs/RUN_DIRECTORY.md, from closed-form f
   and sigma_zphi;
 * omega / Omega_o = 1/2 + 1/2 erf((r - R_c(z)) / W(z)) with
   R_c(z) = R_s - (R_s - R_c_top) (z / H)^1.5 and W(z) = W_bottom + (W_top - W_bottom) z/H;
-* strain rate gamma_dot = (r / 2) |grad omega| from the analytic gradient (physics.md §5).
+* strain rate gamma_dot = (r / 2) |grad omega| from the analytic gradient (docs/PHYSICS.md §5).
 """
 
 import json
@@ -51,7 +51,7 @@ class SyntheticTruth:
 
 def default_config(kc_ratio=0.0, f_rotation=0.01, mean_radius=1.1e-3, host="yade_ext",
                    preset="synthetic", wedge_deg=30.0):
-    """config.json content with the paper's defaults (physics.md §0.2)."""
+    """config.json content with the paper's defaults (docs/PHYSICS.md §0.2)."""
     return {
         "host": host, "preset": preset, "kc_ratio": kc_ratio,
         "material": {"density": 2000.0, "loading_stiffness": 100.0,

@@ -3,7 +3,7 @@
 
 Purpose
     Polydisperse adhesive spheres under gravity in a periodic wedge of a split-bottom ring shear
-    cell (Luding et al., CHoPS 2009; physics.md §3). The inner cylinder and the inner bottom
+    cell (Luding et al., CHoPS 2009; docs/PHYSICS.md §3). The inner cylinder and the inner bottom
     (r < R_s) stand still; the outer cylinder and the outer bottom ring rotate at Ω_o = 2π f_o.
     Walls are rough: one layer of fixed particles (cut from the settled packing, as MercuryDPM's
     "mold"), backed by smooth analytic walls.
@@ -100,7 +100,7 @@ PARAMETERS = [
 ]
 PARAM = {p[0]: p for p in PARAMETERS}
 
-# Paper defaults (physics.md §0.2).
+# Paper defaults (docs/PHYSICS.md §0.2).
 PAPER = dict(
     kc_ratio=0.0, kp=500.0, k1=100.0, kt=20.0, phi_f=0.05, friction=0.01, gamma_n=2e-3,
     gamma_t=5e-4, density=2000.0, n_particles=34518, fill_height=0.0, mean_radius=1.1e-3,
@@ -119,7 +119,7 @@ PRESETS = {
     "quick": dict(PAPER, n_particles=1300, wedge=15.0, r_inner=0.03, r_split=0.06, r_outer=0.08,
                   f_rotation=0.05, dt=4e-6, t_end=8.0, t_avg_start=3.0, avg_interval=0.05,
                   checkpoint_interval=1.0, settle_max_time=1.0),
-    # physics.md §3.6: 30° wedge, full height, 2× drive.
+    # docs/PHYSICS.md §3.6: 30° wedge, full height, 2× drive.
     "reduced": dict(PAPER, n_particles=11506, wedge=30.0, f_rotation=0.02, dt=4e-6, t_end=30.0,
                     t_avg_start=10.0, avg_interval=0.1, checkpoint_interval=1.0,
                     sensitivity=1),
@@ -198,7 +198,7 @@ def validate(cfg: dict) -> None:
 
 
 def critical_dt_estimate(cfg: dict) -> float:
-    """Contact duration t_c = pi / sqrt(kp / m12) of the two smallest particles (physics.md §3.4)."""
+    """Contact duration t_c = pi / sqrt(kp / m12) of the two smallest particles (docs/PHYSICS.md §3.4)."""
     a_min = cfg["mean_radius"] * (1 - cfg["polydispersity"])
     m12 = 0.5 * cfg["density"] * 4.0 / 3.0 * math.pi * a_min ** 3
     return math.pi / math.sqrt(cfg["kp"] / m12)

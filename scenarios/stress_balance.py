@@ -27,7 +27,7 @@ S_r, S_z: the Gaussian coarse-graining kernel (width w) integrated over the cont
 fields are smoothed by it, so the sharp cut r_c < R is replaced by ½ erfc((r_c − R)/(√2 w))). Both
 sides are averaged over the same snapshots. σ here is the *full* stress (normal and tangential
 contact forces, plus the kinetic part); the paper's measure (normal forces only) is printed beside
-it (physics.md §6: the tangential share is ≈ 1 % at μ = 0.01).
+it (docs/PHYSICS.md §6: the tangential share is ≈ 1 % at μ = 0.01).
 
 Usage
     /usr/bin/python3 scenarios/stress_balance.py --preset quick --out results/balance_quick

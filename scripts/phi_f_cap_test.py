@@ -3,7 +3,7 @@
 adhesive yield locus?
 
 The pull-off force of a contact grows with its largest overlap δ_max until δ_max reaches the
-plastic limit δ* ∝ φ_f, and stays at kc kp φ_f a12/(kp + kc) beyond (Luding 2008; physics.md
+plastic limit δ* ∝ φ_f, and stays at kc kp φ_f a12/(kp + kc) beyond (Luding 2008; docs/PHYSICS.md
 §2.4). If the deep contacts are at that cap, the adhesive strength stops growing with p and the
 locus bends downward; with a larger φ_f the contacts stay below the cap and the prediction is a
 strength excess that grows with p. This script runs, for each φ_f, the preset at kc = 0 and at

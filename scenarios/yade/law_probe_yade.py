@@ -11,7 +11,7 @@ Purpose
 
     ``--settle`` removes the one-step lag of YADE's implementation (it evaluates k2 with the
     maximum overlap of the previous step and keeps the force-free overlap computed with that k2;
-    physics.md §2.3 and our kernel use the current one, see yade_ext/contact/hysteretic_adhesive/
+    docs/PHYSICS.md §2.3 and our kernel use the current one, see yade_ext/contact/hysteretic_adhesive/
     README.md). It inserts extra steps, recorded like all others so that our kernel can be driven
     through exactly the same history: one at (1 - 1e-12) x every local maximum of the path, one at
     the plastic-flow overlap delta* where loading crosses it, and, after a local minimum reached on

@@ -1,7 +1,7 @@
 """The split-bottom ring shear cell in real YADE (Debian yade 2023.02a), for comparison with ours.
 
 Purpose
-    The experiment of scenarios/split_bottom.py (physics.md §3) with YADE's own Luding law
+    The experiment of scenarios/split_bottom.py (docs/PHYSICS.md §3) with YADE's own Luding law
     (LudingMat, Ip2_LudingMat_LudingMat_LudingPhys, Law2_ScGeom_LudingPhys_Basic), written in the
     same run-directory format (docs/RUN_DIRECTORY.md) so that ``python3 -m analysis`` reads it
     unchanged and ``python3 -m analysis --compare OUR_RUN YADE_RUN`` compares the two.

@@ -1,4 +1,4 @@
-// Tests of the toroidal coarse-graining (physics.md §5, §6.6). Reference values come from
+// Tests of the toroidal coarse-graining (docs/PHYSICS.md §5, §6.6). Reference values come from
 // independent derivations (closed-form integrals, lattice sums, SciPy for I0e), never from the
 // kernel's own formulas.
 #include <gtest/gtest.h>
@@ -126,7 +126,7 @@ TEST(AveragingKernel, BesselI0eMatchesScipy) {
 }
 
 TEST(AveragingKernel, GaussNormalisedAwayFromWalls) {
-  // Σ Φ Θ r Δr Δz = 1 for one particle away from the grid edges (physics.md §6.6.3). The hard
+  // Σ Φ Θ r Δr Δz = 1 for one particle away from the grid edges (docs/PHYSICS.md §6.6.3). The hard
   // cut-off at 3w makes the grid sum fluctuate by ~0.5 % at Δ = w; at Δ = w/10 it is < 3e-4.
   const double w = 1e-3, rs = 50.3e-3, zs = 20.7e-3;
   auto cfg = grid_config(rs - 4.03 * w, rs + 3.97 * w, 81, zs - 4.01 * w, zs + 3.99 * w, 81, w);
@@ -204,7 +204,7 @@ TEST(AveragingKernel, BinConservesMassExactly) {
 
 TEST(AveragingFields, HomogeneousLatticeGivesExactVolumeFraction) {
   // Simple cubic lattice (spacing d, spheres of radius a): ν = (4/3)πa³/d³, ρ = m/d³ at every
-  // grid point farther than the cut-off from the lattice boundary (physics.md §6.6.1).
+  // grid point farther than the cut-off from the lattice boundary (docs/PHYSICS.md §6.6.1).
   // The Gaussian's hard cut-off at 3w carries e^{−4.5} = 1.1 % of the peak weight; on a lattice
   // it aliases into a ripple of ≤ 0.5 % (w = d). Lucy is smooth at its cut-off: exact to 1e-4
   // for w ≥ 1.25 d. Reference: the lattice sum, no kernel formula.
@@ -265,7 +265,7 @@ TEST(AveragingFields, RigidRotationHasNoStrainRate) {
 }
 
 namespace {
-/// ω(r) = Ω/2 (1 + erf((r − R_c)/W)) and its analytic strain rate (physics.md §5):
+/// ω(r) = Ω/2 (1 + erf((r − R_c)/W)) and its analytic strain rate (docs/PHYSICS.md §5):
 /// γ̇ = (r/2) ∂_r ω = (r/2) Ω e^{−ξ²}/(√π W).
 double erf_omega(double r, double Om, double Rc, double W) {
   return 0.5 * Om * (1 + std::erf((r - Rc) / W));

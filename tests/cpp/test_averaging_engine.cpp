@@ -1,6 +1,6 @@
 // The ToroidalAverager as an engine of the loop (issue 5): when it acts, that it sees exactly the
 // scene's snapshots, and a settled bed from the engine satisfying the vertical momentum balance
-// (physics.md §6.6.2) and p > 0 (§6.6.4).
+// (docs/PHYSICS.md §6.6.2) and p > 0 (§6.6.4).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -131,7 +131,7 @@ TEST(AveragerEngine, SettledBedSatisfiesVerticalMomentumBalance) {
   // Particles have friction 0.5 (they settle fast); the floor and the cylinders are frictionless
   // (min mixing), so the walls carry no weight. In static equilibrium the line-integral stress
   // satisfies
-  //   ∂_z σ_zz + (1/r) ∂_r (r σ_zr) = −ρ g     (compression positive, physics.md §6.6.2)
+  //   ∂_z σ_zz + (1/r) ∂_r (r σ_zr) = −ρ g     (compression positive, docs/PHYSICS.md §6.6.2)
   // at every point farther than the cut-off from the contact points on the walls (σ from the
   // total contact forces: "full"), and the vertical force through the whole cross-section at
   // height z equals the weight above, ∫ σ_zz dA = g ∫_z ρ dV. What is left is the

@@ -1,4 +1,4 @@
-// Binary collisions integrated with the kernel (physics.md §2.4, §2.10 test 5; energy tests).
+// Binary collisions integrated with the kernel (docs/PHYSICS.md §2.4, §2.10 test 5; energy tests).
 // The test integrates the two-body equations of motion itself, with a small time step, and compares
 // with closed forms: the exact piecewise solution of the damped linear oscillator on each straight
 // branch of the law, the §2.4 restitution estimate, and energy conservation for k1 = kp.
@@ -185,7 +185,7 @@ Analytic analytic_head_on(Real k1, Real kp, Real phi_f, Real gamma, Real v0) {
   return {-u_exit / v0, delta_max};
 }
 
-/// physics.md §2.4: e ≈ √(k1/k2) exp[−η(π/(2ω1) + π/(2ω2))], δmax ≈ v0/ω1.
+/// docs/PHYSICS.md §2.4: e ≈ √(k1/k2) exp[−η(π/(2ω1) + π/(2ω2))], δmax ≈ v0/ω1.
 Real spec_estimate(Real k1, Real kp, Real phi_f, Real gamma, Real v0) {
   const Real m12 = 0.5 * kMass, eta = gamma / (2 * m12);
   const Real flow = kp / (kp - k1) * phi_f * kRadius;
@@ -203,7 +203,7 @@ TEST(LawCollision, RestitutionAtOneMillimetrePerSecond) {
   ASSERT_TRUE(sim.separated);
   EXPECT_NEAR(sim.restitution, exact.restitution, 1e-4 * exact.restitution);
   EXPECT_NEAR(sim.max_overlap, exact.max_overlap, 1e-4 * exact.max_overlap);
-  // The spec's estimate (physics.md §2.4: e(v0 → 0) ≈ 0.87) within 2 %.
+  // The spec's estimate (docs/PHYSICS.md §2.4: e(v0 → 0) ≈ 0.87) within 2 %.
   const Real estimate = spec_estimate(100, 500, 0.05, 2e-3, 1e-3);
   EXPECT_NEAR(estimate, 0.87, 0.005);
   EXPECT_NEAR(sim.restitution, estimate, 0.02 * estimate);

@@ -12,7 +12,7 @@
 namespace yade_ext {
 namespace test {
 
-/// The paper's contact constants (physics.md §0.2) with kc and γn overridable.
+/// The paper's contact constants (docs/PHYSICS.md §0.2) with kc and γn overridable.
 inline HystereticAdhesivePhys paper_phys(Real kc = 0, Real gamma_n = 2e-3) {
   HystereticAdhesivePhys p;
   p.loading_stiffness = 100;
@@ -29,7 +29,7 @@ inline HystereticAdhesivePhys paper_phys(Real kc = 0, Real gamma_n = 2e-3) {
 
 /// A purely normal contact along e_z: sphere i above sphere j, overlap δ, approach rate δ̇.
 /// Built field by field (not from positions) so that any δ > 0, however small, is represented
-/// exactly; physics.md §2.1 conventions.
+/// exactly; docs/PHYSICS.md §2.1 conventions.
 inline ContactGeometry normal_geometry(Real overlap, Real approach_rate = 0, Real ai = 1e-3,
                                        Real aj = 1e-3) {
   ContactGeometry g;
@@ -57,7 +57,7 @@ inline std::vector<Real> overlap_path(const std::vector<Real>& vertices, Real st
 }
 
 /// Drives one contact quasi-statically (δ̇ = 0) through the overlaps; the history is erased when
-/// δ ≤ 0 (physics.md §2.2 "contact breaks"), where the force is 0. Returns f_n per point.
+/// δ ≤ 0 (docs/PHYSICS.md §2.2 "contact breaks"), where the force is 0. Returns f_n per point.
 inline std::vector<Real> drive_normal(const HystereticAdhesivePhys& p, const std::vector<Real>& d,
                                       std::vector<Real>* max_overlap = nullptr, Real ai = 1e-3,
                                       Real aj = 1e-3) {

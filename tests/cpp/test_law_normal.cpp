@@ -1,4 +1,4 @@
-// Normal force of the hysteretic adhesive law (physics.md §2.2–2.4, §2.10 tests 1–4), driven
+// Normal force of the hysteretic adhesive law (docs/PHYSICS.md §2.2–2.4, §2.10 tests 1–4), driven
 // quasi-statically through the kernel. Expected values are worked out by hand from the geometry of
 // the three straight branches (loading k1 δ, un/reloading k2(δ − δ0), adhesive −kc δ), never by
 // calling the kernel's helpers.
@@ -94,7 +94,7 @@ TEST(LawNormal, AdhesiveCycleMinimumForceAndDissipatedWork) {
 
   // Dissipated work = area of the loop. The loop is the triangle O → (δa, k1 δa) →
   // (δmin, −kc δmin) → O, whose area (shoelace formula) is ½ δa δmin (k1 + kc). It must equal
-  // physics.md §2.4's ½ (k1 δa + kc δmin) δ0.
+  // docs/PHYSICS.md §2.4's ½ (k1 δa + kc δmin) δ0.
   const Real triangle = 0.5 * kPeak * delta_min * (100 + kc);
   const Real spec = 0.5 * (100 * kPeak + kc * delta_min) * kDelta0;
   EXPECT_NEAR(triangle, spec, 1e-12 * spec);
@@ -145,7 +145,7 @@ TEST(LawNormal, ReloadAfterAdhesiveBranchFollowsLineThroughTurningPoint) {
   const Real fine = reload_error(kPeak / 20000);
   // Hand check of the quadratic's root (δb = 6.25e-6 m, K = 6.4e6 N/m²): δm ≈ 2.0525e-5 m.
   EXPECT_NEAR(delta_m, 2.0525e-5, 1e-9);
-  // The explicit δmax update (physics.md §2.2) makes the error O(Δδ): it must be small and shrink
+  // The explicit δmax update (docs/PHYSICS.md §2.2) makes the error O(Δδ): it must be small and shrink
   // about tenfold with a tenfold smaller step.
   EXPECT_LT(fine, 2e-3);
   EXPECT_LT(fine, 0.2 * coarse);
@@ -204,7 +204,7 @@ TEST(LawNormal, PlasticOverlapSaturatesAtPlasticityDepth) {
 }
 
 TEST(LawNormal, MaximumPullOffForceSaturates) {
-  // physics.md §2.4: for δmax ≥ δ* the attractive minimum is kc kp φf a12/(kp + kc).
+  // docs/PHYSICS.md §2.4: for δmax ≥ δ* the attractive minimum is kc kp φf a12/(kp + kc).
   const Real kc = 500;
   const HystereticAdhesivePhys p = paper_phys(kc, 0);
   const auto d = overlap_path({0, 1.5 * kFlow, 0}, kFlow / 20000);

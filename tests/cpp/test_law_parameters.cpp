@@ -30,7 +30,7 @@ struct Case {
 };
 
 TEST(LawParameters, DefaultsAreThePaperValues) {
-  const M m;  // physics.md §0.2
+  const M m;  // docs/PHYSICS.md §0.2
   EXPECT_EQ(m.density(), 2000);
   EXPECT_EQ(m.loading_stiffness(), 100);
   EXPECT_EQ(m.unloading_stiffness_max(), 500);

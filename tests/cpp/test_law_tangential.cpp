@@ -1,4 +1,4 @@
-// Tangential, rolling and torsion parts of the law (physics.md §2.6–2.7, §2.10 test 6) and the
+// Tangential, rolling and torsion parts of the law (docs/PHYSICS.md §2.6–2.7, §2.10 test 6) and the
 // invariants of the full kernel: i ↔ j swap, frame rotation, objectivity under rigid rotation.
 #include <gtest/gtest.h>
 
@@ -108,7 +108,7 @@ TEST(LawTangential, StickSlipSpringResetOnReversal) {
 
 TEST(LawTangential, SlidingWithDashpotResetsSpringConsistently) {
   // With γt > 0 the slip force is still μF; the spring is reset so that −kt ξ − γt v_t = f_t,
-  // i.e. ξ = (μF − γt v)/kt along +x (physics.md §2.6 step 5).
+  // i.e. ξ = (μF − γt v)/kt along +x (docs/PHYSICS.md §2.6 step 5).
   HystereticAdhesivePhys p = frictional(100, CoulombReference::Shifted);
   p.tangential_viscosity = 1e-3;
   HystereticAdhesiveHistory h = preload(p, kPeak, kPeak);
@@ -254,7 +254,7 @@ PairState rigid(Real theta, Real omega, Real overlap) {
 TEST(LawInvariants, ObjectivityUnderRigidRotationOfThePair) {
   // A stuck tangential spring is built by shearing, then the pair turns rigidly by 90°. The contact
   // point moves with both bodies, so there is no slip; the tangential force must turn with the pair
-  // and never grow (physics.md §2.10 test 6).
+  // and never grow (docs/PHYSICS.md §2.10 test 6).
   HystereticAdhesivePhys p = frictional(0, CoulombReference::Shifted);
   p.static_friction = p.dynamic_friction = 1.0;  // stay in stick
   const Real delta = kPeak, dt = 1e-6;
@@ -362,7 +362,7 @@ TEST(LawTorsion, TorsionSpringOpposesRelativeSpin) {
 }
 
 TEST(LawTangential, TorquesFromTangentialForceUseCorrectedRadii) {
-  // τ_i = (c − r_i) × f_t = −a'_i n × f_t and τ_j = −a'_j n × f_t (physics.md §2.6 step 6),
+  // τ_i = (c − r_i) × f_t = −a'_i n × f_t and τ_j = −a'_j n × f_t (docs/PHYSICS.md §2.6 step 6),
   // checked on unequal spheres against the lever arms computed from the contact point.
   HystereticAdhesivePhys p = frictional(0, CoulombReference::Shifted);
   const Real ai = 1e-3, aj = 2e-3, delta = 2e-5;

@@ -1,4 +1,4 @@
-// Sphere–wall contacts (physics.md §2.1: a wall is partner j with a_j → ∞, so a12 = 2 a_i; full
+// Sphere–wall contacts (docs/PHYSICS.md §2.1: a wall is partner j with a_j → ∞, so a12 = 2 a_i; full
 // plasticity and adhesion, no NaN).
 #include <gtest/gtest.h>
 

@@ -149,7 +149,7 @@ def test_ring_gaussian_equals_numerical_phi_average_of_3d_gaussian():
 @pytest.mark.parametrize("kernel,spacing,tol", [("gauss", W / 10, 1e-3), ("lucy", W / 4, 1e-3),
                                                 ("bin", W, 1e-12)])
 def test_kernel_normalisation_for_one_particle(kernel, spacing, tol):
-    """sum Phi Theta r dr dz = 1 away from the grid edges (physics.md §6.6.3)."""
+    """sum Phi Theta r dr dz = 1 away from the grid edges (docs/PHYSICS.md §6.6.3)."""
     x = np.array([[31.37e-3 * np.cos(0.4), 31.37e-3 * np.sin(0.4), 9.71e-3]])
     n = int(round(8e-3 / spacing)) + 1
     avg = averager(r_min=27.37e-3, r_max=35.37e-3, nr=n, z_min=5.7e-3, z_max=13.7e-3, nz=n,

@@ -70,7 +70,7 @@ def test_unloading_and_reload_follow_the_analytic_lines(loop):
     virgin = d[reload] > delta_m  # beyond δm the contact is on k1 δ again
     assert virgin.any() and (~virgin).any()
     err = np.abs(fn[reload][~virgin] - line[~virgin]).max()
-    assert err < 2e-3 * KC * delta_b  # O(Δδ) from the explicit δmax update (physics.md §2.2)
+    assert err < 2e-3 * KC * delta_b  # O(Δδ) from the explicit δmax update (docs/PHYSICS.md §2.2)
     np.testing.assert_allclose(fn[reload][virgin], K1 * d[reload][virgin], rtol=1e-3)
 
 

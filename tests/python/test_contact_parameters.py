@@ -1,5 +1,5 @@
 """HystereticAdhesiveMat from Python: paper defaults, validation messages, the parameter table,
-pickling, and the Ip2 mixing (issue 2 §2; physics.md §0.2)."""
+pickling, and the Ip2 mixing (issue 2 §2; docs/PHYSICS.md §0.2)."""
 import copy
 import math
 import os
@@ -12,7 +12,7 @@ REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)
 sys.path.insert(0, REPO)
 import yade_ext as ye  # noqa: E402
 
-# physics.md §0.2 (paper values [S], units corrected for the viscosities, φf our default)
+# docs/PHYSICS.md §0.2 (paper values [S], units corrected for the viscosities, φf our default)
 PAPER = {
     "density": 2000.0,
     "loading_stiffness": 100.0,

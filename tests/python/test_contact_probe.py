@@ -1,4 +1,4 @@
-"""The kernel probes from Python reproduce the analytic quasi-static cycle (physics.md §2.10).
+"""The kernel probes from Python reproduce the analytic quasi-static cycle (docs/PHYSICS.md §2.10).
 
 Expected values are closed forms worked out from the three straight branches of the law, for two
 spheres of radius a = 1 mm (a12 = 1 mm), k1 = 100 N/m, kp = 500 N/m, φf = 0.05:

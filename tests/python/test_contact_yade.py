@@ -67,7 +67,7 @@ def test_normal_force_agrees_with_yade_at_every_step(tmp_path, name):
     f_yade = z["fn"]
     assert len(f_yade) > 10000 and np.abs(f_yade).max() > 1e-3  # a real loop was driven
     assert (f_yade < -1e-4).any() == (kc > 0)  # adhesion seen exactly when kc > 0
-    # YADE keeps a contact at exactly delta = 0 (it breaks at delta < 0; physics.md §2.2 and our
+    # YADE keeps a contact at exactly delta = 0 (it breaks at delta < 0; docs/PHYSICS.md §2.2 and our
     # kernel at delta <= 0): there it reports the bare dashpot G0 * approach rate.
     touching = z["overlap"] == 0
     expected = f_yade - np.where(touching, gamma_n * z["approach_rate"], 0.0)

@@ -84,7 +84,7 @@ std::vector<double> strain_rate(const std::vector<double>& r, const std::vector<
         out[q] = std::numeric_limits<double>::quiet_NaN();
         continue;
       }
-      // D_rφ = ½(∂_r v_φ − v_φ/r), D_zφ = ½ ∂_z v_φ (physics.md §5).
+      // D_rφ = ½(∂_r v_φ − v_φ/r), D_zφ = ½ ∂_z v_φ (docs/PHYSICS.md §5).
       const double a = dr[q] - v_phi[q] / r[i];
       out[q] = k * std::sqrt(a * a + dz[q] * dz[q]);
     }

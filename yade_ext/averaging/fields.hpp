@@ -1,6 +1,6 @@
 // Time-averaged coarse-grained fields on the (r, z) grid: the in-memory form of fields.npz and
 // fields.vts (docs/RUN_DIRECTORY.md), the table of field names and units, and the grid operators
-// (strain rate by finite differences, physics.md §5).
+// (strain rate by finite differences, docs/PHYSICS.md §5).
 #pragma once
 #include <cstddef>
 #include <string>
@@ -46,7 +46,7 @@ std::vector<double> grid_derivative(const std::vector<double>& f, std::size_t nr
                                     int axis, double h);
 
 /// Strain rate γ̇ = k √((∂_r v_φ − v_φ/r)² + (∂_z v_φ)²) on the grid, with k = ½ when
-/// `half` (physics.md §5, the symmetric strain-rate tensor) and k = 1 otherwise (engineering
+/// `half` (docs/PHYSICS.md §5, the symmetric strain-rate tensor) and k = 1 otherwise (engineering
 /// shear rate). NaN in v_φ propagates to the neighbouring points; r = 0 gives NaN.
 std::vector<double> strain_rate(const std::vector<double>& r, const std::vector<double>& z,
                                 const std::vector<double>& v_phi, bool half);

@@ -1,4 +1,4 @@
-// Coarse-graining kernels for φ-symmetric (toroidal) averaging on (r, z) points (physics.md §6.1).
+// Coarse-graining kernels for φ-symmetric (toroidal) averaging on (r, z) points (docs/PHYSICS.md §6.1).
 // Header-only, no engine includes: the functions the unit tests call directly.
 //
 // Every kernel Φ(r, z | r_s, z_s) is a volume density [1/m³] of one source (a particle centre or a
@@ -73,7 +73,7 @@ inline double gauss_prefactor(double width, double cutoff, double wedge) {
 /// The radial factor of the ring-averaged Gaussian at grid radius r for a source at r_s (without
 /// the z factor exp(−Δz²/2w²) and without the prefactor):
 ///   exp(−(r − r_s)²/2w²) · I0e(r r_s / w²),
-/// which is the φ-average of exp(−|x − x_s|²_(r,φ)/2w²) over a full turn (physics.md §6.1).
+/// which is the φ-average of exp(−|x − x_s|²_(r,φ)/2w²) over a full turn (docs/PHYSICS.md §6.1).
 inline double gauss_radial(double r, double r_s, double width) {
   const double w2 = width * width;
   const double d = r - r_s;

@@ -631,7 +631,7 @@ std::vector<FieldArray> ToroidalAveragerCore::derive(const double* sums, long co
           trace += sig.data[9 * q + 4 * a];
         }
         p.data[q] = trace / 3.0;
-        // |τ| from the symmetrised (r,φ) and (z,φ) components (physics.md §5).
+        // |τ| from the symmetrised (r,φ) and (z,φ) components (docs/PHYSICS.md §5).
         const double* S = sig.data.data() + 9 * q;
         const double t_rphi = 0.5 * (S[1] + S[3]), t_zphi = 0.5 * (S[7] + S[5]);
         tau.data[q] = std::sqrt(t_rphi * t_rphi + t_zphi * t_zphi);

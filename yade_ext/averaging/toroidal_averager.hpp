@@ -1,5 +1,5 @@
 // ToroidalAverager: coarse-grained continuum fields on toroidal (r, z) grid points, accumulated
-// from particle and contact snapshots while the run goes on (physics.md §5–6).
+// from particle and contact snapshots while the run goes on (docs/PHYSICS.md §5–6).
 //
 //  * ToroidalAveragerCore — the host-independent part: configuration, accumulation of the primary
 //    fields of each snapshot into time-window sums (with block sums for standard errors), and

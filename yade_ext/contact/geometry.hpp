@@ -6,7 +6,7 @@
 namespace yade_ext {
 
 /// Geometry of one contact between body i and partner j (a sphere, an image of a sphere, or a wall).
-/// Conventions (physics.md §2.1): the normal points from j to i; overlap δ = a_i + a_j − |r_ij|.
+/// Conventions (docs/PHYSICS.md §2.1): the normal points from j to i; overlap δ = a_i + a_j − |r_ij|.
 struct ContactGeometry {
   Vec3 normal = Vec3::UnitZ();              ///< unit normal, from j to i
   Real overlap = 0;                         ///< δ [m], > 0 in contact
@@ -54,7 +54,7 @@ inline bool ig2_wall_sphere(const Vec3& xi, Real ai, const Vec3& vi, const Vec3&
   if (signed_distance >= ai) return false;
   g.normal = wall_normal;
   g.overlap = ai - signed_distance;
-  g.contact_radius = 2 * ai;  // a_j → ∞ (physics.md §2.1)
+  g.contact_radius = 2 * ai;  // a_j → ∞ (docs/PHYSICS.md §2.1)
   g.branch_i = ai - 0.5 * g.overlap;
   g.branch_j = 0;
   g.rolling_radius = g.branch_i;

@@ -135,7 +135,7 @@ void InteractionLoop::action(Scene& s) {
       const TouchingCounts counts =
           batch ? find_touching_pairs(view, block, block_end, pair_active, list, own.opened.data())
                 : find_touching_pairs_scalar(view, block, block_end, pair_active, list, own.opened.data());
-      // A contact that opened forgets all its history (physics.md §2.2, "contact breaks").
+      // A contact that opened forgets all its history (docs/PHYSICS.md §2.2, "contact breaks").
       for (std::size_t q = 0; q < counts.opened; ++q) {
         const std::int32_t c = opened[q];
         history[c] = HystereticAdhesiveHistory{};

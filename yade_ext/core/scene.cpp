@@ -134,7 +134,7 @@ Real Scene::critical_dt(Real fraction) const {
     throw ParameterError("Scene.critical_dt: fraction = " + num(fraction) + " is invalid: must be > 0");
   }
   // t_c = π / sqrt(kp / m12) with the lightest pair (m12 = m/2 for two smallest free particles,
-  // m12 = m for a free particle on a wall); physics.md §3.4, MercuryDPM's rule.
+  // m12 = m for a free particle on a wall); docs/PHYSICS.md §3.4, MercuryDPM's rule.
   Real kp_max = 0;
   for (int a = 0; a < n_materials_; ++a)
     for (int b = 0; b < n_materials_; ++b)

@@ -71,7 +71,7 @@ public:
   long step = 0;
   Real dt = 0;
   Vec3 gravity = Vec3(0, 0, -9.81);
-  /// Largest stable-resolution time step: t_c(kp, lightest pair)/50 (physics.md §3.4).
+  /// Largest stable-resolution time step: t_c(kp, lightest pair)/50 (docs/PHYSICS.md §3.4).
   Real critical_dt(Real fraction = 1.0 / 50) const;
 
   // ---- interactions (the contact store) ------------------------------------------------------

@@ -154,7 +154,7 @@ void VerletCollider::rebuild(Scene& s) {
     for (int w : wrap_increment_) any |= (w != 0);
     if (any) {
       // Springs are stored in the frame of body i: rotate with i's wrap; the image index of the
-      // pair follows s' = s − w_i + w_j (physics.md §3.2).
+      // pair follows s' = s − w_i + w_j (docs/PHYSICS.md §3.2).
       std::vector<int> inc_by_id(n);
       for (std::size_t p = 0; p < n; ++p) inc_by_id[static_cast<std::size_t>(s.id[p])] = wrap_increment_[p];
       for (auto& r : records_) {

@@ -305,7 +305,7 @@ ToroidalAverager(r_min, r_max, nr, z_min, z_max, nz, width, kernel="gauss", wedg
                  t_start=0.0, t_end=inf, every_steps=25000, stress_forces="normal",
                  strain_rate_half=True, n_blocks=4)
 
-Coarse-grained continuum fields on toroidal (r, z) grid points (physics.md §6), averaged over the
+Coarse-grained continuum fields on toroidal (r, z) grid points (docs/PHYSICS.md §6), averaged over the
 snapshots of the time window. Works two ways:
 
 * as a periodic engine in ``scene.engines``: every ``every_steps`` steps with

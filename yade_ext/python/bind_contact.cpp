@@ -194,7 +194,7 @@ py::array_t<double> to_array3(const std::vector<Vec3>& v) {
 }
 
 /// Normal-only probe: one contact along e_z driven through δ_k with approach rates δ̇_k. History is
-/// erased at δ ≤ 0 (physics.md §2.2), where f_n = 0. radius_j = inf: a smooth wall (a12 = 2 a_i).
+/// erased at δ ≤ 0 (docs/PHYSICS.md §2.2), where f_n = 0. radius_j = inf: a smooth wall (a12 = 2 a_i).
 py::tuple normal_force_path(const py::handle& law, const py::handle& overlaps, double radius_i,
                             double radius_j, double dt, const py::handle& approach_velocities) {
   const char* owner = "normal_force_path";
@@ -320,7 +320,7 @@ py::dict contact_probe(const py::handle& law, double radius_i, double radius_j,
 
 void bind_contact(py::module_& m) {
   py::enum_<CoulombReference>(m, "CoulombReference",
-                              "Normal force to which the Coulomb limit refers (physics.md §2.6)")
+                              "Normal force to which the Coulomb limit refers (docs/PHYSICS.md §2.6)")
       .value("shifted", CoulombReference::Shifted, "mu * max(0, f_n + kc delta) (Luding 2008, woo)")
       .value("absolute", CoulombReference::Absolute, "mu * |f_n| (YADE LudingPM, MercuryDPM)");
 

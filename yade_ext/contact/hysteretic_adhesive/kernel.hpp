@@ -1,6 +1,6 @@
 // The Luding (2008) adhesive, plastic, hysteretic contact kernel: (constants, history, geometry, dt)
 // → force, torques, elastic energy. Header-only, no engine includes: unit tests call it directly and
-// the engine's InteractionLoop inlines it. Equations: physics.md §2.3 (normal), §2.6 (tangential),
+// the engine's InteractionLoop inlines it. Equations: docs/PHYSICS.md §2.3 (normal), §2.6 (tangential),
 // §2.7 (rolling, torsion); references Luding, Granular Matter 10:235 (2008), eqs. 6–8, 15, 16, 19.
 #pragma once
 #include <algorithm>
@@ -74,7 +74,7 @@ YADE_EXT_INLINE Real hysteretic_normal_force(const HystereticAdhesivePhys& p, Hy
   if (f_hys < -kc * overlap) {                                         // step 5: adhesive limit
     f_hys = -kc * overlap;
     // Move δmax so that the un/reloading line passes through (δ, −kc δ); explicit in k2 as in
-    // MercuryDPM and YADE (physics.md §2.2, U6). Skipped for k2 ≈ k1 (no plastic branch).
+    // MercuryDPM and YADE (docs/PHYSICS.md §2.2, U6). Skipped for k2 ≈ k1 (no plastic branch).
     if (b.stiffness - k1 > 1e-12 * p.unloading_stiffness_max) {
       h.max_overlap = (b.stiffness + kc) / (b.stiffness - k1) * overlap;
     }

@@ -8,7 +8,7 @@
 
 namespace yade_ext {
 
-/// Which normal force the Coulomb limit refers to (physics.md §2.6, U5).
+/// Which normal force the Coulomb limit refers to (docs/PHYSICS.md §2.6, U5).
 enum class CoulombReference : int {
   Shifted = 0,   ///< μ · max(0, f_n + kc δ)   (Luding 2008, as in woo) — default
   Absolute = 1,  ///< μ · |f_n|                 (YADE, MercuryDPM)
@@ -34,7 +34,7 @@ struct HystereticAdhesiveMat {
     kTorsionViscosity,
     kNumFields
   };
-  /// name, symbol, unit, default (paper values, physics.md §0.2), range, doc.
+  /// name, symbol, unit, default (paper values, docs/PHYSICS.md §0.2), range, doc.
   static const std::array<ParameterSpec, kNumFields>& specs();
 
   std::array<double, kNumFields> values{};

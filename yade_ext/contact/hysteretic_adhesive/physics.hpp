@@ -6,7 +6,7 @@
 
 namespace yade_ext {
 
-/// Contact constants of one material pair (physics.md §2, symbols in brackets).
+/// Contact constants of one material pair (docs/PHYSICS.md §2, symbols in brackets).
 struct HystereticAdhesivePhys {
   Real loading_stiffness = 100;        ///< k1 [N/m]
   Real unloading_stiffness_max = 500;  ///< kp [N/m]
