@@ -621,10 +621,30 @@ def resume(ye, run_dir: Path, quiet: bool, threads) -> dict:
     """Continue a run from checkpoint/state.npz: bitwise the same as an uninterrupted run."""
     cfg_path, ck = run_dir / "config.json", run_dir / "checkpoint" / "state.npz"
     if not cfg_path.is_file():
-        raise ConfigError(f"--resume {run_dir}: no config.json there (not a run directory)")
+        raise ConfigError(f"--resume {run_dir}: no config.json there (not a run directory: a run writes it "
+                          "before its first step, so none was started here)")
     if not ck.is_file():
-        raise ConfigError(f"--resume {run_dir}: no checkpoint/state.npz to resume from (the run stopped before "
-                          "its first checkpoint: start it again)")
+        # Stopped before its first checkpoint (in the preparation or early in the shear): the run
+        # starts again from the beginning, which gives the bits of an uninterrupted run (the
+        # preparation is deterministic for its seed); a finished run is left as it is.
+        try:
+            saved = json.loads(cfg_path.read_text())
+            cfg = dict(saved["parameters"])
+            command = list(saved.get("command", []))[1:]
+        except (OSError, ValueError, KeyError, TypeError, AttributeError) as e:
+            raise ConfigError(f"--resume {run_dir}: config.json is unreadable ({type(e).__name__}: {e})")
+        if threads is not None:
+            cfg["threads"] = threads
+        validate(cfg)
+        log = make_logger(run_dir / "log.txt", quiet)
+        if (run_dir / "summary.json").is_file():
+            log(f"--resume {run_dir}: the run is finished (summary.json); nothing to do")
+            return json.loads((run_dir / "summary.json").read_text())
+        log(f"--resume {run_dir}: no checkpoint yet; starting the run again from the beginning")
+        return run(ye, cfg, run_dir, quiet, command)
+    if (run_dir / "summary.json").is_file():
+        make_logger(run_dir / "log.txt", quiet)(f"--resume {run_dir}: the run is finished (summary.json); nothing to do")
+        return json.loads((run_dir / "summary.json").read_text())
     try:
         cfg = dict(json.loads(cfg_path.read_text())["parameters"])
         prep = json.loads((run_dir / "preparation.json").read_text())

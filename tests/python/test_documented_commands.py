@@ -319,3 +319,45 @@ def test_a_carried_sweep_is_continued_stopped_saved_and_restored(sandbox):
     assert (third / "sweep.json").is_file() and (third / "kc_0" / "checkpoint" / "state.npz").is_file()
     run(sandbox, "./run.sh --resume results/third", "./run.sh --resume")
     assert_run_files(third / "kc_0")
+
+
+# ------------------------------------------------------------------------------------------------
+# The element test (README: "The element test")
+# ------------------------------------------------------------------------------------------------
+# The standard preset made as small as the smoke preset (the documented flags stay as written).
+SHEAR_SMALL = ["--n-particles", "150", "--strain", "0.3", "--steady-strain", "0.1", "--prep-max-time", "0.5",
+               "--dt", "5e-6", "--checkpoint-strain", "0.1", "--sample-strain", "0.005", "--n-blocks", "5",
+               "--quiet"]
+
+
+def assert_shear_run(d: Path):
+    for name in ("config.json", "packing.npz", "preparation.json", "timeseries.csv", "summary.json"):
+        assert (d / name).is_file(), f"{d}: {name} missing"
+    s = json.loads((d / "summary.json").read_text())
+    assert s["mu"]["mean"] >= 0 and s["mu"]["stderr"] >= 0
+
+
+@documents("python3 scenarios/simple_shear.py --out --preset")
+def test_element_test_smoke_preset(sandbox):
+    run(sandbox, "/usr/bin/python3 scenarios/simple_shear.py --preset smoke --out results/ss_smoke",
+        "python3 scenarios/simple_shear.py --out --preset", ["--quiet"])
+    assert_shear_run(sandbox / "results" / "ss_smoke")
+
+
+@documents("python3 scenarios/simple_shear.py --friction --inertial-number --out --preset --pressure",
+           "python3 scenarios/simple_shear.py --resume",
+           "python3 scenarios/simple_shear.py --inertial-number --out --packing --preset")
+def test_element_test_standard_run_resume_and_a_second_rate_from_its_packing(sandbox):
+    res = run(sandbox, "/usr/bin/python3 scenarios/simple_shear.py --preset standard --friction 0 --pressure 100 "
+              "--inertial-number 1e-2 --out results/ss_mu0",
+              "python3 scenarios/simple_shear.py --friction --inertial-number --out --preset --pressure", SHEAR_SMALL)
+    d = sandbox / "results" / "ss_mu0"
+    assert_shear_run(d)
+    res = run(sandbox, "/usr/bin/python3 scenarios/simple_shear.py --resume results/ss_mu0",
+              "python3 scenarios/simple_shear.py --resume")  # finished: nothing to do
+    assert "finished" in (d / "log.txt").read_text().splitlines()[-1], res.stderr
+    run(sandbox, "/usr/bin/python3 scenarios/simple_shear.py --preset standard --inertial-number 3e-3 "
+        "--packing results/ss_mu0/packing.npz --out results/ss_mu0_I3e-3",
+        "python3 scenarios/simple_shear.py --inertial-number --out --packing --preset",
+        [a for a in SHEAR_SMALL] + ["--friction", "0", "--pressure", "100"])
+    assert_shear_run(sandbox / "results" / "ss_mu0_I3e-3")

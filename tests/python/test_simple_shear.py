@@ -195,13 +195,43 @@ def test_resume_after_sigkill_is_bitwise_identical(smoke_run, tmp_path):
     assert (full / "timeseries.csv").read_text().splitlines()[: len(smoke)] == smoke
 
 
-def test_resume_refuses_other_flags_and_missing_checkpoint(smoke_run, tmp_path):
+def test_resume_refuses_other_flags_and_a_directory_without_a_run(smoke_run, tmp_path):
     res = run_cli(["--resume", str(smoke_run), "--pressure", "50"])
     assert res.returncode == 2 and "--resume" in res.stderr
     empty = tmp_path / "empty"
     empty.mkdir()
     res = run_cli(["--resume", str(empty)])
     assert res.returncode == 2 and "config.json" in res.stderr
+
+
+def test_a_run_killed_in_its_preparation_is_finished_by_resume_with_the_same_bits(smoke_run, tmp_path):
+    """SIGKILL while the box is prepared (config.json written, no checkpoint): --resume starts the
+    run again and ends with the smoke run's series and summary, byte for byte; a second --resume
+    of the finished run changes nothing."""
+    import os
+    import signal
+    import time
+    out = tmp_path / "killed"
+    proc = subprocess.Popen([PY, SCRIPT, "--preset", "smoke", "--threads", "2", "--quiet", "--out", str(out)],
+                            cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
+    deadline = time.time() + 300
+    while not (out / "config.json").exists() and proc.poll() is None and time.time() < deadline:
+        time.sleep(0.005)
+    assert proc.poll() is None, "the run ended before it could be killed"
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    assert not (out / "checkpoint" / "state.npz").exists() and not (out / "summary.json").exists()
+    res = run_cli(["--resume", str(out), "--quiet"])
+    assert res.returncode == 0, res.stderr
+    assert (out / "timeseries.csv").read_bytes() == (smoke_run / "timeseries.csv").read_bytes()
+    a, b = (json.loads((d / "summary.json").read_text()) for d in (out, smoke_run))
+    for d in (a, b):
+        d["preparation"].pop("wall_time_s")
+    assert a == b
+    before = (out / "summary.json").read_bytes()
+    res = run_cli(["--resume", str(out), "--quiet"])
+    assert res.returncode == 0 and (out / "summary.json").read_bytes() == before
+    assert "finished" in (out / "log.txt").read_text().splitlines()[-1]
 
 
 def test_bad_packing_is_refused_before_anything_is_written(smoke_run, tmp_path):
