@@ -6,7 +6,7 @@ finished runs are published: a run is finished when it has ``run_stats.json`` (b
 last). A run that is still going (or was stopped) already has a ``fields.npz`` from its last
 checkpoint, averaged over part of the window only; it is listed under ``unfinished`` in sweep.json
 and skipped, unless ``--include-unfinished`` asks for a preliminary look (then labelled as such).
-Written to ``--out`` (small files only, no particle dumps; issue 11):
+Written to ``--out`` (small files only, no particle dumps):
 
 * ``kc_<x>/``: summary.json, yield_locus.csv, report.md and the figures of each run;
 * ``comparison/``: comparison.md/json and the overlay of all loci and bands;

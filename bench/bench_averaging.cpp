@@ -1,4 +1,4 @@
-// Microbenchmarks of the averaging engine (issue 5): the cost of one snapshot of a ~11k-particle
+// Microbenchmarks of the averaging engine: the cost of one snapshot of a ~11k-particle
 // packing in the reduced preset's geometry (30° wedge, r from 15 to 110 mm, 40 mm deep), on the
 // preset's grid (Δr = Δz = w = 1.1 mm, 87 × 48 points), for each kernel and 1 or 2 threads.
 //   BM_Accumulate:  ToroidalAveragerCore::accumulate of a prepared snapshot (the coarse-graining);

@@ -1,4 +1,4 @@
-// Microbenchmarks of the engine (issue 9): the law kernel (ns per contact), the neighbour-list
+// Microbenchmarks of the engine: the law kernel (ns per contact), the neighbour-list
 // build, and a full step of a settled polydisperse packing. Run: build/bench/bench_engine
 #include <benchmark/benchmark.h>
 

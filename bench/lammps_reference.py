@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""LAMMPS on the same packing: what "LAMMPS's granular level" is on this machine (issue 3).
+"""LAMMPS on the same packing: what "LAMMPS's granular level" is on this machine.
 
     /usr/bin/python3 bench/lammps_reference.py runs/reduced_sweep/kc_0.2 --steps 2000 --reps 3
 
@@ -18,7 +18,7 @@ Then, unless --no-ours, our engine runs the same state (as bench/checkpoint_spee
 law, averagers on) on --threads threads (default 1; LAMMPS on --procs MPI ranks, default 1). Prints one JSON object: LAMMPS's particle-steps/s from its
 "Loop time" (best of the repetitions), its neighbours per atom and pair/neighbour shares of the
 time, and ours. Both count every particle, wall particles included (the particle-steps of
-issue 3). Run it on an otherwise idle machine (pause a running sweep with kill -STOP).
+our benchmarks). Run it on an otherwise idle machine (pause a running sweep with kill -STOP).
 """
 from __future__ import annotations
 

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# bench/run.sh — all benchmarks of issue 9 in one command. Writes bench/results/benchmarks.json and
+# bench/run.sh — all benchmarks in one command. Writes bench/results/benchmarks.json and
 # bench/results/benchmarks.md (date, machine, commit, the tables). Takes ~15–30 min on 2 cores
 # (the first call also settles the packings: add ~10 min). Options: SIZES="2k 10k" SECONDS_PER_POINT=10
 set -euo pipefail

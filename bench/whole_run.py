@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Whole-run throughput of the engine on settled split-bottom packings (issue 9).
+"""Whole-run throughput of the engine on settled split-bottom packings.
 
 One process per measurement (so that the peak memory VmHWM belongs to that packing alone):
 
@@ -37,7 +37,7 @@ CACHE = ROOT / "bench" / "cache"
 SIZES = {  # name: (preset, tiles)
     "2k": ("quick", 1),
     "10k": ("quick", 6),
-    "13k": ("reduced", 1),  # the reduced preset's own wedge (the kc sweep of issue 11)
+    "13k": ("reduced", 1),  # the reduced preset's own wedge (its kc sweep)
     "40k": ("quick", 24),
     "150k": ("reduced", 12),
 }

@@ -297,6 +297,7 @@ def prepare(ye, cfg: dict, log):
     ratio = INF
     settled = False
     next_log = scene.time + 0.1 * cfg["prep_max_time"]
+    t_settle0, wall_settle0 = scene.time, time.time()
     while scene.time < cfg["prep_max_time"]:
         scene.run(chunk)
         p = float(np.trace(deform.take_average()["stress"]) / 3)
@@ -307,8 +308,10 @@ def prepare(ye, cfg: dict, log):
             break
         if scene.time >= next_log:
             next_log += 0.1 * cfg["prep_max_time"]
+            left = (time.time() - wall_settle0) * (cfg["prep_max_time"] - scene.time) / max(scene.time - t_settle0, 1e-30)
             log(f"  t = {scene.time:.4f} s: p = {p:.4g} Pa, phi = {packing_fraction(scene):.4f}, "
-                f"E_kin/E_el = {ratio:.3g}, wall {time.time() - t0:.1f} s")
+                f"E_kin/E_el = {ratio:.3g} (done below {cfg['settle_ratio']:g}), wall {time.time() - t0:.1f} s, "
+                f"ETA preparation <= {left:.0f} s")
     facts = dict(time=scene.time, steps=scene.step, p=p, kinetic_elastic_ratio=ratio, settled=settled,
                  phi=packing_fraction(scene), box_size=[float(x) for x in scene.periodic_box.size],
                  wall_time_s=time.time() - t0)
@@ -448,6 +451,7 @@ def scene_from_state(ye, cfg: dict, st: dict, kc_ratio: float):
 def shear_loop(ye, scene, deform, cfg: dict, out: Path, log, rows: list[dict]) -> list[dict]:
     steps_per_sample, n_samples, per_checkpoint = sampling(cfg, scene.dt)
     t0 = time.time()
+    k0 = len(rows)
     for k in range(len(rows), n_samples):
         scene.run(steps_per_sample)
         rows.append(sample_row(ye, scene, deform))
@@ -455,7 +459,8 @@ def shear_loop(ye, scene, deform, cfg: dict, out: Path, log, rows: list[dict]) -
         if (k + 1) % max(1, n_samples // 10) == 0 or last:
             r = rows[-1]
             log(f"strain {r['strain']:.3f}: sigma_yy = {r['sigma_yy']:.4g} Pa, p = {r['p']:.4g} Pa, "
-                f"mu = {r['mu']:.4f}, phi = {r['phi']:.4f}, Z = {r['coordination']:.2f}, wall {time.time() - t0:.1f} s")
+                f"mu = {r['mu']:.4f}, phi = {r['phi']:.4f}, Z = {r['coordination']:.2f}, wall {time.time() - t0:.1f} s, "
+                f"ETA shear {(time.time() - t0) * (n_samples - k - 1) / (k + 1 - k0):.0f} s (the end of the run)")
         if per_checkpoint and (k + 1) % per_checkpoint == 0 and not last:
             write_csv(out / "timeseries.csv", rows)
             save_checkpoint(ye, scene, rows, out)

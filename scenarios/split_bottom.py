@@ -87,8 +87,8 @@ PARAMETERS = [
     ("cg_width", "m", float, (0, INF, False, False), "coarse-graining width w (0 = <a>)"),
     ("cg_kernel", "", str, ("gauss", "lucy", "bin"), "coarse-graining kernel"),
     ("sensitivity", "1", int, (0, 1, False, False),
-     "1 = also average with w/2 and 2w and over each half of the window (sensitivity/<name>/, "
-     "issue 11); costs < 1 %"),
+     "1 = also average with w/2 and 2w and over each half of the window (sensitivity/<name>/); "
+     "costs < 1 %"),
     ("checkpoint_interval", "s", float, (0, INF, True, False), "simulated time between checkpoints"),
     ("vtk_interval", "s", float, (0, INF, False, False), "simulated time between VTK files (0 = none)"),
     ("settle_ratio", "1", float, (0, INF, True, False), "settling ends when E_kin/E_el < this"),
@@ -546,7 +546,7 @@ def make_averager(ye, cfg: dict, steps_per_snapshot: int, fill_height: float, st
 
 
 def sensitivity_variants(cfg: dict) -> dict:
-    """The extra averagers of the sensitivity checks (issue 11): name → configuration overrides.
+    """The extra averagers of the sensitivity checks: name → configuration overrides.
     Each sees the same run; only the coarse-graining width or the averaging window differs."""
     if not cfg.get("sensitivity", 0):
         return {}

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Stress balance of the split-bottom cell: the averager's coarse-grained stress against the forces
-the walls exert, measured independently of the averager (issue 11: is our stress measure the cause
-of the gap between our μ_macro and the paper's?).
+the walls exert, measured independently of the averager (is our stress measure the cause of the gap
+between our μ_macro and the paper's?).
 
 Three balances of the time-averaged steady state (compression positive, σ_ab = Σ f_a b_b ψ, force
 index first, as in yade_ext/averaging):

@@ -1,4 +1,4 @@
-// The ToroidalAverager as an engine of the loop (issue 5): when it acts, that it sees exactly the
+// The ToroidalAverager as an engine of the loop: when it acts, that it sees exactly the
 // scene's snapshots, and a settled bed from the engine satisfying the vertical momentum balance
 // (docs/PHYSICS.md §6.6.2) and p > 0 (§6.6.4).
 #include <gtest/gtest.h>

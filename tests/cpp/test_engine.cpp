@@ -1,4 +1,4 @@
-// Engine-loop tests (issue 3): exact kinematics, contact statics, energy and momentum
+// Engine-loop tests: exact kinematics, contact statics, energy and momentum
 // conservation, periodic seam, neighbour list against brute force, thread determinism.
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-// Validation of HystereticAdhesiveMat (issue 2 §2): each constraint broken once, the message names
+// Validation of HystereticAdhesiveMat: each constraint broken once, the message names
 // the parameter, its value and the allowed range; all violations reported at once; Ip2 mixing.
 #include <gtest/gtest.h>
 

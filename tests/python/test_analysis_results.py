@@ -1,4 +1,4 @@
-"""analysis.results: publishing a kc sweep (issue 11) from synthetic runs with known answers."""
+"""analysis.results: publishing a kc sweep from synthetic runs with known answers."""
 import json
 import os
 import numpy as np

@@ -1,4 +1,4 @@
-"""The blow-up guard (issue 10): a non-finite position or velocity, or an overlap beyond
+"""The blow-up guard: a non-finite position or velocity, or an overlap beyond
 ``scene.max_overlap_fraction`` x radius, stops the run with ``yade_ext.BlowUpError`` (a
 RuntimeError) naming the particle or contact and the step; the scenario then exits with status 3,
 one line on stderr, and keeps its last good checkpoint.

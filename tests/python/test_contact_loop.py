@@ -1,4 +1,4 @@
-"""scenarios/contact_loop.py, the engine-driven contact probe (issue 2 §3): CSV format, the
+"""scenarios/contact_loop.py, the engine-driven contact probe: CSV format, the
 analytic loading slope and reload line, the PNG, and one-line input errors with exit status 2."""
 import math
 import os

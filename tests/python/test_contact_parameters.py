@@ -1,5 +1,5 @@
 """HystereticAdhesiveMat from Python: paper defaults, validation messages, the parameter table,
-pickling, and the Ip2 mixing (issue 2 §2; docs/PHYSICS.md §0.2)."""
+pickling, and the Ip2 mixing (docs/PHYSICS.md §0.2)."""
 import copy
 import math
 import os
@@ -78,7 +78,7 @@ def test_readme_parameter_table_matches_the_code():
         assert (unit, allowed.strip("`"), float(default)) == (p["unit"], p["range"], p["default"])
 
 
-# Each constraint of issue 2 §2 broken once: (parameter, value, rule in the message).
+# Each constraint of the material broken once: (parameter, value, rule in the message).
 BROKEN = [
     ("loading_stiffness", 600.0, "must be <= unloading_stiffness_max"),  # k1 > kp
     ("adhesion_stiffness", -1.0, "must be >= 0"),  # kc < 0

@@ -1,4 +1,4 @@
-"""Cross-check of our contact kernel against real YADE (issue 2 §4).
+"""Cross-check of our contact kernel against real YADE.
 
 Reference: YADE 2023.02a (Debian ``yade``), built-in LudingMat /
 Ip2_LudingMat_LudingMat_LudingPhys / Law2_ScGeom_LudingPhys_Basic, driven by scenarios/yade/law_probe_yade.py (regenerate by running that

@@ -1,4 +1,4 @@
-"""Fuzz test of the command lines and configuration files (issue 10).
+"""Fuzz test of the command lines and configuration files.
 
 Several hundred invalid command lines and configuration files for scenarios/split_bottom.py
 (flags, ``--config FILE`` JSON, ``--resume DIR`` run directories), scenarios/contact_loop.py and

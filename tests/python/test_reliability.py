@@ -1,4 +1,4 @@
-"""Reliability promises of issue 10 not covered by test_split_bottom.py, test_fuzz_cli.py and
+"""Reliability promises not covered by test_split_bottom.py, test_fuzz_cli.py and
 test_blowup.py:
 
 * the Python API refuses bad arguments of Scene, Wall, the engines, ToroidalAverager,

@@ -1,4 +1,4 @@
-"""The split-bottom scenario (issue 4) and its reliability promises (issue 10): the settled packing,
+"""The split-bottom scenario and its reliability promises: the settled packing,
 the prescribed wall motion, the drag of the rotating bottom, bitwise resume after SIGKILL, and
 clear errors for bad input.
 

@@ -1,4 +1,4 @@
-"""The split-bottom cell in real YADE (issue 8): a tiny run writes a run directory that the analysis
+"""The split-bottom cell in real YADE: a tiny run writes a run directory that the analysis
 reads unchanged, the stress sign convention of the YADE -> averager conversion, and the mapping in
 config.json.
 
