@@ -99,8 +99,8 @@ TEST(ThreadGovernor, FollowsALoadThatComesAndGoes) {
   EXPECT_EQ(g.chosen(), 1);
   m.run(g, 59.0);
   EXPECT_EQ(g.chosen(), 1);
-  // Back to two threads within the longest probe interval (64 epochs of 0.25 s) and a bit.
-  m.run(g, 20.0);
+  // Back to two threads within the longest probe interval (120 epochs of 0.25 s) and a bit.
+  m.run(g, 35.0);
   EXPECT_EQ(g.chosen(), 2);
   const auto log = g.pop_log();
   ASSERT_EQ(log.size(), 3u);
@@ -126,6 +126,6 @@ TEST(ThreadGovernor, SwitchMarginZeroSwitchesAtEveryProbe) {
   g.options.epoch_seconds = 0;
   g.options.min_epoch_steps = 1;
   Machine m([](int, double) { return 1000.0; });
-  m.run(g, 0.1);  // 100 steps
-  EXPECT_GE(g.switches(), 30);
+  m.run(g, 0.1);  // 100 steps: a switch, then (no team beyond 2) four epochs before the next probe
+  EXPECT_GE(g.switches(), 15);
 }

@@ -73,10 +73,12 @@ void ThreadGovernor::end_epoch(double rate, long step) {
                   probed < current_ ? " (fewer threads are faster: a small scene, or another program on a core)"
                                     : " (more threads are faster: a core is free)");
     note(line);
-    // Keep the direction: a further step the same way is tried next (hill climb).
+    // Keep the direction: a further step the same way is tried next (hill climb). Where there is
+    // none (the end of the range), the next probe would only re-test the team just left: later.
     current_ = probed;
     confirmed_rate_ = rate;
-    probe_interval_ = 1;
+    const int further = current_ + direction_;
+    probe_interval_ = further >= 1 && further <= max_threads_ ? 1 : 4;
     ++switches_;
   } else {
     if (!decided_once_) {

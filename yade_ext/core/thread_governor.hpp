@@ -25,7 +25,7 @@ public:
   struct Options {
     double epoch_seconds = 0.25;   ///< wall time of one measurement epoch
     long min_epoch_steps = 8;      ///< and at least this many steps
-    int max_probe_interval = 64;   ///< longest wait between probes, in epochs
+    int max_probe_interval = 120;  ///< longest wait between probes, in epochs (30 s)
     double switch_margin = 1.05;   ///< switch when the probe's rate exceeds the current's by this factor
     double drop_trigger = 0.7;     ///< probe at once when the rate falls below this share of the last confirmed one
     /// A probe ends early, as lost, once it has taken this many times the current team's time for
