@@ -361,3 +361,17 @@ def test_element_test_standard_run_resume_and_a_second_rate_from_its_packing(san
         "python3 scenarios/simple_shear.py --inertial-number --out --packing --preset",
         [a for a in SHEAR_SMALL] + ["--friction", "0", "--pressure", "100"])
     assert_shear_run(sandbox / "results" / "ss_mu0_I3e-3")
+
+
+@documents("python3 scenarios/simple_shear.py --friction --out --preset",
+           "python3 scenarios/simple_shear.py --out --packing --preset")
+def test_element_test_runs_of_results_md(sandbox):
+    # docs/RESULTS.md "The element test": a frictionless run, then μp = 0.01 from its packing.
+    run(sandbox, "/usr/bin/python3 scenarios/simple_shear.py --preset standard --friction 0 --out results/std_mu0",
+        "python3 scenarios/simple_shear.py --friction --out --preset", SHEAR_SMALL)
+    assert_shear_run(sandbox / "results" / "std_mu0")
+    run(sandbox, "/usr/bin/python3 scenarios/simple_shear.py --preset standard --packing results/std_mu0/packing.npz "
+        "--out results/std_mu001", "python3 scenarios/simple_shear.py --out --packing --preset", SHEAR_SMALL)
+    assert_shear_run(sandbox / "results" / "std_mu001")
+    cfg = json.loads((sandbox / "results" / "std_mu001" / "config.json").read_text())
+    assert cfg["parameters"]["friction"] == 0.01  # the standard preset's (the paper's) friction
