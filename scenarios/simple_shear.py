@@ -109,35 +109,6 @@ PRESETS = {
 }
 
 
-def _check_table(cfg: dict, table) -> list[str]:
-    """The range checks of the element test's own entries (split_bottom's rules and wording)."""
-    errors = []
-    for name, unit, typ, rng, _ in table:
-        if name not in cfg:
-            errors.append(f"{name} is missing")
-            continue
-        v = cfg[name]
-        spec = PARAM[name]
-        if typ is str:
-            if v not in rng:
-                errors.append(f"{name} = {v!r} is invalid: must be {sb._describe(spec)}")
-            continue
-        if typ is int and (isinstance(v, bool) or not isinstance(v, (int, np.integer))):
-            if not (isinstance(v, float) and v.is_integer()):
-                errors.append(f"{name} = {v!r} is invalid: must be an integer {sb._describe(spec)}")
-                continue
-        try:
-            x = float(v)
-        except (TypeError, ValueError):
-            errors.append(f"{name} = {v!r} is invalid: must be a number {sb._describe(spec)}")
-            continue
-        lo, hi, lo_open, hi_open = rng
-        ok = math.isfinite(x) and (x > lo if lo_open else x >= lo) and (x < hi if hi_open else x <= hi)
-        if not ok:
-            errors.append(f"{name} = {v!r} is invalid: must be {sb._describe(spec)}" + (f" [{unit}]" if unit else ""))
-    return errors
-
-
 def validate(cfg: dict) -> None:
     """Raise ConfigError listing every invalid value."""
     # The shared entries through split_bottom's own validate, in a split-bottom configuration whose
@@ -151,7 +122,7 @@ def validate(cfg: dict) -> None:
         sb.validate(probe)
     except ConfigError as e:
         errors.append(str(e))
-    errors += _check_table(cfg, OWN)
+    errors += sb.check_table(cfg, OWN)  # the element test's own entries, in split_bottom's wording
     if not errors:
         if (cfg["shear_rate"] > 0) == (cfg["inertial_number"] > 0):
             errors.append(f"shear_rate = {cfg['shear_rate']} and inertial_number = {cfg['inertial_number']} are "

@@ -142,15 +142,17 @@ def _describe(spec):
     return f"in {'(' if lo_open else '['}{lo:g}, {hi:g}{')' if hi_open else ']'}"
 
 
-def validate(cfg: dict) -> None:
-    """Raise ConfigError listing every invalid value of a resolved configuration."""
+def check_table(cfg: dict, table) -> list[str]:
+    """The range and type checks of the parameter table `table` (entries as in PARAMETERS) on a
+    configuration: one message per invalid or missing value, naming it and its allowed range.
+    Shared with scenarios/simple_shear.py, so that both scenarios word their refusals alike."""
     errors = []
-    for name, spec in PARAM.items():
+    for spec in table:
+        name, unit, typ, rng, _ = spec
         if name not in cfg:
             errors.append(f"{name} is missing")
             continue
         v = cfg[name]
-        _, unit, typ, rng, _ = spec
         if typ is str:
             if v not in rng:
                 errors.append(f"{name} = {v!r} is invalid: must be {_describe(spec)}")
@@ -168,6 +170,12 @@ def validate(cfg: dict) -> None:
         ok = math.isfinite(x) and (x > lo if lo_open else x >= lo) and (x < hi if hi_open else x <= hi)
         if not ok:
             errors.append(f"{name} = {v!r} is invalid: must be {_describe(spec)}" + (f" [{unit}]" if unit else ""))
+    return errors
+
+
+def validate(cfg: dict) -> None:
+    """Raise ConfigError listing every invalid value of a resolved configuration."""
+    errors = check_table(cfg, PARAMETERS)
     if not errors:
         if cfg["k1"] > cfg["kp"]:
             errors.append(f"k1 = {cfg['k1']} is invalid: must be <= kp = {cfg['kp']}")

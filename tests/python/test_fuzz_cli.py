@@ -29,7 +29,6 @@ import contextlib
 import io
 import json
 import math
-import os
 import random
 import subprocess
 import sys
@@ -597,13 +596,11 @@ def resume_extra_cases():
 
 
 # ------------------------------------------------------------------------------------------------
-# Known robustness bugs (xfail strict): each documents a traceback, a wrong exit status or an
-# input that is silently ignored.
+# Known robustness bugs: each documents a traceback, a wrong exit status or an input that is
+# silently ignored (test_known_robustness_bugs_still_fail checks that they still show it).
 # ------------------------------------------------------------------------------------------------
 def known_bug_cases():
-    R = ("--resume", f"{D}/run", "--quiet")
-    return [
-    ]
+    return []
 
 
 def generate_cases():
