@@ -508,31 +508,12 @@ def parse_overrides(ns) -> dict:
 
 
 def read_config_file(path: str) -> dict:
-    try:
-        data = json.loads(Path(path).read_text())
-    except OSError as e:
-        raise ConfigError(f"--config {path}: cannot read it ({e.strerror or e})")
-    except (ValueError, RecursionError) as e:
-        raise ConfigError(f"--config {path}: not valid JSON ({type(e).__name__}: {e})")
-    if isinstance(data, dict) and isinstance(data.get("parameters"), dict):
-        data = data["parameters"]
-    if not isinstance(data, dict):
-        raise ConfigError(f"--config {path}: must hold a JSON object of parameters")
-    unknown = sorted(k for k in data if k not in PARAM and k != "preset")
-    if unknown:
-        raise ConfigError(f"--config {path}: unknown parameter(s) {', '.join(map(repr, unknown))}; allowed: "
-                          + ", ".join(sorted(PARAM)))
-    return dict(data)
+    """Parameters from a JSON file: split_bottom's reader on this scenario's table."""
+    return sb.read_config_file(path, PARAM)
 
 
 def make_logger(path: Path, quiet: bool):
-    def log(msg):
-        line = f"[simple_shear] {msg}"
-        if not quiet:
-            print(line, flush=True)
-        with open(path, "a") as f:
-            f.write(line + "\n")
-    return log
+    return sb.make_logger(path, quiet, prefix="simple_shear")
 
 
 def run(ye, cfg: dict, out: Path, quiet: bool, argv: list[str], packing: Path | None = None) -> dict:

@@ -752,9 +752,9 @@ def import_engine():
     return ye
 
 
-def make_logger(path: Path | None, quiet: bool):
+def make_logger(path: Path | None, quiet: bool, prefix: str = "split_bottom"):
     def log(msg):
-        line = f"[split_bottom] {msg}"
+        line = f"[{prefix}] {msg}"
         if not quiet:
             print(line, flush=True)
         if path is not None:
@@ -763,7 +763,7 @@ def make_logger(path: Path | None, quiet: bool):
 
     def progress(msg):  # progress lines go to the terminal only, not to log.txt
         if not quiet:
-            print(f"[split_bottom] {msg}", flush=True)
+            print(f"[{prefix}] {msg}", flush=True)
     log.progress = progress
     return log
 
@@ -1044,7 +1044,7 @@ def parse_overrides(ns) -> dict:
     return over
 
 
-def read_config_file(path: str) -> dict:
+def read_config_file(path: str, params: dict | None = None) -> dict:
     """Parameters from a JSON file: an object whose keys are parameter names (or a full config.json,
     whose 'parameters' object is used). Unknown keys and wrong types are refused."""
     try:
@@ -1057,7 +1057,8 @@ def read_config_file(path: str) -> dict:
         data = data["parameters"]
     if not isinstance(data, dict):
         raise ConfigError(f"--config {path}: must hold a JSON object of parameters")
-    allowed = set(PARAM) | {"preset"}
+    params = PARAM if params is None else params  # (simple_shear.py passes its own table)
+    allowed = set(params) | {"preset"}
     unknown = sorted(k for k in data if k not in allowed)
     if unknown:
         raise ConfigError(f"--config {path}: unknown parameter(s) {', '.join(map(repr, unknown))}; allowed: "
@@ -1067,12 +1068,12 @@ def read_config_file(path: str) -> dict:
         if k == "preset":
             out[k] = v
             continue
-        typ = PARAM[k][2]
+        typ = params[k][2]
         ok = (isinstance(v, str) if typ is str else
               isinstance(v, (int, float)) and not isinstance(v, bool))
         if not ok:
             raise ConfigError(f"--config {path}: {k} = {v!r} is invalid: must be "
-                              f"{'a string' if typ is str else 'a number'} {_describe(PARAM[k])}")
+                              f"{'a string' if typ is str else 'a number'} {_describe(params[k])}")
         out[k] = v
     return out
 
