@@ -621,6 +621,10 @@ def run_config_json(cfg: dict, kc_ratio: float, extra: dict) -> dict:
     return out
 
 
+ENERGY_FILE = "energy.csv"
+ENERGY_HEADER = "time_s,kinetic_J,elastic_J,potential_J,drive_power_W,contacts"
+
+
 class Run:
     """One shear run in a run directory: start from a packing or resume from a checkpoint."""
 
@@ -672,11 +676,36 @@ class Run:
         for name, (_, av) in self.variants.items():
             for k, v in av.get_state().items():
                 state[f"sensitivity__{name}__{k}"] = np.asarray(v)
+        self.record_energy()  # before the state: a run killed between the two writes it again
         atomic_npz(ck / "state.npz", state)
         # The same state for an uninterrupted run: the next step rebuilds the neighbour list, as
         # after a restart (bitwise-identical continuation).
         self.scene.force_rebuild = True
         self.write_fields()
+
+    def record_energy(self):
+        """One row of energy.csv at this checkpoint (docs/RUN_DIRECTORY.md): kinetic, elastic and
+        gravitational energy of the mobile particles and the power the driven wall particles put in,
+        P = -sum(F.v + T.w) over them (the force on a wall particle is the granulate's reaction).
+        Rows at or after this time (written by a process stopped after them) are replaced."""
+        scene, path = self.scene, self.out / ENERGY_FILE
+        t = float(scene.time)
+        rows = []
+        if path.is_file():
+            rows = [line for line in path.read_text().splitlines()[1:]
+                    if line and float(line.split(",")[0]) < t - 0.5 * scene.dt]
+        kinds, mass = scene.kinds, scene.masses
+        mob = kinds == 0
+        g = float(np.linalg.norm(scene.gravity))
+        e_pot = float(np.sum(mass[mob] * g * scene.positions[mob, 2]))
+        moving = kinds == 2
+        power = -float(np.sum(scene.forces[moving] * scene.velocities[moving])
+                       + np.sum(scene.torques[moving] * scene.angular_velocities[moving]))
+        rows.append(f"{t:.9g},{scene.kinetic_energy():.9g},{scene.elastic_energy():.9g},{e_pot:.9g},"
+                    f"{power:.9g},{int(scene.contact_count())}")
+        tmp = path.with_name(path.name + ".tmp")
+        tmp.write_text(ENERGY_HEADER + "\n" + "\n".join(rows) + "\n")
+        tmp.replace(path)
 
     def write_fields(self):
         if self.averager.n_snapshots > 0:

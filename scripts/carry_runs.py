@@ -7,7 +7,7 @@ from a fresh checkout, a run directory outside the repository is lost (a reduced
 is committed (NumPy archives re-saved compressed, the arrays bit for bit the same); `restore` puts
 them back into a run directory.
 
-Kept: sweep.json, packing.npz, log.txt and per run config.json, log.txt, checkpoint/state.npz;
+Kept: sweep.json, packing.npz, log.txt and per run config.json, log.txt, energy.csv, checkpoint/state.npz;
 of a finished run also run_stats.json, fields.npz, particles.npz and sensitivity/*/ (config.json,
 fields.npz, run_stats.json). Left out: fields.vts, vtk/ (ParaView files, rewritten by the next
 checkpoint of an unfinished run), analysis outputs (rerun ``python3 -m analysis``).
@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 
 TOP_FILES = ("sweep.json", "packing.npz", "log.txt")
-RUN_FILES = ("config.json", "log.txt", "checkpoint/state.npz")
+RUN_FILES = ("config.json", "log.txt", "energy.csv", "checkpoint/state.npz")
 FINISHED_FILES = ("run_stats.json", "fields.npz", "particles.npz")
 VARIANT_FILES = ("config.json", "fields.npz", "run_stats.json")
 KEPT_IN_DEST = ("README.md", "FINGERPRINT")  # notes of the carried directory, never pruned

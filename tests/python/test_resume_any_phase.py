@@ -59,6 +59,8 @@ def assert_same_arrays(a: Path, b: Path, names):
 def assert_same_bits(a: Path, b: Path, names=RUN_FILES):
     assert_same_arrays(a, b, names)
     assert (a / "yield_locus.csv").read_bytes() == (b / "yield_locus.csv").read_bytes()
+    # The energy record: one row per checkpoint, none lost or doubled by the stop.
+    assert (a / "energy.csv").read_bytes() == (b / "energy.csv").read_bytes()
     sa, sb_ = (json.loads((d / "summary.json").read_text()) for d in (a, b))
     for k in set(sa) | set(sb_):
         if k not in ("run_dir", "run_name", "wall_time_s", "particle_steps_per_s"):
