@@ -621,8 +621,23 @@ def run_config_json(cfg: dict, kc_ratio: float, extra: dict) -> dict:
     return out
 
 
+def floor_contact_stats(scene) -> dict:
+    """Contacts of mobile particles with the smooth floor (wall 0, raised to z_f under the rough
+    bottom; docs/RUN_DIRECTORY.md): how many, and the share of the mobile particles' weight that
+    they carry (vertical force on the floor / sum m g). Both are 0 while the rough bottom holds
+    the granulate; a particle that fell through it shows up here long before it could sink."""
+    c = scene.contacts()
+    on_floor = c["id_j"] == -1  # id_j = -1 - wall index; the floor is wall 0
+    mob = scene.kinds == 0
+    weight = float(np.sum(scene.masses[mob])) * float(np.linalg.norm(scene.gravity))
+    f_z = float(np.sum(c["force"][on_floor, 2])) if on_floor.any() else 0.0
+    return dict(floor_contacts=int(np.count_nonzero(on_floor)),
+                floor_force_share=f_z / weight if weight > 0 else 0.0)
+
+
 ENERGY_FILE = "energy.csv"
-ENERGY_HEADER = "time_s,kinetic_J,elastic_J,potential_J,drive_power_W,contacts"
+ENERGY_HEADER = ("time_s,kinetic_J,elastic_J,potential_J,drive_power_W,contacts,floor_contacts,"
+                 "floor_force_share")
 
 
 class Run:
@@ -701,8 +716,10 @@ class Run:
         moving = kinds == 2
         power = -float(np.sum(scene.forces[moving] * scene.velocities[moving])
                        + np.sum(scene.torques[moving] * scene.angular_velocities[moving]))
+        floor = floor_contact_stats(scene)
         rows.append(f"{t:.9g},{scene.kinetic_energy():.9g},{scene.elastic_energy():.9g},{e_pot:.9g},"
-                    f"{power:.9g},{int(scene.contact_count())}")
+                    f"{power:.9g},{int(scene.contact_count())},{floor['floor_contacts']},"
+                    f"{floor['floor_force_share']:.9g}")
         tmp = path.with_name(path.name + ".tmp")
         tmp.write_text(ENERGY_HEADER + "\n" + "\n".join(rows) + "\n")
         tmp.replace(path)
@@ -784,11 +801,12 @@ class Run:
         n_all = len(scene)
         mob = kinds == 0
         H = surface_height(pos[mob], scene.radii[mob], cfg)
-        n_lost = int(np.sum(mob & (pos[:, 2] < shear_floor_height(cfg))))  # 0 unless the floor leaks
-        if n_lost:
-            self.log(f"warning: {n_lost} mobile particle(s) sank through the rough bottom layer")
+        floor = floor_contact_stats(scene)
+        if floor["floor_contacts"]:
+            self.log(f"note: {floor['floor_contacts']} mobile particle(s) touch the smooth floor under the rough "
+                     f"bottom, carrying {100 * floor['floor_force_share']:.3g} % of the weight")
         stats = dict(host="yade_ext", n_particles=int(mob.sum()), n_wall_particles=int((~mob).sum()),
-                     n_lost_below_floor=n_lost,
+                     **floor,
                      steps=int(scene.step), wall_time_s=self.wall_time,
                      cpu_time_s=self.cpu_time, cpu_time_from_step=self.cpu_from_step,
                      particle_steps_per_s=n_all * scene.step / max(self.wall_time, 1e-9),

@@ -364,7 +364,10 @@ def finish(cfg, ring_cfg, n_ranks, out, prep, feeder, wall, H, omega, log) -> di
         host="liggghts", liggghts_version=liggghts_version(prep["work"]), n_ranks=n_ranks,
         processor_grid=processor_grid(prep["work"]), threads=1,
         n_particles=int(mob.sum()), n_wall_particles=int((~mob).sum()),
-        n_lost_below_floor=int(np.sum(mob & (P[:, 2] < sb.shear_floor_height(cfg)))),
+        # Mobile particles touching the smooth floor at the end (geometric: z - a < z_f); the force
+        # they carry is not read back from LIGGGHTS.
+        floor_contacts=int(np.sum(mob & (P[:, 2] - final[:, 11] < sb.shear_floor_height(cfg)))),
+        floor_force_share=None,
         steps=int(prep["n_end"]), dt=prep["dt"], t_end=prep["n_end"] * prep["dt"], wall_time_s=wall,
         engine_seconds=dict(liggghts_and_feeding=wall, averaging=feeder.seconds),
         particle_steps_per_s=len(ids) * prep["n_end"] / max(wall, 1e-9),

@@ -62,12 +62,15 @@ def test_run_directory_is_complete_and_the_analysis_reads_it(runs):
     st = stats(one)
     assert st["host"] == "liggghts" and st["n_particles"] == 1000 and st["n_snapshots"] == 13
     assert st["liggghts_version"] == "LIGGGHTS-PUBLIC 3.8.0"
-    assert st["steps"] == 5000 and st["n_lost_below_floor"] == 0
+    assert st["steps"] == 5000 and st["floor_force_share"] is None
     with np.load(one / "fields.npz") as f:
         assert int(f["n_snapshots"]) == 13 and float(f["wedge_angle"]) == pytest.approx(2 * math.pi)
         assert np.nanmax(f["p"]) > 0  # compression positive
     with np.load(one / "particles.npz") as p:
         assert len(p["id"]) == st["n_particles"] + st["n_wall_particles"]
+        mob = p["kind"] == 0
+        z_f = cfg["geometry"]["floor_height"]
+        assert st["floor_contacts"] == int(np.sum(p["position"][mob, 2] - p["radius"][mob] < z_f))
         assert set(np.unique(p["kind"])) == {0, 1, 2}
     log = (one / "log.txt").read_text()
     assert "full ring" in log and "ETA" in log

@@ -475,11 +475,43 @@ def test_no_bottom_wall_particle_straddles_the_split_and_the_floor_is_at_zero(ti
     assert sb.build_scene(ye, cfg, 0.0).walls[0].position == 0.0
 
 
-def test_run_stats_counts_the_particles_lost_below_the_rough_bottom(tiny):
+def test_run_stats_counts_the_mobile_particles_on_the_smooth_floor(tiny):
+    """floor_contacts: mobile particles touching the smooth floor under the rough bottom (reached
+    only through a hole in the bottom layer; this 60-particle cell, barely settled, has some)."""
     stats = json.loads((tiny / "run_stats.json").read_text())
+    cfg = json.loads((tiny / "config.json").read_text())["parameters"]
     p = np.load(tiny / "particles.npz")
-    lost = int(np.sum((p["kind"] == 0) & (p["position"][:, 2] < 0.0)))
-    assert isinstance(stats["n_lost_below_floor"], int) and stats["n_lost_below_floor"] == lost
+    mob = p["kind"] == 0
+    touching = int(np.sum(p["position"][mob, 2] - p["radius"][mob] < sb.shear_floor_height(cfg)))
+    assert isinstance(stats["floor_contacts"], int) and stats["floor_contacts"] == touching
+    assert (stats["floor_force_share"] > 0) == (touching > 0) and stats["floor_force_share"] < 1
+    rows = np.genfromtxt(tiny / "energy.csv", delimiter=",", names=True)
+    assert rows["floor_contacts"][-1] == touching
+    assert rows["floor_force_share"][-1] == pytest.approx(stats["floor_force_share"], rel=1e-8)
+
+
+def test_floor_contact_stats_give_the_weight_share_that_the_floor_carries():
+    """Two spheres of equal mass: one resting on the floor (wall 0), one on a fixed sphere. The
+    floor carries half the mobile weight."""
+    A = 1.1e-3
+    mat = ye.HystereticAdhesiveMat(density=2000.0, loading_stiffness=100.0, unloading_stiffness_max=500.0,
+                                   adhesion_stiffness=0.0, plasticity_depth=0.05, tangential_stiffness=20.0,
+                                   static_friction=0.01, dynamic_friction=0.01, normal_viscosity=2e-3,
+                                   tangential_viscosity=5e-4)
+    s = ye.Scene()
+    m = s.add_material(mat)
+    s.add_wall(ye.Wall.plane_z(0.0, side=+1, material=m))
+    s.gravity = (0.0, 0.0, -9.81)
+    s.dt = 4e-6
+    s.engines = [ye.ForceResetter(), ye.VerletCollider(skin=0.2 * A, sort_every=0), ye.InteractionLoop(),
+                 ye.GravityEngine(), ye.NewtonIntegrator(damping=0.5), ye.KinematicMotion()]
+    s.add_sphere((0, 0, A), A, m)  # on the floor
+    s.add_sphere((0.01, 0, 3 * A), A, m, kind="fixed")
+    s.add_sphere((0.01, 0, 5 * A), A, m)  # on the fixed sphere, high above the floor
+    s.run(20000)
+    st = sb.floor_contact_stats(s)
+    assert st["floor_contacts"] == 1
+    assert st["floor_force_share"] == pytest.approx(0.5, rel=1e-3)
 
 
 # --- The split: a mobile particle that reaches the smooth floor between the static and the rotating
@@ -500,9 +532,9 @@ def test_shear_floor_is_raised_and_no_wall_particle_near_the_split_stands_above_
     near = bottom & (np.abs(r - cfg["r_split"]) < 3 * a_max)
     assert near.any()
     assert np.all(x[near, 2] <= z_f + a_min + 1e-12)
-    # The run's scene has the floor at z_f; the run lost nothing below it.
-    st = json.loads((tiny / "run_stats.json").read_text())
-    assert st["n_lost_below_floor"] == 0
+    # The run's scene has the floor at z_f; no mobile particle sank below it.
+    end = np.load(tiny / "particles.npz")
+    assert np.all(end["position"][end["kind"] == 0, 2] > z_f)
 
 
 @pytest.mark.parametrize("floor_z, crushed", [(0.0, True), (1.0, False)])
