@@ -4,7 +4,7 @@
 set -uo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 cd "$ROOT"
-"$ROOT/scripts/bootstrap.sh" || exit 1
+"$ROOT/scripts/bootstrap.sh" --tests || exit 1
 BUILD="${YADE_EXT_BUILD_DIR:-$ROOT/build}"
 echo "== C++ tests (ctest) =="
 ( cd "$BUILD" && ctest --output-on-failure -j "$(nproc)" -E '^pytest$' ) ; cpp=$?

@@ -12,7 +12,8 @@ thread count and writes bench/results/whole_run.{json,md}.
 
 Packings: the quick preset's settled packing (15° wedge of the small ring, ≈ 1.9k particles) tiled in
 φ — ×1 (≈ 2k), ×6 (90°, ≈ 11k), ×24 (full ring, ≈ 45k) — and the reduced preset's packing (30° of
-the paper's ring, ≈ 13k particles) as it is (13k) and tiled ×12 (full ring, ≈ 160k). Tiling a periodic wedge packing by
+the paper's ring, ≈ 13k particles) as it is (13k), tiled ×3 (`paper`: the paper preset's 90° wedge and
+its 34 518 mobile particles) and tiled ×12 (full ring, ≈ 160k). Tiling a periodic wedge packing by
 rotation gives a settled packing of the larger wedge; contact histories are carried over. Packings
 are made once and cached in bench/cache/ (not committed).
 """
@@ -38,6 +39,7 @@ SIZES = {  # name: (preset, tiles)
     "2k": ("quick", 1),
     "10k": ("quick", 6),
     "13k": ("reduced", 1),  # the reduced preset's own wedge (its kc sweep)
+    "paper": ("reduced", 3),  # 90° of the paper's ring: the paper preset's 34 518 mobile particles
     "40k": ("quick", 24),
     "150k": ("reduced", 12),
 }

@@ -242,12 +242,12 @@ def command(args, infile):
     """The LIGGGHTS command line (under mpirun for --np > 1); ProbeError if a program is missing."""
     if shutil.which("liggghts") is None:
         raise ProbeError("the `liggghts` command is not on PATH: install the Debian package "
-                         "liggghts (scripts/bootstrap.sh does)")
+                         "liggghts (scripts/bootstrap.sh --tests does)")
     cmd = ["liggghts", "-in", infile]
     if args.np > 1:
         if shutil.which("mpirun") is None:
             raise ProbeError("the `mpirun` command is not on PATH: install the Debian package "
-                             "openmpi-bin (scripts/bootstrap.sh does)")
+                             "openmpi-bin (scripts/bootstrap.sh --tests does)")
         # Open MPI counts slots by cores (not hardware threads) and refuses root without the flag
         flags = (["--allow-run-as-root"] if os.geteuid() == 0 else []) + ["--oversubscribe"]
         cmd = ["mpirun"] + flags + ["-np", str(args.np)] + cmd

@@ -125,12 +125,12 @@ def command(n_ranks: int, hostfile: str | None = None) -> list[str]:
     """liggghts (under mpirun for n_ranks > 1); ConfigError naming the Debian package if missing."""
     if shutil.which("liggghts") is None:
         raise ConfigError("the `liggghts` command is not on PATH: install the Debian package liggghts "
-                          "(scripts/bootstrap.sh does)")
+                          "(scripts/bootstrap.sh --tests does)")
     cmd = ["liggghts", "-in", "in.split_bottom", "-log", "liggghts.log", "-echo", "none", "-screen", "none"]
     if n_ranks > 1:
         if shutil.which("mpirun") is None:
             raise ConfigError("the `mpirun` command is not on PATH: install the Debian package openmpi-bin "
-                              "(scripts/bootstrap.sh does)")
+                              "(scripts/bootstrap.sh --tests does)")
         flags = (["--allow-run-as-root"] if os.geteuid() == 0 else []) + ["--oversubscribe"]
         if hostfile:
             flags += ["--hostfile", str(Path(hostfile).resolve())]
