@@ -1,6 +1,10 @@
 // Contact geometry produced by the Ig2 functors and consumed by every Law2 kernel.
 // Header-only and free of engine includes so that unit tests can build geometries by hand.
+// The sphere–sphere arithmetic is written once on lanes (lanes.hpp): ig2_sphere_sphere is its scalar
+// path, the models' four-contact paths its other.
 #pragma once
+#include "yade_ext/contact/inline.hpp"
+#include "yade_ext/contact/lanes.hpp"
 #include "yade_ext/core/types.hpp"
 
 namespace yade_ext {
@@ -20,6 +24,30 @@ struct ContactGeometry {
   Vec3 contact_point = Vec3::Zero();        ///< c = r_i − a'_i n [m]
 };
 
+/// What a law reads of ContactGeometry, on lanes R (the four-contact path; the scalar path reads
+/// ContactGeometry itself): no rolling radius and contact point (rolling and torsion are scalar).
+template <class R>
+struct LaneGeometry {
+  LaneVec3<R> normal;
+  R overlap, contact_radius, branch_i, branch_j;
+  LaneVec3<R> relative_velocity, angular_velocity_i, angular_velocity_j;
+};
+
+/// The geometry of touching spheres i and j (docs/PHYSICS.md §2.1) from r_ij = x_i − x_j, d² = |r_ij|²
+/// and a_i + a_j: normal, overlap, contact radius, branches, for G = ContactGeometry (R = Real) or
+/// LaneGeometry<R>. The touching test and the velocities are the caller's (a four-contact path's
+/// lanes touch by contract, and it gathers the velocities where it needs them).
+template <class R, class V, class G>
+YADE_EXT_INLINE void sphere_sphere_geometry(const V& rij, const R& d2, const R& sum, const R& ai, const R& aj,
+                                            G& g) {
+  const R d = lane_sqrt(d2);
+  g.normal = rij / d;
+  g.overlap = sum - d;
+  g.contact_radius = 2 * ai * aj / sum;
+  g.branch_i = ai - 0.5 * g.overlap;
+  g.branch_j = aj - 0.5 * g.overlap;
+}
+
 /// Ig2_Sphere_Sphere_ScGeom: geometry of sphere i and sphere (or periodic image) j.
 /// Returns false (and leaves g untouched) if the spheres do not overlap.
 /// `rolling_radius` false: g.rolling_radius is left untouched (a division saved; only rolling and
@@ -31,12 +59,7 @@ inline bool ig2_sphere_sphere(const Vec3& xi, Real ai, const Vec3& vi, const Vec
   const Real d2 = rij.squaredNorm();
   const Real sum = ai + aj;
   if (d2 >= sum * sum || d2 <= 0) return false;
-  const Real d = std::sqrt(d2);
-  g.normal = rij / d;
-  g.overlap = sum - d;
-  g.contact_radius = 2 * ai * aj / sum;
-  g.branch_i = ai - 0.5 * g.overlap;
-  g.branch_j = aj - 0.5 * g.overlap;
+  sphere_sphere_geometry(rij, d2, sum, ai, aj, g);
   if (rolling_radius) g.rolling_radius = g.branch_i * g.branch_j / (g.branch_i + g.branch_j);
   g.relative_velocity = vi - vj;
   g.angular_velocity_i = wi;

@@ -1,5 +1,7 @@
-// ContactOutput: what one evaluation of a contact model returns (every model, every path).
+// ContactOutput: what one evaluation of a contact model returns (every model, every path), and
+// LaneOutput, the same on lanes (lanes.hpp) for the four-contact path.
 #pragma once
+#include "yade_ext/contact/lanes.hpp"
 #include "yade_ext/core/types.hpp"
 
 namespace yade_ext {
@@ -16,6 +18,17 @@ struct ContactOutput {
   /// the engine keeps (f_s, k_s) per contact for the elastic energy f_s²/(2 k_s) on demand.
   Real spring_force = 0;
   Real normal_stiffness = 0;
+};
+
+/// ContactOutput on lanes R, without the elastic energy (the engine computes it on demand from
+/// spring_force and normal_stiffness). A law writes its results into ContactOutput (R = Real) or this.
+template <class R>
+struct LaneOutput {
+  LaneVec3<R> force, torque_i, torque_j;
+  R normal_force;
+  LaneVec3<R> tangential_force;
+  MaskOf<R> sliding;
+  R spring_force, normal_stiffness;
 };
 
 }  // namespace yade_ext

@@ -1,10 +1,11 @@
 // SpringHistory: the per-contact history shared by the contact models of this engine (plain data,
 // 64 bytes, no heap object per contact): the largest overlap and the springs of the tangential,
 // rolling and torsion parts (friction.hpp). SpringHistoryParts: the history functions of the model
-// interface (contact/model.hpp) for it.
+// interface (contact/model.hpp) for it. LaneHistory: its part a four-contact path updates.
 #pragma once
 #include <array>
 
+#include "yade_ext/contact/lanes.hpp"
 #include "yade_ext/contact/model.hpp"
 #include "yade_ext/core/types.hpp"
 
@@ -19,6 +20,14 @@ struct SpringHistory {
   Vec3 tangential_spring = Vec3::Zero();  ///< ξ [m]
   Vec3 rolling_spring = Vec3::Zero();     ///< ξr [m]
   Real torsion_spring = 0;                ///< ξo [m] (along n)
+};
+
+/// The part of SpringHistory a law updates on lanes R (the four-contact path; the scalar path updates
+/// SpringHistory itself): δmax and ξ, the rolling and torsion springs being scalar only.
+template <class R>
+struct LaneHistory {
+  R max_overlap;
+  LaneVec3<R> tangential_spring;
 };
 
 struct SpringHistoryParts {

@@ -1,11 +1,13 @@
 // The hysteretic adhesive kernel (kernel.hpp) for four touching sphere–sphere contacts at once,
 // one per lane of a 256-bit vector (AVX2). The scalar kernel is latency-bound (two square roots and
 // four divisions in one dependency chain per contact); four independent chains in one instruction
-// stream hide that latency. Every lane does the same IEEE operations in the same order as
-// ig2_sphere_sphere + hysteretic_adhesive_force (no FMA contraction: the file is compiled with
-// -ffp-contract=off; only its AVX2 functions are compiled for AVX2, through #pragma GCC target, so
-// that no inline function shared with other files is), so the results are bit for bit those of the scalar kernel
-// (tests/cpp/test_law_batch.cpp), and runs do not depend on which path evaluated a contact.
+// stream hide that latency. It is the scalar kernel's source: the templates behind ig2_sphere_sphere
+// and hysteretic_adhesive_force (sphere_sphere_geometry, hysteretic_adhesive_contact) instantiated
+// for four lanes (contact/lanes.hpp), each lane the same IEEE operations in the same order (no FMA
+// contraction: the file is compiled with -ffp-contract=off; only its AVX2 function is compiled for
+// AVX2, through #pragma GCC target, so that no inline function shared with other files is), so the
+// results are bit for bit those of the scalar kernel (tests/cpp/test_law_batch.cpp), and runs do
+// not depend on which path evaluated a contact.
 //
 // The blow-up guard's bits (ContactBatchResult::flagged) come from core/blowup_guard_avx2.hpp.
 //
