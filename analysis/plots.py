@@ -1,5 +1,6 @@
-"""Figures (matplotlib, Agg, no pyplot state). Each ``plot_*`` returns a Figure;
-:func:`png_bytes` renders it. Lengths are shown in mm, everything else in SI."""
+"""Figures (matplotlib, Agg, no pyplot state). Each ``plot_*`` returns a Figure; each ``draw_*``
+draws one panel into a given Axes (the single-run figures and :mod:`analysis.paper_figures` share
+them); :func:`png_bytes` renders a Figure. Lengths are shown in mm, everything else in SI."""
 
 import io
 import math
@@ -32,10 +33,13 @@ def _fmt_class(g):
     return f"{g:.3g}"
 
 
-def plot_yield_locus(locus, mu_reference=0.15, title=""):
-    """|tau| against p coloured by strain-rate class, with mu_reference p and the fits."""
-    fig = Figure(figsize=(6.4, 4.8))
-    ax = fig.add_subplot()
+def draw_yield_locus(ax, locus, mu_reference=0.15, title="", fits=("origin", "linear", "quadratic"), p_max=None):
+    """Draw |tau| against p coloured by strain-rate class into ``ax`` (paper Fig. 2).
+
+    Classes below gamma_dot_c are grey and marked "not fitted"; the line mu_reference p and the
+    fitted loci named in ``fits`` ("origin": tau = mu p with mu +- its error, "linear": tau = c + m p,
+    "quadratic": tau = mu p + b p^2) are drawn from p = 0 to 1.05 p_max (default: the largest p of
+    the locus)."""
     pts = locus.points
     th = locus.class_thresholds
     for k, g in enumerate(th):
@@ -47,17 +51,18 @@ def plot_yield_locus(locus, mu_reference=0.15, title=""):
         label = f"γ̇ ≥ {_fmt_class(g)} 1/s" + ("" if used else " (not fitted)")
         ax.scatter(pts["p"][sel], pts["tau"][sel], s=8, c=colour, label=label,
                    alpha=0.8, lw=0)
-    pmax = float(np.max(pts["p"])) if pts["p"].size else 1.0
-    pp = np.linspace(0, pmax * 1.05, 100)
+    if p_max is None:
+        p_max = float(np.max(pts["p"])) if pts["p"].size else 1.0
+    pp = np.linspace(0, p_max * 1.05, 100)
     ax.plot(pp, mu_reference * pp, "k-", lw=1.2, label=f"μ = {mu_reference:g} (paper)")
-    if locus.origin.ok:
+    if "origin" in fits and locus.origin.ok:
         mu = locus.origin.params["mu"]
         ax.plot(pp, mu * pp, "r--", lw=1.2,
                 label=f"fit τ = μp, μ = {mu:.4f} ± {locus.origin.errors['mu']:.4f}")
-    if locus.linear.ok:
+    if "linear" in fits and locus.linear.ok:
         ax.plot(pp, locus.linear.predict(pp), "m:", lw=1.2,
                 label=f"fit τ = c + mp, m = {locus.linear.params['slope']:.4f}")
-    if locus.quadratic.ok:
+    if "quadratic" in fits and locus.quadratic.ok:
         ax.plot(pp, locus.quadratic.predict(pp), "c-.", lw=1.0,
                 label=f"fit τ = μp + bp², b = {locus.quadratic.params['b']:.3g} 1/Pa")
     ax.set_xlabel("p [Pa]")
@@ -66,6 +71,12 @@ def plot_yield_locus(locus, mu_reference=0.15, title=""):
     ax.set_ylim(bottom=0)
     ax.set_title(title or "yield locus")
     ax.legend(fontsize=7, loc="upper left")
+
+
+def plot_yield_locus(locus, mu_reference=0.15, title=""):
+    """|tau| against p coloured by strain-rate class, with mu_reference p and the fits."""
+    fig = Figure(figsize=(6.4, 4.8))
+    draw_yield_locus(fig.add_subplot(), locus, mu_reference, title)
     fig.tight_layout()
     return fig
 
@@ -181,18 +192,87 @@ def displacement_classes(disp, drive_ratio=1.0):
     return np.searchsorted(lim, np.abs(np.asarray(disp, dtype=float)), side="left")
 
 
-def _class_legend(ax, drive_ratio):
+def displacement_legend(ax, drive_ratio, title="r dφ per second", **legend_kw):
+    """Legend of the Fig. 1 displacement classes in ``ax``, the limits scaled by ``drive_ratio``
+    (:func:`displacement_classes`); ``legend_kw`` overrides the placement (default upper right).
+    Returns the Legend."""
     lim = [x * drive_ratio * MM for x in DISPLACEMENT_LIMITS]
     labels = [f"≤ {lim[0]:.3g} mm/s", f"≤ {lim[1]:.3g} mm/s", f"≤ {lim[2]:.3g} mm/s",
               f"> {lim[2]:.3g} mm/s"]
     handles = [Line2D([], [], marker="o", ls="", color=c) for c in DISPLACEMENT_COLOURS]
-    ax.legend(handles, labels, fontsize=7, loc="upper right", title="r dφ per second",
-              title_fontsize=7)
+    kw = dict(fontsize=7, loc="upper right", title=title, title_fontsize=7)
+    kw.update(legend_kw)
+    return ax.legend(handles, labels, **kw)
 
 
 def _marker_sizes(ax, fig, radius, span):
     width_pt = fig.get_figwidth() * 72 * ax.get_position().width
     return (2 * radius / span * width_pt) ** 2
+
+
+def _mobile(run):
+    """Positions [m], radii [m] and Fig. 1 colours of the mobile particles (kind 0)."""
+    pa = run.particles
+    mob = pa["kind"] == 0
+    cls = displacement_classes(pa["displacement_per_second"][mob], run.drive_ratio)
+    return pa["position"][mob], pa["radius"][mob], np.asarray(DISPLACEMENT_COLOURS)[cls]
+
+
+def draw_top_view(ax, fig, run, legend=True, legend_title="r dφ per second"):
+    """Top view (x, y) of the mobile particles into ``ax``, drawn from the bottom up so the free
+    surface is what is seen, coloured by :func:`displacement_classes`. Marker diameters are the
+    particle diameters at the width ``ax`` has in ``fig`` now (:func:`fit_particle_markers` sets
+    them at the final layout). Returns the scatter collection, with the particle radii [m] in draw
+    order as its ``particle_radius``."""
+    pos, rad, colours = _mobile(run)
+    ax.set_aspect("equal")
+    order = np.argsort(pos[:, 2])
+    span = max(np.ptp(pos[:, 0]), np.ptp(pos[:, 1]), 1e-9) * 1.05
+    sizes = _marker_sizes(ax, fig, rad[order], span)
+    coll = ax.scatter(pos[order, 0] * MM, pos[order, 1] * MM, s=sizes, c=colours[order], lw=0)
+    coll.particle_radius = rad[order]
+    ax.set_xlabel("x [mm]")
+    ax.set_ylabel("y [mm]")
+    ax.set_title("top view")
+    if legend:
+        displacement_legend(ax, run.drive_ratio, legend_title)
+    return coll
+
+
+def draw_front_view(ax, fig, run, legend=True, legend_title="r dφ per second"):
+    """Front view of the wedge into ``ax``: seen perpendicular to its first periodic face
+    phi = phi_min, the particles nearest to that face drawn last, coloured by
+    :func:`displacement_classes`. Returns the scatter collection, as :func:`draw_top_view`."""
+    pos, rad, colours = _mobile(run)
+    phi = np.arctan2(pos[:, 1], pos[:, 0])
+    phi0 = float(np.min(phi))
+    along = pos[:, 0] * math.cos(phi0) + pos[:, 1] * math.sin(phi0)
+    depth = -pos[:, 0] * math.sin(phi0) + pos[:, 1] * math.cos(phi0)
+    ax.set_aspect("equal")
+    order = np.argsort(-depth)
+    span = max(np.ptp(along), 1e-9) * 1.05
+    coll = ax.scatter(along[order] * MM, pos[order, 2] * MM,
+                      s=_marker_sizes(ax, fig, rad[order], span), c=colours[order], lw=0)
+    coll.particle_radius = rad[order]
+    ax.set_xlabel("distance from the axis along the periodic face [mm]")
+    ax.set_ylabel("z [mm]")
+    ax.set_title("front view")
+    if legend:
+        displacement_legend(ax, run.drive_ratio, legend_title)
+    return coll
+
+
+def fit_particle_markers(fig, collections):
+    """Set the marker diameters of particle scatters (from :func:`draw_top_view` or
+    :func:`draw_front_view`) to the particle diameters at the final layout of ``fig``:
+    the layout is computed once, then each marker is 2 a times the drawn points per mm of its
+    equal-aspect axes."""
+    fig.draw_without_rendering()
+    for coll in collections:
+        ax = coll.axes
+        x0, x1 = ax.get_xlim()
+        pt_per_mm = ax.get_window_extent().width * 72.0 / fig.dpi / abs(x1 - x0)
+        coll.set_sizes((2 * coll.particle_radius * MM * pt_per_mm) ** 2)
 
 
 def plot_particle_views(run):
@@ -202,42 +282,13 @@ def plot_particle_views(run):
     wedge seen perpendicular to its first periodic face phi = phi_min, particles nearest to
     that face drawn last. Returns (top_figure, front_figure).
     """
-    pa = run.particles
-    mob = pa["kind"] == 0
-    pos, rad = pa["position"][mob], pa["radius"][mob]
-    cls = displacement_classes(pa["displacement_per_second"][mob], run.drive_ratio)
-    colours = np.asarray(DISPLACEMENT_COLOURS)[cls]
     figs = []
     fig = Figure(figsize=(6.4, 6.0))
-    ax = fig.add_subplot()
-    ax.set_aspect("equal")
-    order = np.argsort(pos[:, 2])
-    span = max(np.ptp(pos[:, 0]), np.ptp(pos[:, 1]), 1e-9) * 1.05
-    ax.scatter(pos[order, 0] * MM, pos[order, 1] * MM, s=_marker_sizes(ax, fig, rad[order],
-                                                                        span),
-               c=colours[order], lw=0)
-    ax.set_xlabel("x [mm]")
-    ax.set_ylabel("y [mm]")
-    ax.set_title("top view")
-    _class_legend(ax, run.drive_ratio)
+    draw_top_view(fig.add_subplot(), fig, run)
     fig.tight_layout()
     figs.append(fig)
-
-    phi = np.arctan2(pos[:, 1], pos[:, 0])
-    phi0 = float(np.min(phi))
-    along = pos[:, 0] * math.cos(phi0) + pos[:, 1] * math.sin(phi0)
-    depth = -pos[:, 0] * math.sin(phi0) + pos[:, 1] * math.cos(phi0)
     fig = Figure(figsize=(8.0, 3.6))
-    ax = fig.add_subplot()
-    ax.set_aspect("equal")
-    order = np.argsort(-depth)
-    span = max(np.ptp(along), 1e-9) * 1.05
-    ax.scatter(along[order] * MM, pos[order, 2] * MM,
-               s=_marker_sizes(ax, fig, rad[order], span), c=colours[order], lw=0)
-    ax.set_xlabel("distance from the axis along the periodic face [mm]")
-    ax.set_ylabel("z [mm]")
-    ax.set_title("front view")
-    _class_legend(ax, run.drive_ratio)
+    draw_front_view(fig.add_subplot(), fig, run)
     fig.tight_layout()
     figs.append(fig)
     return tuple(figs)

@@ -400,6 +400,27 @@ def test_band_audit_of_analysis_readme(sandbox, default_run):
     assert (default_run / "band_audit.md").read_text().startswith("# Band audit")
 
 
+@documents("python3 -m analysis.paper_figures --group --out")
+def test_paper_figures_of_analysis_readme(sandbox):
+    # analysis/README.md: the paper's Fig. 1 and Fig. 2 for two groups side by side, on synthetic runs
+    # (analysis/testing.py) of three kc/kp each in place of the paper and reduced sweeps.
+    sys.path.insert(0, str(ROOT))
+    from analysis.testing import make_synthetic_run
+    base = sandbox / "results" / "paper_figures_runs"
+    for group, f_rotation in (("paper", 0.01), ("reduced", 0.02)):
+        for kc in (0, 0.4, 1):
+            make_synthetic_run(str(base / group / f"kc_{kc:g}"), mu=0.15 + 0.1 * kc, kc_ratio=kc,
+                               f_rotation=f_rotation, n_particles=300)
+    dirs = {g: " ".join(f"results/paper_figures_runs/{g}/kc_{kc:g}" for kc in (0, 0.4, 1))
+            for g in ("paper", "reduced")}
+    run(sandbox, f"/usr/bin/python3 -m analysis.paper_figures --group paper {dirs['paper']} --group reduced "
+        f"{dirs['reduced']} --out results/paper_figures", "python3 -m analysis.paper_figures --group --out")
+    out = sandbox / "results" / "paper_figures"
+    data = json.loads((out / "paper_figures.json").read_text())
+    assert [[r["kc_ratio"] for r in g["runs"]] for g in data["groups"]] == [[0, 0.4, 1]] * 2
+    assert (out / "fig1.png").is_file() and (out / "fig2.png").is_file() and (out / "paper_figures.md").is_file()
+
+
 @documents("python3 scenarios/simple_shear.py --friction --out --preset",
            "python3 scenarios/simple_shear.py --out --packing --preset")
 def test_element_test_runs_of_results_md(sandbox):
