@@ -324,7 +324,8 @@ def tables_markdown(sweep):
     L = ["# Sweep tables (written by `python3 -m analysis.results`)", "",
          f"Source: sweep directory `{sweep['sweep_dir']}`. " + _unfinished_sentence(sweep) + _kept_sentence(sweep)
          + "μ_macro is the origin fit |τ| = μ p over the bins with "
-         "γ̇ > γ̇_c (errors: block averages × correlation factor); c and m are the linear fit |τ| = c + m p; "
+         "γ̇ > γ̇_c (errors: least-squares standard errors from the residuals × the kernel's correlation factor, "
+         "docs/PHYSICS.md §6.7); c and m are the linear fit |τ| = c + m p; "
          "b is the quadratic term of |τ| = μ p + b p²; R_c, W: erf fit of the surface band "
          "('extrapolated': R_c outside the fitted r range, no step inside the cell); "
          "FvH: Fenistein–van Hecke R_c at the measured filling height H; co-rotating: share of the bed above "
