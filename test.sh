@@ -14,7 +14,7 @@ echo "== Python tests (pytest) =="
 # a single-threaded scenario process, so two workers nearly halve the time on 2 cores.
 # Tests that fix --threads 2 (the 1- vs 2-thread bitwise checks) then share the cores with the other
 # worker: OpenMP's passive wait keeps such a team from spinning against it (same bits, README
-# "Speed under shared load").
+# docs/PERFORMANCE.md, "Speed under shared load").
 workers=()
 if [ "$(nproc)" -gt 1 ]; then
   workers=(-n "$(nproc)" --dist loadfile)
