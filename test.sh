@@ -13,7 +13,7 @@ echo "== Python tests (pytest) =="
 # file on one worker (--dist loadfile: a file's module fixtures are made once); most tests wait on
 # a single-threaded scenario process, so two workers nearly halve the time on 2 cores.
 # Tests that fix --threads 2 (the 1- vs 2-thread bitwise checks) then share the cores with the other
-# worker: OpenMP's passive wait keeps such a team from spinning against it (same bits, README
+# worker: OpenMP's passive wait keeps such a team from spinning against it (same bits,
 # docs/PERFORMANCE.md, "Speed under shared load").
 workers=()
 if [ "$(nproc)" -gt 1 ]; then
