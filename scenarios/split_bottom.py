@@ -35,6 +35,7 @@ import json
 import math
 import os
 import shutil
+import signal
 import sys
 import tempfile
 import time
@@ -126,8 +127,10 @@ PRESETS = {
     "reduced": dict(PAPER, n_particles=11506, wedge=30.0, f_rotation=0.02, dt=4e-6, t_end=30.0,
                     t_avg_start=10.0, avg_interval=0.1, checkpoint_interval=1.0,
                     sensitivity=1),
-    # The paper: 90° wedge, N = 34518, f_o = 0.01/s, 60 s.
-    "paper": dict(PAPER),
+    # The paper: 90° wedge, N = 34518, f_o = 0.01/s, 60 s; the averaging window [20, 60] s and, with
+    # the sensitivity averagers, its halves [20, 40] and [40, 60] s (the paper's "typically 40-60 s"
+    # read as the window t in [40, 60] s); a checkpoint (and a row of energy.csv) every 0.5 s.
+    "paper": dict(PAPER, sensitivity=1, checkpoint_interval=0.5),
 }
 
 
@@ -1184,6 +1187,17 @@ def drop_preliminary_config(run_dir: Path | None) -> None:
         pass
 
 
+def _stop_on_signal(signum, frame):
+    raise KeyboardInterrupt(f"signal {signum}")
+
+
+def stop_on_sigint_and_sigterm() -> None:
+    """`kill -INT` and `kill -TERM` stop a run as Ctrl-C does (exit 130, the last checkpoint kept):
+    also a run started in the background by a shell, which starts it with SIGINT ignored."""
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    signal.signal(signal.SIGTERM, _stop_on_signal)
+
+
 def main(argv=None) -> int:
     ap = build_parser()
     preliminary = None  # the run directory whose preliminary config.json this call wrote
@@ -1273,4 +1287,5 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
+    stop_on_sigint_and_sigterm()
     sys.exit(main())

@@ -421,6 +421,24 @@ def test_paper_figures_of_analysis_readme(sandbox):
     assert (out / "fig1.png").is_file() and (out / "fig2.png").is_file() and (out / "paper_figures.md").is_file()
 
 
+@documents("python3 scripts/dt_study.py run --dts --kc-ratios --preset", "python3 scripts/dt_study.py report")
+def test_dt_study_of_results_md(sandbox):
+    # docs/RESULTS.md "The time step": the quick preset's study, on a 250-particle cell sheared for
+    # 0.1 s (--config appended), then its report.
+    tiny = sandbox / "results" / "dt_tiny.json"
+    tiny.parent.mkdir(exist_ok=True)
+    tiny.write_text(json.dumps(dict(n_particles=250, t_end=0.1, t_avg_start=0.04, avg_interval=0.02,
+                                    settle_max_time=0.3)))
+    run(sandbox, "/usr/bin/python3 scripts/dt_study.py run results/dt_quick --preset quick --kc-ratios 0,0.4 "
+        "--dts 1e-6,2e-6,4e-6,6e-6", "python3 scripts/dt_study.py run --dts --kc-ratios --preset",
+        ["--config", str(tiny)])
+    run(sandbox, "/usr/bin/python3 scripts/dt_study.py report results/dt_quick", "python3 scripts/dt_study.py report")
+    s = json.loads((sandbox / "results" / "dt_quick" / "dt_study.json").read_text())
+    assert sorted((r["kc_ratio"], r["dt"]) for r in s["rows"] if r["finished"]) == sorted(
+        (k, t) for k in (0.0, 0.4) for t in (1e-6, 2e-6, 4e-6, 6e-6))
+    assert set(s["verdict"]) == {"0", "0.4"}
+
+
 @documents("python3 scenarios/simple_shear.py --friction --out --preset",
            "python3 scenarios/simple_shear.py --out --packing --preset")
 def test_element_test_runs_of_results_md(sandbox):
