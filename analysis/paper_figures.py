@@ -32,6 +32,7 @@ import numpy as np  # noqa: E402
 
 from .errors import AnalysisInputError  # noqa: E402
 from .locus import MU_REFERENCE  # noqa: E402
+from .rundir import KIND_MOBILE  # noqa: E402
 from .output import dumps_json, write_files  # noqa: E402
 from .pipeline import AnalysisOptions, analyse  # noqa: E402
 from .plots import (  # noqa: E402
@@ -180,7 +181,7 @@ def load_groups(specs, out):
                     f"--group {label}: particles.npz: file not found in {d}; Fig. 1 draws the "
                     "particles, so every run needs its final particle state"
                 )
-            if not np.any(run.particles["kind"] == 0):
+            if not np.any(run.particles["kind"] == KIND_MOBILE):
                 raise BadInput(
                     f"--group {label}: particles.npz: no mobile particle (kind 0) in {d}; Fig. 1 "
                     "draws the mobile particles"
@@ -384,7 +385,7 @@ def entries(groups, rows):
                     "preset": run.config.get("preset"),
                     "f_rotation": float(run.config["f_rotation"]),
                     "drive_ratio": run.drive_ratio,
-                    "n_mobile": int(np.count_nonzero(run.particles["kind"] == 0)),
+                    "n_mobile": int(np.count_nonzero(run.particles["kind"] == KIND_MOBILE)),
                     "t_start": run.metadata.get("t_start"),
                     "t_end": run.metadata.get("t_end"),
                     "gamma_dot_c": s["gamma_dot_c"],

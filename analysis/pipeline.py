@@ -11,6 +11,7 @@ import numpy as np
 from .band import fit_shear_band
 from .consolidation import DEPTH_FRACTIONS, consolidation_levels
 from .locus import CLASS_FACTORS, INERTIAL_LIMIT, MU_REFERENCE, yield_locus
+from .rundir import KIND_MOBILE
 from .selection import NU_SURFACE, bulk_mask
 
 SCHEMA_VERSION = 1
@@ -228,7 +229,7 @@ def render_figures(a):
         "surface_profile.png": plots.plot_surface_profile(run, a.band, a.mask),
         "band_profile.png": plots.plot_band(run, a.band),
     }
-    if run.particles is not None and np.any(run.particles["kind"] == 0):
+    if run.particles is not None and np.any(run.particles["kind"] == KIND_MOBILE):
         top, front = plots.plot_particle_views(run)
         figs["particles_top.png"] = top
         figs["particles_front.png"] = front

@@ -13,6 +13,7 @@ from matplotlib.lines import Line2D  # noqa: E402
 import numpy as np  # noqa: E402
 
 from .band import erf_profile  # noqa: E402
+from .rundir import KIND_MOBILE  # noqa: E402
 
 MM = 1e3
 #: Fig. 1 colours of the displacement-per-second classes.
@@ -213,7 +214,7 @@ def _marker_sizes(ax, fig, radius, span):
 def _mobile(run):
     """Positions [m], radii [m] and Fig. 1 colours of the mobile particles (kind 0)."""
     pa = run.particles
-    mob = pa["kind"] == 0
+    mob = pa["kind"] == KIND_MOBILE
     cls = displacement_classes(pa["displacement_per_second"][mob], run.drive_ratio)
     return pa["position"][mob], pa["radius"][mob], np.asarray(DISPLACEMENT_COLOURS)[cls]
 

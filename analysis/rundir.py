@@ -36,6 +36,10 @@ REQUIRED_PARTICLES = ("position", "radius", "kind", "displacement_per_second")
 NUMERIC_METADATA = ("t_start", "t_end", "n_snapshots", "width", "cutoff", "wedge_angle",
                     "n_blocks")
 
+#: particles.npz ``kind`` codes (docs/RUN_DIRECTORY.md); the engine's BodyKind values
+#: (Free, Fixed, Kinematic: ``yade_ext.BODY_KINDS``), and those of every host's run directory.
+KIND_MOBILE, KIND_STATIC_WALL, KIND_ROTATING_WALL = 0, 1, 2
+
 #: reference drive of the paper: f_o = 0.01 1/s [docs/PHYSICS.md §3.5].
 PAPER_F_ROTATION = 0.01
 

@@ -20,6 +20,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import special
 
+from .rundir import KIND_ROTATING_WALL
+
 G = 9.81
 
 
@@ -167,7 +169,7 @@ def make_synthetic_run(path, mu=0.15, b=0.0, fill_height=0.040, R_c_top=0.072,
                                                               / truth.W(zp)))
         kind = np.concatenate([np.zeros(n_particles, int),
                                np.where(rp[n_particles:] > geo["r_split"], 2, 1)])
-        vphi[n_particles:] = np.where(kind[n_particles:] == 2,
+        vphi[n_particles:] = np.where(kind[n_particles:] == KIND_ROTATING_WALL,
                                       rp[n_particles:] * omega_drive, 0.0)
         pos = np.column_stack([rp * np.cos(ph), rp * np.sin(ph), zp])
         vel = np.column_stack([-vphi * np.sin(ph), vphi * np.cos(ph), np.zeros_like(rp)])

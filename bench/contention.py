@@ -73,7 +73,7 @@ def worker(size: str, threads: int, seconds: float) -> dict:
             steps += chunk
         wall = time.perf_counter() - t0
         decisions = scene.pop_thread_log()
-        return dict(particles=len(scene), mobile=int(np.sum(scene.kinds == 0)), steps=steps, wall_s=wall,
+        return dict(particles=len(scene), mobile=int(np.sum(scene.kinds == sb.KIND_MOBILE)), steps=steps, wall_s=wall,
                     steps_per_s=steps / wall, particle_steps_per_s=len(scene) * steps / wall,
                     final_team=int(scene.thread_team), decisions=decisions[:20])
     finally:

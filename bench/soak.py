@@ -168,7 +168,7 @@ def main(argv=None) -> int:
     run.setup(dict(packing))
     scene = run.scene
     run.phi_start, run.t_phi_start, run.wall_time = np.zeros(len(scene)), 0.0, 0.0
-    n_all, n_mob = len(scene), int(np.sum(scene.kinds == 0))
+    n_all, n_mob = len(scene), int(np.sum(scene.kinds == sb.KIND_MOBILE))
     log(f"{n_mob} mobile + {n_all - n_mob} wall particles, dt = {scene.dt:g} s, kc/kp = {args.kc_ratio}, "
         f"{args.steps} steps, threads {args.threads}")
 

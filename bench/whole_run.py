@@ -158,7 +158,7 @@ def measure(size: str, threads: int, seconds: float, fixed_steps: int = 0, scala
     step_time = wall / steps
     rate = n * steps / wall
     return dict(
-        size=size, preset=preset, tiles=tiles, particles=n, mobile=int(np.sum(scene.kinds == 0)),
+        size=size, preset=preset, tiles=tiles, particles=n, mobile=int(np.sum(scene.kinds == sb.KIND_MOBILE)),
         threads=threads, batch_kernel=scene.batch_kernel and ye.Scene.batch_kernel_available,
         steps=steps, wall_s=wall, particle_steps_per_s=rate,
         particle_steps_per_s_per_core=rate / threads, ns_per_particle_step=1e9 / rate * threads,

@@ -49,6 +49,7 @@ for _p in (ROOT, ROOT / "scenarios"):
 import numpy as np  # noqa: E402
 
 from kill_point import kill_point  # noqa: E402
+from analysis.rundir import KIND_MOBILE, KIND_ROTATING_WALL, KIND_STATIC_WALL  # noqa: E402
 
 CHECKPOINT_VERSION = 1
 PROGRESS_SECONDS = 10.0  # wall time between progress lines of the settling phase
@@ -513,27 +514,27 @@ def prepare_packing(ye, cfg: dict, out: Path, log) -> dict:
     state = subset_state(state, keep)
     kinds = np.where(wall[keep], np.where(rotating[keep], 2, 1), 0).astype(np.uint8)
     state["kind"] = kinds
-    state["kin_omega"] = np.where(kinds == 2, omega_drive(cfg), 0.0)
+    state["kin_omega"] = np.where(kinds == KIND_ROTATING_WALL, omega_drive(cfg), 0.0)
     state["kin_origin"] = state["position"].copy()
-    state["velocity"][kinds != 0] = 0.0
-    state["angular_velocity"][kinds != 0] = 0.0
-    state["velocity"][kinds == 0] = 0.0  # start the shear from rest
-    state["angular_velocity"][kinds == 0] = 0.0
+    state["velocity"][kinds != KIND_MOBILE] = 0.0
+    state["angular_velocity"][kinds != KIND_MOBILE] = 0.0
+    state["velocity"][kinds == KIND_MOBILE] = 0.0  # start the shear from rest
+    state["angular_velocity"][kinds == KIND_MOBILE] = 0.0
     state["wrap"] = np.zeros_like(state["wrap"])
     state["time"] = 0.0
     state["step"] = 0
-    mob = kinds == 0
+    mob = kinds == KIND_MOBILE
     H = surface_height(state["position"][mob], state["radius"][mob], cfg)
-    counts = dict(mobile=int(mob.sum()), static_wall=int((kinds == 1).sum()),
-                  rotating_wall=int((kinds == 2).sum()))
+    counts = dict(mobile=int(mob.sum()), static_wall=int((kinds == KIND_STATIC_WALL).sum()),
+                  rotating_wall=int((kinds == KIND_ROTATING_WALL).sum()))
     log(f"packing: {counts}, fill height H = {H * 1e3:.2f} mm")
     state["fill_height"] = H
     # Thickness of the rough layers (for the analysis: bins inside them are not bulk material).
     Pk, Rk = state["position"], state["radius"]
     rk = np.hypot(Pk[:, 0], Pk[:, 1])
-    bot = (kinds != 0) & (Pk[:, 2] < Rk + 1.2 * a)
+    bot = (kinds != KIND_MOBILE) & (Pk[:, 2] < Rk + 1.2 * a)
     state["bottom_layer_height"] = float(np.max(Pk[bot, 2] + Rk[bot])) if bot.any() else 0.0
-    cyl = (kinds != 0) & ~bot
+    cyl = (kinds != KIND_MOBILE) & ~bot
     inner_t = rk[cyl & (rk < cfg["r_split"])] + Rk[cyl & (rk < cfg["r_split"])] - cfg["r_inner"]
     outer_t = cfg["r_outer"] - (rk[cyl & (rk > cfg["r_split"])] - Rk[cyl & (rk > cfg["r_split"])])
     state["wall_layer_thickness"] = float(max(inner_t.max() if inner_t.size else 0.0,
@@ -631,7 +632,7 @@ def floor_contact_stats(scene) -> dict:
     the granulate; a particle that fell through it shows up here long before it could sink."""
     c = scene.contacts()
     on_floor = c["id_j"] == -1  # id_j = -1 - wall index; the floor is wall 0
-    mob = scene.kinds == 0
+    mob = scene.kinds == KIND_MOBILE
     weight = float(np.sum(scene.masses[mob])) * float(np.linalg.norm(scene.gravity))
     f_z = float(np.sum(c["force"][on_floor, 2])) if on_floor.any() else 0.0
     return dict(floor_contacts=int(np.count_nonzero(on_floor)),
@@ -713,10 +714,10 @@ class Run:
             rows = [line for line in path.read_text().splitlines()[1:]
                     if line and float(line.split(",")[0]) < t - 0.5 * scene.dt]
         kinds, mass = scene.kinds, scene.masses
-        mob = kinds == 0
+        mob = kinds == KIND_MOBILE
         g = float(np.linalg.norm(scene.gravity))
         e_pot = float(np.sum(mass[mob] * g * scene.positions[mob, 2]))
-        moving = kinds == 2
+        moving = kinds == KIND_ROTATING_WALL
         power = -float(np.sum(scene.forces[moving] * scene.velocities[moving])
                        + np.sum(scene.torques[moving] * scene.angular_velocities[moving]))
         floor = floor_contact_stats(scene)
@@ -802,7 +803,7 @@ class Run:
             radius=scene.radii, mass=scene.masses, kind=kinds, displacement_per_second=disp))
         kill_point("finish")
         n_all = len(scene)
-        mob = kinds == 0
+        mob = kinds == KIND_MOBILE
         H = surface_height(pos[mob], scene.radii[mob], cfg)
         floor = floor_contact_stats(scene)
         if floor["floor_contacts"]:

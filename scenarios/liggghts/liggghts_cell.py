@@ -29,6 +29,8 @@ from pathlib import Path
 
 import numpy as np
 
+from analysis.rundir import KIND_MOBILE  # our kind codes (imported by split_bottom_liggghts.py, which sets the path)
+
 GRAVITY = 9.81  # [m/s^2], as split_bottom.py's GravityEngine
 MOBILE, STATIC, ROTATING, SMOOTH = 1, 2, 3, 4  # LIGGGHTS atom types
 N_TYPES = 4
@@ -223,7 +225,7 @@ def smooth_wall_contacts(ids, kind, pos, rad, mass, rest, cfg, floor_z) -> dict:
     e_r[:, 2] = 0.0
     e_r /= np.maximum(r, 1e-300)[:, None]
     depth = np.column_stack([floor_z - (pos[:, 2] - rad), cfg["r_inner"] - (r - rad), (r + rad) - cfg["r_outer"]])
-    mob = kind == 0
+    mob = kind == KIND_MOBILE
     touching = mob & (depth.max(axis=1) > 0)
     free = mob & ~touching
     which = np.argmax(depth, axis=1)[touching]

@@ -55,6 +55,7 @@ for _p in (str(ROOT), str(ROOT / "scenarios"), str(HERE)):
 import numpy as np  # noqa: E402
 
 import liggghts_cell as lc  # noqa: E402
+from analysis.rundir import KIND_MOBILE, KIND_ROTATING_WALL  # noqa: E402
 import split_bottom as sb  # noqa: E402
 
 PROG = "split_bottom_liggghts.py"
@@ -230,7 +231,7 @@ class Feeder:
 
     def track(self, snap, t):
         """Unwrapped phi of the mobile particles (increments per dump < pi), and the checks."""
-        mob = snap["kind"] == 0
+        mob = snap["kind"] == KIND_MOBILE
         phi = np.arctan2(snap["position"][mob, 1], snap["position"][mob, 0])
         if self.phi_last is None:
             self.ids_mobile, self.phi_turned, self.t_first = snap["ids"][mob], np.zeros(int(mob.sum())), t
@@ -348,7 +349,7 @@ def finish(cfg, ring_cfg, n_ranks, out, prep, feeder, wall, H, omega, log) -> di
     ids, kind = final[:, 0].astype(np.int64), (final[:, 1] - 1).astype(np.uint8)
     P = final[:, 2:5]
     r = np.hypot(P[:, 0], P[:, 1])
-    disp = np.where(kind == 2, r * omega, 0.0)
+    disp = np.where(kind == KIND_ROTATING_WALL, r * omega, 0.0)
     if feeder.phi_turned is not None and feeder.t_last > feeder.t_first:
         where = {int(i): q for q, i in enumerate(ids)}
         rows = np.array([where[int(i)] for i in feeder.ids_mobile])
@@ -356,10 +357,10 @@ def finish(cfg, ring_cfg, n_ranks, out, prep, feeder, wall, H, omega, log) -> di
     sb.atomic_npz(out / "particles.npz", dict(id=ids, position=P, velocity=final[:, 5:8],
                                               angular_velocity=final[:, 8:11], radius=final[:, 11],
                                               mass=final[:, 12], kind=kind, displacement_per_second=disp))
-    mob = kind == 0
+    mob = kind == KIND_MOBILE
     start = prep["ring"]
     rot0 = start["position"][start["type"] == lc.ROTATING]
-    turned = lc.ring_turn(rot0, P[kind == 2], prep["n_end"] * prep["dt"] * omega)
+    turned = lc.ring_turn(rot0, P[kind == KIND_ROTATING_WALL], prep["n_end"] * prep["dt"] * omega)
     stats = dict(
         host="liggghts", liggghts_version=liggghts_version(prep["work"]), n_ranks=n_ranks,
         processor_grid=processor_grid(prep["work"]), threads=1,

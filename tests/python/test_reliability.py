@@ -611,3 +611,14 @@ def test_ctrl_c_stops_a_long_scene_run_after_a_complete_step():
     words = out.split()
     assert words[:3] == ["interrupted", "at", "step"], out
     assert 0 < int(words[3]) < 10**12
+
+
+def test_the_kind_codes_of_the_engine_and_of_the_run_directory_are_one_set():
+    """particles.npz kind codes (analysis.rundir, docs/RUN_DIRECTORY.md) are the engine's BodyKind."""
+    from analysis.rundir import KIND_MOBILE, KIND_ROTATING_WALL, KIND_STATIC_WALL
+    assert ye.BODY_KINDS == {"free": KIND_MOBILE, "fixed": KIND_STATIC_WALL, "kinematic": KIND_ROTATING_WALL}
+    s = ye.Scene()
+    m = s.add_material(ye.HystereticAdhesiveMat(density=2000.0))
+    for k, kind in enumerate(("free", "fixed", "kinematic")):
+        s.add_sphere((0.01 * k, 0, 0), 1e-3, m, kind=kind)
+    assert list(s.kinds) == [ye.BODY_KINDS[k] for k in ("free", "fixed", "kinematic")]

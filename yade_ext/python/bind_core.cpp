@@ -271,6 +271,13 @@ void set_state_into(Scene& s, const py::dict& d) {
 }  // namespace
 
 void bind_core(py::module_& m) {
+  // The particle kinds' codes, as in Scene.kinds and in a run directory's particles.npz
+  // (analysis/rundir.py KIND_*, docs/RUN_DIRECTORY.md).
+  py::dict kinds;
+  kinds["free"] = static_cast<int>(BodyKind::Free);
+  kinds["fixed"] = static_cast<int>(BodyKind::Fixed);
+  kinds["kinematic"] = static_cast<int>(BodyKind::Kinematic);
+  m.attr("BODY_KINDS") = kinds;
   py::class_<Engine, std::shared_ptr<Engine>>(m, "Engine", "Base of every engine of the loop")
       .def_property_readonly("name", &Engine::name)
       .def_readwrite("dead", &Engine::dead, "skip this engine when True")
