@@ -1,6 +1,5 @@
 """analysis.results: publishing a kc sweep from synthetic runs with known answers."""
 import json
-import os
 import re
 import numpy as np
 

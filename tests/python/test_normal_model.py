@@ -3,7 +3,6 @@ Python: its material and Ip2, the probes, the per-pair choice of the model in a 
 kinds refused), a checkpoint round trip, and the split-bottom flag --normal-model with its
 validation (one line naming the parameter and its values, exit 2, nothing written)."""
 import json
-import math
 import subprocess
 import sys
 from pathlib import Path

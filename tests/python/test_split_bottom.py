@@ -7,7 +7,6 @@ the smoke preset itself runs in test_pipeline.py.
 """
 import json
 import math
-import os
 import signal
 import subprocess
 import sys
