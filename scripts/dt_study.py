@@ -37,7 +37,7 @@ from analysis.report import _table  # noqa: E402
 from analysis.rundir import load_run  # noqa: E402
 
 PY = "/usr/bin/python3"
-STUDY_FILE = "dt_study.json"
+STUDY_FILE = "study.json"  # what the study is (preset, parameters, kc/kp, dt); the report is dt_study.*
 CHECKPOINT_INTERVAL = 0.25  # [s] a row of energy.csv at each checkpoint: ≥ 20 in the quick window
 
 

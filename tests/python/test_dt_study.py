@@ -68,6 +68,10 @@ def test_report_tables_every_dt(study):
     assert s["verdict"]["0"]["reference_dt"] == 4e-6
     md = (study / "dt_study.md").read_text()
     assert "## Results against dt" in md and "| 0 | 5 |" in md and "| 0 | 4 |" in md
+    # The report leaves the study's own file alone: the study can be continued and reported again.
+    st = json.loads((study / dt_study.STUDY_FILE).read_text())
+    assert st["dts"] == [4e-6, 5e-6] and st["kc_ratios"] == [0.0]
+    assert run(["report", str(study)]).returncode == 0
 
 
 def synthetic(tmp_path, mus, power=None):
@@ -82,7 +86,7 @@ def synthetic(tmp_path, mus, power=None):
         rng = np.random.default_rng(5)  # the same record for every dt
         p = (power or {}).get(dt, 5e-5)
         lines = [sb.ENERGY_HEADER] + [f"{t:g},{1e-6 * (1 + 0.01 * rng.standard_normal())},2e-6,1e-3,"
-                                      f"{p * (1 + 0.02 * rng.standard_normal())},{3000 + int(rng.integers(20))}"
+                                      f"{p * (1 + 0.02 * rng.standard_normal())},{3000 + int(rng.integers(20))},0,0"
                                       for t in np.arange(3.0, 8.01, 0.25)]
         (d / sb.ENERGY_FILE).write_text("\n".join(lines) + "\n")
     return tmp_path
@@ -120,4 +124,4 @@ def test_bad_input_is_one_line_and_writes_nothing(tmp_path, args, says):
 
 def test_report_of_a_directory_without_a_study_says_so(tmp_path):
     res = run(["report", str(tmp_path)])
-    assert res.returncode != 0 and "holds no dt_study.json" in res.stderr
+    assert res.returncode != 0 and "holds no study.json" in res.stderr
