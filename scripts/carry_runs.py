@@ -46,9 +46,12 @@ def files_to_carry(src: Path) -> list[Path]:
     """Paths relative to `src` (a sweep directory, or one run directory)."""
     out = [Path(f) for f in TOP_FILES if (src / f).is_file()]
     runs = [src] if is_run_dir(src) else sorted(d for d in src.iterdir() if d.is_dir() and is_run_dir(d))
-    if not runs:
+    settled = (src / "sweep.json").is_file() and (src / "packing.npz").is_file()
+    if not runs and not settled:
         raise CarryError(f"{src} holds no run to carry (a run has config.json and checkpoint/state.npz "
-                         "or run_stats.json)")
+                         "or run_stats.json; a sweep not yet at its first checkpoint has sweep.json and "
+                         "packing.npz)")
+    # A sweep stopped before its first checkpoint: its settled packing is what --resume starts from.
     for d in runs:
         rel = d.relative_to(src)
         finished = (d / "run_stats.json").is_file()

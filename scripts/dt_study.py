@@ -9,7 +9,9 @@ writes OUT/dt_study.md and .json: per kc/kp and dt the macroscopic friction μ_m
 pressure class, the surface band (R_c, W), the energy record over the averaging window
 (energy.csv: mean kinetic and elastic energy, drive power) and the contacts per mobile particle,
 and for each quantity whether it agrees with the smallest dt within the combined error
-(|x − x_ref| ≤ 2 sqrt(σ² + σ_ref²)); the largest dt for which every one agrees is named.
+(|x − x_ref| ≤ 2σ, σ the larger of the combined fit errors and √2 × the run-to-run spread measured
+by replicas: runs at dts within 1 % of each other, the same dt but separate trajectories); the
+largest dt for which every one agrees is named.
 
 Usage: scripts/dt_study.py run OUT [--preset quick] [--kc-ratios 0,0.4] [--dts 1e-6,2e-6,4e-6,6e-6]
                                    [--config FILE]
@@ -148,29 +150,69 @@ def summarise(out):
         if not done:
             continue
         ref = min(done, key=lambda r: r["dt"])
+        spread = realisation_spread(done)
         for r in done:
-            r["agrees"] = {k: _agree(r, ref, k) for k in
-                           ("mu_macro", "linear_intercept", "R_c_surface", "W_surface")}
-            e, e0 = r["energy"], ref["energy"]
-            r["agrees"]["drive_power_W"] = _agree(e, e0, "drive_power_W")
-            r["agrees"]["contacts"] = _agree(e, e0, "contacts")
-        good = [r["dt"] for r in sorted(done, key=lambda r: r["dt"]) if all(r["agrees"].values())]
-        # The largest dt up to which every dt agrees with the smallest.
+            r["agrees"] = {k: _agree(_value(r, k), _value(ref, k), spread.get(k)) for k in QUANTITIES}
+        # The largest dt up to which every dt agrees with the smallest (replicas count as their group).
         largest = None
         for r in sorted(done, key=lambda r: r["dt"]):
-            if r["dt"] not in good:
+            if not all(r["agrees"].values()):
                 break
             largest = r["dt"]
-        verdict[f"{kc:g}"] = {"reference_dt": ref["dt"], "largest_agreeing_dt": largest}
+        verdict[f"{kc:g}"] = {"reference_dt": ref["dt"], "largest_agreeing_dt": largest,
+                              "realisation_spread": spread}
     return {"preset": st["preset"], "parameters": st["parameters"], "rows": rows, "classes": classes,
             "pressure_edges": edges, "verdict": verdict}
 
 
-def _agree(r, ref, k):
-    x, x0, e, e0 = r.get(k), ref.get(k), r.get(k + "_err"), ref.get(k + "_err")
+QUANTITIES = ("mu_macro", "linear_intercept", "R_c_surface", "W_surface", "drive_power_W", "contacts")
+REPLICA_TOLERANCE = 0.01  # dts within 1 % of each other: the same dt, another trajectory
+
+
+def _value(r, k):
+    """(value, error) of quantity k of a row (the energy record's quantities from its window)."""
+    src = r["energy"] if k in ("drive_power_W", "contacts") else r
+    return src.get(k), src.get(k + "_err")
+
+
+def replica_groups(rows):
+    """Rows whose dt differ by less than REPLICA_TOLERANCE: physically the same dt, but separate
+    trajectories (the flow is chaotic), so their scatter is the run-to-run spread of one realisation."""
+    groups = []
+    for r in sorted(rows, key=lambda r: r["dt"]):
+        if groups and r["dt"] <= groups[-1][0]["dt"] * (1 + REPLICA_TOLERANCE):
+            groups[-1].append(r)
+        else:
+            groups.append([r])
+    return [g for g in groups if len(g) > 1]
+
+
+def realisation_spread(rows):
+    """Per quantity, the pooled standard deviation of single runs within the replica groups (None
+    without replicas)."""
+    out = {}
+    for k in QUANTITIES:
+        ss, dof = 0.0, 0
+        for g in replica_groups(rows):
+            x = [_value(r, k)[0] for r in g]
+            if any(v is None or not math.isfinite(v) for v in x):
+                continue
+            ss += float(np.sum((np.asarray(x) - np.mean(x)) ** 2))
+            dof += len(x) - 1
+        out[k] = math.sqrt(ss / dof) if dof else None
+    return out
+
+
+def _agree(a, ref, spread=None):
+    """|x − x_ref| ≤ 2 σ, σ the larger of the combined fit errors and √2 × the run-to-run spread
+    (the difference of two single runs)."""
+    (x, e), (x0, e0) = a, ref
     if None in (x, x0, e, e0) or not all(math.isfinite(v) for v in (x, x0, e, e0)):
         return False
-    return abs(x - x0) <= 2.0 * math.hypot(e, e0)
+    sigma = math.hypot(e, e0)
+    if spread is not None and math.isfinite(spread):
+        sigma = max(sigma, math.sqrt(2.0) * spread)
+    return abs(x - x0) <= 2.0 * sigma
 
 
 def markdown(s):
@@ -199,16 +241,24 @@ def markdown(s):
     verdict = [[k, f"{v['reference_dt'] * 1e6:g}",
                 "none" if v["largest_agreeing_dt"] is None else f"{v['largest_agreeing_dt'] * 1e6:g}"]
                for k, v in s["verdict"].items()]
+    scale = {"R_c_surface": 1e3, "W_surface": 1e3, "drive_power_W": 1e6}
+    spread_rows = [[k] + [num(None if v["realisation_spread"].get(q) is None
+                              else scale.get(q, 1.0) * v["realisation_spread"][q], ".3g") for q in QUANTITIES]
+                   for k, v in s["verdict"].items()]
     P = s["parameters"]
     L = [f"# Time-step study, {s['preset']} preset", "",
          "Written by `scripts/dt_study.py report`. One settled packing (settled with the preset's dt = "
          f"{P['dt'] * 1e6:g} µs), sheared to t = {P['t_end']:g} s at each dt; analysis with the documented "
          f"defaults; energy record and contacts averaged over the window t ≥ {P['t_avg_start']:g} s (one row per "
          f"{CHECKPOINT_INTERVAL:g} s; error = standard error of the rows, which are correlated: a lower bound). "
-         "✗: differs from the smallest dt by more than twice the combined error.", "",
+         "✗: differs from the smallest dt by more than 2σ (σ: the larger of the combined fit errors and √2 × the run-to-run spread below).", "",
          "## Results against dt", "",
          _table(["kc/kp", "dt [µs]", "μ_macro", "c [Pa]", "R_c [mm]", "W [mm]", "drive power [µW]",
                  "E_kin [µJ]", "E_el [µJ]", "contacts / particle"], main_rows),
+         "", "## Run-to-run spread (replicas: dts within 1 % of each other)", "",
+         "Pooled standard deviation of single runs at the same dt (separate trajectories of one realisation); "
+         "where it is larger than the fit errors, the agreement test uses √2 × it.", "",
+         _table(["kc/kp", "μ_macro", "c [Pa]", "R_c [mm]", "W [mm]", "drive power [µW]", "contacts"], spread_rows),
          "", "## Largest dt that agrees with the smallest in every quantity", "",
          _table(["kc/kp", "reference dt [µs]", "largest agreeing dt [µs]"], verdict),
          "", "## Locus by pressure class", "",

@@ -88,6 +88,22 @@ def test_restore_never_removes_files_of_the_run_directory(tmp_path):
     assert (src / "kc_0.1" / "fields.vts").is_file()
 
 
+def test_a_sweep_stopped_before_its_first_checkpoint_carries_its_settled_packing(tmp_path):
+    src = tmp_path / "sweep"
+    src.mkdir()
+    (src / "sweep.json").write_text(json.dumps(dict(kc_ratios=[0.0])))
+    np.savez(src / "packing.npz", position=np.random.default_rng(1).random((20, 3)))
+    (src / "kc_0").mkdir()
+    (src / "kc_0" / "config.json").write_text("{}")  # started, no checkpoint yet: nothing of it to keep
+    carried = tmp_path / "carried"
+    cr.main(["save", str(src), str(carried)])
+    assert sorted(str(p.relative_to(carried)) for p in carried.rglob("*") if p.is_file()) == \
+        ["packing.npz", "sweep.json"]
+    back = tmp_path / "back"
+    cr.main(["restore", str(carried), str(back)])
+    assert arrays(back / "packing.npz")["position"].tobytes() == arrays(src / "packing.npz")["position"].tobytes()
+
+
 @pytest.mark.parametrize("setup, message", [
     (lambda t: t / "missing", "is not a directory"),
     (lambda t: (t / "empty").mkdir() or t / "empty", "holds no run"),
