@@ -15,7 +15,7 @@ largest dt for which every one agrees is named.
 
 Usage: scripts/dt_study.py run OUT [--preset quick] [--kc-ratios 0,0.4] [--dts 1e-6,2e-6,4e-6,6e-6]
                                    [--config FILE]
-       scripts/dt_study.py report OUT
+       scripts/dt_study.py report OUT [--publish DIR]
 (≈ 80 min for the quick preset's eight runs on this machine's two cores.)
 """
 import argparse
@@ -203,6 +203,22 @@ def realisation_spread(rows):
     return out
 
 
+def publish(out, dest, s):
+    """The study's files that its report and `python3 -m analysis` need, without checkpoints."""
+    dest.mkdir(parents=True, exist_ok=True)
+    for name in (STUDY_FILE, "dt_study.json", "dt_study.md", "log.txt"):
+        (dest / name).write_bytes((out / name).read_bytes())
+    for r in s["rows"]:
+        if not r["finished"]:
+            continue
+        src, d = out / run_name(r["kc_ratio"], r["dt"]), dest / run_name(r["kc_ratio"], r["dt"])
+        d.mkdir(exist_ok=True)
+        for name in ("config.json", "run_stats.json", sb.ENERGY_FILE, "log.txt"):
+            (d / name).write_bytes((src / name).read_bytes())
+        with np.load(src / "fields.npz", allow_pickle=False) as z:
+            np.savez_compressed(d / "fields.npz", **{k: z[k] for k in z.files})
+
+
 def _agree(a, ref, spread=None):
     """|x − x_ref| ≤ 2 σ, σ the larger of the combined fit errors and √2 × the run-to-run spread
     (the difference of two single runs)."""
@@ -282,6 +298,10 @@ def main(argv=None):
     o.add_argument("dt", type=float)
     p = sub.add_parser("report", help="analyse the finished runs: OUT/dt_study.md and .json")
     p.add_argument("out")
+    p.add_argument("--publish", default=None, metavar="DIR",
+                   help="also copy the study (study.json, the report, per run config.json, run_stats.json, "
+                        "energy.csv, log.txt and fields.npz compressed) into DIR, itself a study directory "
+                        "that `report` reads")
     a = ap.parse_args(argv)
     out = Path(a.out)
     try:
@@ -302,6 +322,8 @@ def main(argv=None):
             sb.atomic_json(out / "dt_study.json", s)
             (out / "dt_study.md").write_text(markdown(s))
             print(markdown(s))
+            if a.publish:
+                publish(out, Path(a.publish), s)
     except (sb.ConfigError, AnalysisInputError) as e:
         raise SystemExit(f"dt_study: error: {e}")
     return 0

@@ -72,9 +72,17 @@ def test_report_tables_every_dt(study):
     st = json.loads((study / dt_study.STUDY_FILE).read_text())
     assert st["dts"] == [4e-6, 5e-6] and st["kc_ratios"] == [0.0]
     assert run(["report", str(study)]).returncode == 0
+    # Published (no checkpoints, fields compressed): a study directory that reports the same.
+    pub = study.parent / "published"
+    assert run(["report", str(study), "--publish", str(pub)]).returncode == 0
+    assert not list(pub.rglob("checkpoint")) and (pub / dt_study.run_name(0.0, 4e-6) / "energy.csv").is_file()
+    assert run(["report", str(pub)]).returncode == 0
+    again = json.loads((pub / "dt_study.json").read_text())
+    assert [r["mu_macro"] for r in again["rows"]] == [r["mu_macro"] for r in s["rows"]]
 
 
 def synthetic(tmp_path, mus, power=None):
+    tmp_path.mkdir(parents=True, exist_ok=True)
     """A study directory of synthetic runs: μ per dt, the same energy record unless `power` says."""
     cfg = sb.resolve("quick", {})
     dts = sorted(mus)
@@ -95,7 +103,8 @@ def synthetic(tmp_path, mus, power=None):
 def test_verdict_names_the_largest_dt_that_agrees_with_the_smallest(tmp_path):
     out = synthetic(tmp_path, {1e-6: 0.20, 2e-6: 0.20, 4e-6: 0.20, 6e-6: 0.26})
     s = dt_study.summarise(out)
-    assert s["verdict"]["0"] == {"reference_dt": 1e-6, "largest_agreeing_dt": 4e-6}
+    v = s["verdict"]["0"]
+    assert (v["reference_dt"], v["largest_agreeing_dt"]) == (1e-6, 4e-6)
     six = next(r for r in s["rows"] if r["dt"] == 6e-6)
     assert not six["agrees"]["mu_macro"] and six["agrees"]["drive_power_W"]
     assert "✗" in dt_study.markdown(s).split("\n| 0 | 6 |")[1].split("\n")[0]
@@ -125,3 +134,18 @@ def test_bad_input_is_one_line_and_writes_nothing(tmp_path, args, says):
 def test_report_of_a_directory_without_a_study_says_so(tmp_path):
     res = run(["report", str(tmp_path)])
     assert res.returncode != 0 and "holds no study.json" in res.stderr
+
+
+def test_replicas_at_one_dt_give_the_run_to_run_spread_that_the_agreement_allows_for(tmp_path):
+    """dt = 4 and 4.01 µs are one dt and two trajectories: their μ scatter (0.20 against 0.26) is
+    the spread of a single run, so 0.23 at 2 µs agrees with 0.20 at 1 µs; without the replica it
+    does not (the fit errors alone are ~0.001)."""
+    with_replica = synthetic(tmp_path / "a", {1e-6: 0.20, 2e-6: 0.23, 4e-6: 0.20, 4.01e-6: 0.26})
+    s = dt_study.summarise(with_replica)
+    spread = s["verdict"]["0"]["realisation_spread"]
+    assert spread["mu_macro"] == pytest.approx(0.06 / 2 ** 0.5, rel=0.05)  # std of two values, ddof 1
+    assert s["verdict"]["0"]["largest_agreeing_dt"] == 4.01e-6
+    without = synthetic(tmp_path / "b", {1e-6: 0.20, 2e-6: 0.23, 4e-6: 0.20})
+    s = dt_study.summarise(without)
+    assert s["verdict"]["0"]["realisation_spread"]["mu_macro"] is None
+    assert s["verdict"]["0"]["largest_agreeing_dt"] == 1e-6
