@@ -180,7 +180,7 @@ def replica_groups(rows):
     trajectories (the flow is chaotic), so their scatter is the run-to-run spread of one realisation."""
     groups = []
     for r in sorted(rows, key=lambda r: r["dt"]):
-        if groups and r["dt"] <= groups[-1][0]["dt"] * (1 + REPLICA_TOLERANCE):
+        if groups and r["dt"] <= groups[-1][-1]["dt"] * (1 + REPLICA_TOLERANCE):  # chained: 3.98, 4, 4.02
             groups[-1].append(r)
         else:
             groups.append([r])
