@@ -131,7 +131,8 @@ PRESETS = {
     # The paper: 90° wedge, N = 34518, f_o = 0.01/s, 60 s; the averaging window [20, 60] s and, with
     # the sensitivity averagers, its halves [20, 40] and [40, 60] s (the paper's "typically 40-60 s"
     # read as the window t in [40, 60] s); a checkpoint (and a row of energy.csv) every 0.5 s.
-    "paper": dict(PAPER, sensitivity=1, checkpoint_interval=0.5),
+    # dt = 4 µs as quick and reduced (the time-step study, docs/RESULTS.md "The time step").
+    "paper": dict(PAPER, dt=4e-6, sensitivity=1, checkpoint_interval=0.5),
 }
 
 
