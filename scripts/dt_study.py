@@ -240,15 +240,21 @@ def markdown(s):
             continue
         e, ok = r["energy"], r["agrees"]
         mark = lambda k: "" if ok[k] else " ✗"  # noqa: E731
+
+        def spm(src, k, scale, fmt):  # value ± error in display units; "–" where there is none
+            x, err = src.get(k), src.get(k + "_err")
+            if x is None:
+                return "–"
+            return num(scale * x, fmt) if err is None else pm(scale * x, scale * err, fmt)
         main_rows.append([
             f"{r['kc_ratio']:g}", f"{r['dt'] * 1e6:g}",
-            pm(r["mu_macro"], r["mu_macro_err"], ".4f") + mark("mu_macro"),
-            pm(r["linear_intercept"], r["linear_intercept_err"], ".3g") + mark("linear_intercept"),
-            pm(1e3 * r["R_c_surface"], 1e3 * r["R_c_surface_err"], ".2f") + mark("R_c_surface"),
-            pm(1e3 * r["W_surface"], 1e3 * r["W_surface_err"], ".2f") + mark("W_surface"),
-            pm(1e6 * e["drive_power_W"], 1e6 * e["drive_power_W_err"], ".3g") + mark("drive_power_W"),
-            pm(1e6 * e["kinetic_J"], 1e6 * e["kinetic_J_err"], ".3g"),
-            pm(1e6 * e["elastic_J"], 1e6 * e["elastic_J_err"], ".3g"),
+            spm(r, "mu_macro", 1.0, ".4f") + mark("mu_macro"),
+            spm(r, "linear_intercept", 1.0, ".3g") + mark("linear_intercept"),
+            spm(r, "R_c_surface", 1e3, ".2f") + mark("R_c_surface"),
+            spm(r, "W_surface", 1e3, ".2f") + mark("W_surface"),
+            spm(e, "drive_power_W", 1e6, ".3g") + mark("drive_power_W"),
+            spm(e, "kinetic_J", 1e6, ".3g"),
+            spm(e, "elastic_J", 1e6, ".3g"),
             num(r["contacts_per_particle"], ".4f") + mark("contacts"),
         ])
     for c in s["classes"]:
