@@ -729,6 +729,16 @@ class Run:
         tmp.write_text(ENERGY_HEADER + "\n" + "\n".join(rows) + "\n")
         tmp.replace(path)
 
+    def last_floor_stats(self) -> dict:
+        """The floor contacts at t_end: the last row of energy.csv, written by the checkpoint at t_end
+        (a run resumed from that checkpoint has evaluated no forces of its own before it finishes)."""
+        path = self.out / ENERGY_FILE
+        rows = path.read_text().splitlines()[1:] if path.is_file() else []
+        if not rows or abs(float(rows[-1].split(",")[0]) - float(self.scene.time)) > 0.5 * self.scene.dt:
+            return floor_contact_stats(self.scene)
+        cols = dict(zip(ENERGY_HEADER.split(","), rows[-1].split(",")))
+        return dict(floor_contacts=int(cols["floor_contacts"]), floor_force_share=float(cols["floor_force_share"]))
+
     def write_fields(self):
         if self.averager.n_snapshots > 0:
             fields = self.averager.fields()
@@ -806,7 +816,7 @@ class Run:
         n_all = len(scene)
         mob = kinds == KIND_MOBILE
         H = surface_height(pos[mob], scene.radii[mob], cfg)
-        floor = floor_contact_stats(scene)
+        floor = self.last_floor_stats()
         if floor["floor_contacts"]:
             self.log(f"note: {floor['floor_contacts']} mobile particle(s) touch the smooth floor under the rough "
                      f"bottom, carrying {100 * floor['floor_force_share']:.3g} % of the weight")

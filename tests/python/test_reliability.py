@@ -622,3 +622,23 @@ def test_the_kind_codes_of_the_engine_and_of_the_run_directory_are_one_set():
     for k, kind in enumerate(("free", "fixed", "kinematic")):
         s.add_sphere((0.01 * k, 0, 0), 1e-3, m, kind=kind)
     assert list(s.kinds) == [ye.BODY_KINDS[k] for k in ("free", "fixed", "kinematic")]
+
+
+def test_contacts_of_a_state_just_restored_is_an_error_not_a_crash():
+    """Scene.contacts() reports the forces of the last step; after set_state there are none yet."""
+    s = ye.Scene()
+    m = s.add_material(ye.HystereticAdhesiveMat(density=2000.0))
+    s.add_sphere((0, 0, 0), 1e-3, m)
+    s.add_sphere((1.9e-3, 0, 0), 1e-3, m)
+    s.dt = 1e-6
+    s.engines = [ye.ForceResetter(), ye.VerletCollider(), ye.InteractionLoop(), ye.NewtonIntegrator()]
+    s.run(3)
+    assert len(s.contacts()["id_i"]) == 1
+    r = ye.Scene()
+    r.add_material(ye.HystereticAdhesiveMat(density=2000.0))
+    r.engines = [ye.ForceResetter(), ye.VerletCollider(), ye.InteractionLoop(), ye.NewtonIntegrator()]
+    r.set_state(s.get_state())
+    with pytest.raises(RuntimeError, match="run at least one step first"):
+        r.contacts()
+    r.run(1)
+    assert len(r.contacts()["id_i"]) == 1

@@ -1,5 +1,6 @@
 #include "yade_ext/core/scene.hpp"
 
+#include <stdexcept>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -322,6 +323,11 @@ void Scene::particle_snapshot(ParticleSnapshot& out) const {
 void Scene::contact_snapshot(ContactSnapshot& out) const {
   out.clear();
   const Interactions& I = interactions;
+  // The forces are those of the last step: a state just restored (set_state) has none yet.
+  if (I.pair_out.size() != I.pairs() || I.wall_force.size() != I.wall_particle.size()) {
+    throw std::runtime_error("contacts(): no forces evaluated since the contact list was set (set_state); "
+                          "run at least one step first");
+  }
   out.reserve(I.pairs() / 2 + I.wall_particle.size());
   for (std::size_t c = 0; c < I.pairs(); ++c) {
     const auto& h = I.pair_history[c];
