@@ -490,14 +490,19 @@ def test_run_stats_counts_the_mobile_particles_on_the_smooth_floor(tiny):
     assert rows["floor_force_share"][-1] == pytest.approx(stats["floor_force_share"], rel=1e-8)
 
 
+def paper_material():
+    """The split-bottom material at kc = 0 (docs/PHYSICS.md §0.2)."""
+    return ye.HystereticAdhesiveMat(density=2000.0, loading_stiffness=100.0, unloading_stiffness_max=500.0,
+                                    adhesion_stiffness=0.0, plasticity_depth=0.05, tangential_stiffness=20.0,
+                                    static_friction=0.01, dynamic_friction=0.01, normal_viscosity=2e-3,
+                                    tangential_viscosity=5e-4)
+
+
 def test_floor_contact_stats_give_the_weight_share_that_the_floor_carries():
     """Two spheres of equal mass: one resting on the floor (wall 0), one on a fixed sphere. The
     floor carries half the mobile weight."""
     A = 1.1e-3
-    mat = ye.HystereticAdhesiveMat(density=2000.0, loading_stiffness=100.0, unloading_stiffness_max=500.0,
-                                   adhesion_stiffness=0.0, plasticity_depth=0.05, tangential_stiffness=20.0,
-                                   static_friction=0.01, dynamic_friction=0.01, normal_viscosity=2e-3,
-                                   tangential_viscosity=5e-4)
+    mat = paper_material()
     s = ye.Scene()
     m = s.add_material(mat)
     s.add_wall(ye.Wall.plane_z(0.0, side=+1, material=m))
@@ -545,10 +550,7 @@ def test_a_particle_between_a_static_and_a_moving_wall_particle_is_squeezed_out_
     the run; with the floor at the wall spheres' centre height (the shear floor z_f) the contacts push
     it up and it escapes."""
     A, a = 1.1e-3, 0.55e-3
-    mat = ye.HystereticAdhesiveMat(density=2000.0, loading_stiffness=100.0, unloading_stiffness_max=500.0,
-                                   adhesion_stiffness=0.0, plasticity_depth=0.05, tangential_stiffness=20.0,
-                                   static_friction=0.01, dynamic_friction=0.01, normal_viscosity=2e-3,
-                                   tangential_viscosity=5e-4)
+    mat = paper_material()
     s = ye.Scene()
     m = s.add_material(mat)
     z_c = A  # centres of the wall spheres
