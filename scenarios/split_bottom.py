@@ -35,6 +35,7 @@ import json
 import math
 import os
 import shutil
+import signal
 import sys
 import tempfile
 import time
@@ -48,6 +49,7 @@ for _p in (ROOT, ROOT / "scenarios"):
 import numpy as np  # noqa: E402
 
 from kill_point import kill_point  # noqa: E402
+from analysis.rundir import KIND_MOBILE, KIND_ROTATING_WALL, KIND_STATIC_WALL  # noqa: E402
 
 CHECKPOINT_VERSION = 1
 PROGRESS_SECONDS = 10.0  # wall time between progress lines of the settling phase
@@ -126,8 +128,11 @@ PRESETS = {
     "reduced": dict(PAPER, n_particles=11506, wedge=30.0, f_rotation=0.02, dt=4e-6, t_end=30.0,
                     t_avg_start=10.0, avg_interval=0.1, checkpoint_interval=1.0,
                     sensitivity=1),
-    # The paper: 90° wedge, N = 34518, f_o = 0.01/s, 60 s.
-    "paper": dict(PAPER),
+    # The paper: 90° wedge, N = 34518, f_o = 0.01/s, 60 s; the averaging window [20, 60] s and, with
+    # the sensitivity averagers, its halves [20, 40] and [40, 60] s (the paper's "typically 40-60 s"
+    # read as the window t in [40, 60] s); a checkpoint (and a row of energy.csv) every 0.5 s.
+    # dt = 4 µs as quick and reduced (the time-step study, docs/RESULTS.md "The time step").
+    "paper": dict(PAPER, dt=4e-6, sensitivity=1, checkpoint_interval=0.5),
 }
 
 
@@ -510,27 +515,27 @@ def prepare_packing(ye, cfg: dict, out: Path, log) -> dict:
     state = subset_state(state, keep)
     kinds = np.where(wall[keep], np.where(rotating[keep], 2, 1), 0).astype(np.uint8)
     state["kind"] = kinds
-    state["kin_omega"] = np.where(kinds == 2, omega_drive(cfg), 0.0)
+    state["kin_omega"] = np.where(kinds == KIND_ROTATING_WALL, omega_drive(cfg), 0.0)
     state["kin_origin"] = state["position"].copy()
-    state["velocity"][kinds != 0] = 0.0
-    state["angular_velocity"][kinds != 0] = 0.0
-    state["velocity"][kinds == 0] = 0.0  # start the shear from rest
-    state["angular_velocity"][kinds == 0] = 0.0
+    state["velocity"][kinds != KIND_MOBILE] = 0.0
+    state["angular_velocity"][kinds != KIND_MOBILE] = 0.0
+    state["velocity"][kinds == KIND_MOBILE] = 0.0  # start the shear from rest
+    state["angular_velocity"][kinds == KIND_MOBILE] = 0.0
     state["wrap"] = np.zeros_like(state["wrap"])
     state["time"] = 0.0
     state["step"] = 0
-    mob = kinds == 0
+    mob = kinds == KIND_MOBILE
     H = surface_height(state["position"][mob], state["radius"][mob], cfg)
-    counts = dict(mobile=int(mob.sum()), static_wall=int((kinds == 1).sum()),
-                  rotating_wall=int((kinds == 2).sum()))
+    counts = dict(mobile=int(mob.sum()), static_wall=int((kinds == KIND_STATIC_WALL).sum()),
+                  rotating_wall=int((kinds == KIND_ROTATING_WALL).sum()))
     log(f"packing: {counts}, fill height H = {H * 1e3:.2f} mm")
     state["fill_height"] = H
     # Thickness of the rough layers (for the analysis: bins inside them are not bulk material).
     Pk, Rk = state["position"], state["radius"]
     rk = np.hypot(Pk[:, 0], Pk[:, 1])
-    bot = (kinds != 0) & (Pk[:, 2] < Rk + 1.2 * a)
+    bot = (kinds != KIND_MOBILE) & (Pk[:, 2] < Rk + 1.2 * a)
     state["bottom_layer_height"] = float(np.max(Pk[bot, 2] + Rk[bot])) if bot.any() else 0.0
-    cyl = (kinds != 0) & ~bot
+    cyl = (kinds != KIND_MOBILE) & ~bot
     inner_t = rk[cyl & (rk < cfg["r_split"])] + Rk[cyl & (rk < cfg["r_split"])] - cfg["r_inner"]
     outer_t = cfg["r_outer"] - (rk[cyl & (rk > cfg["r_split"])] - Rk[cyl & (rk > cfg["r_split"])])
     state["wall_layer_thickness"] = float(max(inner_t.max() if inner_t.size else 0.0,
@@ -628,7 +633,7 @@ def floor_contact_stats(scene) -> dict:
     the granulate; a particle that fell through it shows up here long before it could sink."""
     c = scene.contacts()
     on_floor = c["id_j"] == -1  # id_j = -1 - wall index; the floor is wall 0
-    mob = scene.kinds == 0
+    mob = scene.kinds == KIND_MOBILE
     weight = float(np.sum(scene.masses[mob])) * float(np.linalg.norm(scene.gravity))
     f_z = float(np.sum(c["force"][on_floor, 2])) if on_floor.any() else 0.0
     return dict(floor_contacts=int(np.count_nonzero(on_floor)),
@@ -710,10 +715,10 @@ class Run:
             rows = [line for line in path.read_text().splitlines()[1:]
                     if line and float(line.split(",")[0]) < t - 0.5 * scene.dt]
         kinds, mass = scene.kinds, scene.masses
-        mob = kinds == 0
+        mob = kinds == KIND_MOBILE
         g = float(np.linalg.norm(scene.gravity))
         e_pot = float(np.sum(mass[mob] * g * scene.positions[mob, 2]))
-        moving = kinds == 2
+        moving = kinds == KIND_ROTATING_WALL
         power = -float(np.sum(scene.forces[moving] * scene.velocities[moving])
                        + np.sum(scene.torques[moving] * scene.angular_velocities[moving]))
         floor = floor_contact_stats(scene)
@@ -723,6 +728,16 @@ class Run:
         tmp = path.with_name(path.name + ".tmp")
         tmp.write_text(ENERGY_HEADER + "\n" + "\n".join(rows) + "\n")
         tmp.replace(path)
+
+    def last_floor_stats(self) -> dict:
+        """The floor contacts at t_end: the last row of energy.csv, written by the checkpoint at t_end
+        (a run resumed from that checkpoint has evaluated no forces of its own before it finishes)."""
+        path = self.out / ENERGY_FILE
+        rows = path.read_text().splitlines()[1:] if path.is_file() else []
+        if not rows or abs(float(rows[-1].split(",")[0]) - float(self.scene.time)) > 0.5 * self.scene.dt:
+            return floor_contact_stats(self.scene)
+        cols = dict(zip(ENERGY_HEADER.split(","), rows[-1].split(",")))
+        return dict(floor_contacts=int(cols["floor_contacts"]), floor_force_share=float(cols["floor_force_share"]))
 
     def write_fields(self):
         if self.averager.n_snapshots > 0:
@@ -799,9 +814,9 @@ class Run:
             radius=scene.radii, mass=scene.masses, kind=kinds, displacement_per_second=disp))
         kill_point("finish")
         n_all = len(scene)
-        mob = kinds == 0
+        mob = kinds == KIND_MOBILE
         H = surface_height(pos[mob], scene.radii[mob], cfg)
-        floor = floor_contact_stats(scene)
+        floor = self.last_floor_stats()
         if floor["floor_contacts"]:
             self.log(f"note: {floor['floor_contacts']} mobile particle(s) touch the smooth floor under the rough "
                      f"bottom, carrying {100 * floor['floor_force_share']:.3g} % of the weight")
@@ -1184,6 +1199,17 @@ def drop_preliminary_config(run_dir: Path | None) -> None:
         pass
 
 
+def _stop_on_signal(signum, frame):
+    raise KeyboardInterrupt(f"signal {signum}")
+
+
+def stop_on_sigint_and_sigterm() -> None:
+    """`kill -INT` and `kill -TERM` stop a run as Ctrl-C does (exit 130, the last checkpoint kept):
+    also a run started in the background by a shell, which starts it with SIGINT ignored."""
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    signal.signal(signal.SIGTERM, _stop_on_signal)
+
+
 def main(argv=None) -> int:
     ap = build_parser()
     preliminary = None  # the run directory whose preliminary config.json this call wrote
@@ -1273,4 +1299,5 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
+    stop_on_sigint_and_sigterm()
     sys.exit(main())

@@ -9,11 +9,13 @@ writes OUT/dt_study.md and .json: per kc/kp and dt the macroscopic friction μ_m
 pressure class, the surface band (R_c, W), the energy record over the averaging window
 (energy.csv: mean kinetic and elastic energy, drive power) and the contacts per mobile particle,
 and for each quantity whether it agrees with the smallest dt within the combined error
-(|x − x_ref| ≤ 2 sqrt(σ² + σ_ref²)); the largest dt for which every one agrees is named.
+(|x − x_ref| ≤ 2σ, σ the larger of the combined fit errors and √2 × the run-to-run spread measured
+by replicas: runs at dts within 1 % of each other, the same dt but separate trajectories); the
+largest dt for which every one agrees is named.
 
 Usage: scripts/dt_study.py run OUT [--preset quick] [--kc-ratios 0,0.4] [--dts 1e-6,2e-6,4e-6,6e-6]
                                    [--config FILE]
-       scripts/dt_study.py report OUT
+       scripts/dt_study.py report OUT [--publish DIR]
 (≈ 80 min for the quick preset's eight runs on this machine's two cores.)
 """
 import argparse
@@ -37,7 +39,7 @@ from analysis.report import _table  # noqa: E402
 from analysis.rundir import load_run  # noqa: E402
 
 PY = "/usr/bin/python3"
-STUDY_FILE = "dt_study.json"
+STUDY_FILE = "study.json"  # what the study is (preset, parameters, kc/kp, dt); the report is dt_study.*
 CHECKPOINT_INTERVAL = 0.25  # [s] a row of energy.csv at each checkpoint: ≥ 20 in the quick window
 
 
@@ -148,29 +150,85 @@ def summarise(out):
         if not done:
             continue
         ref = min(done, key=lambda r: r["dt"])
+        spread = realisation_spread(done)
         for r in done:
-            r["agrees"] = {k: _agree(r, ref, k) for k in
-                           ("mu_macro", "linear_intercept", "R_c_surface", "W_surface")}
-            e, e0 = r["energy"], ref["energy"]
-            r["agrees"]["drive_power_W"] = _agree(e, e0, "drive_power_W")
-            r["agrees"]["contacts"] = _agree(e, e0, "contacts")
-        good = [r["dt"] for r in sorted(done, key=lambda r: r["dt"]) if all(r["agrees"].values())]
-        # The largest dt up to which every dt agrees with the smallest.
+            r["agrees"] = {k: _agree(_value(r, k), _value(ref, k), spread.get(k)) for k in QUANTITIES}
+        # The largest dt up to which every dt agrees with the smallest (replicas count as their group).
         largest = None
         for r in sorted(done, key=lambda r: r["dt"]):
-            if r["dt"] not in good:
+            if not all(r["agrees"].values()):
                 break
             largest = r["dt"]
-        verdict[f"{kc:g}"] = {"reference_dt": ref["dt"], "largest_agreeing_dt": largest}
+        verdict[f"{kc:g}"] = {"reference_dt": ref["dt"], "largest_agreeing_dt": largest,
+                              "realisation_spread": spread}
     return {"preset": st["preset"], "parameters": st["parameters"], "rows": rows, "classes": classes,
             "pressure_edges": edges, "verdict": verdict}
 
 
-def _agree(r, ref, k):
-    x, x0, e, e0 = r.get(k), ref.get(k), r.get(k + "_err"), ref.get(k + "_err")
+QUANTITIES = ("mu_macro", "linear_intercept", "R_c_surface", "W_surface", "drive_power_W", "contacts")
+REPLICA_TOLERANCE = 0.01  # dts within 1 % of each other: the same dt, another trajectory
+
+
+def _value(r, k):
+    """(value, error) of quantity k of a row (the energy record's quantities from its window)."""
+    src = r["energy"] if k in ("drive_power_W", "contacts") else r
+    return src.get(k), src.get(k + "_err")
+
+
+def replica_groups(rows):
+    """Rows whose dt differ by less than REPLICA_TOLERANCE: physically the same dt, but separate
+    trajectories (the flow is chaotic), so their scatter is the run-to-run spread of one realisation."""
+    groups = []
+    for r in sorted(rows, key=lambda r: r["dt"]):
+        if groups and r["dt"] <= groups[-1][-1]["dt"] * (1 + REPLICA_TOLERANCE):  # chained: 3.98, 4, 4.02
+            groups[-1].append(r)
+        else:
+            groups.append([r])
+    return [g for g in groups if len(g) > 1]
+
+
+def realisation_spread(rows):
+    """Per quantity, the pooled standard deviation of single runs within the replica groups (None
+    without replicas)."""
+    out = {}
+    for k in QUANTITIES:
+        ss, dof = 0.0, 0
+        for g in replica_groups(rows):
+            x = [_value(r, k)[0] for r in g]
+            if any(v is None or not math.isfinite(v) for v in x):
+                continue
+            ss += float(np.sum((np.asarray(x) - np.mean(x)) ** 2))
+            dof += len(x) - 1
+        out[k] = math.sqrt(ss / dof) if dof else None
+    return out
+
+
+def publish(out, dest, s):
+    """The study's files that its report and `python3 -m analysis` need, without checkpoints."""
+    dest.mkdir(parents=True, exist_ok=True)
+    for name in (STUDY_FILE, "dt_study.json", "dt_study.md", "log.txt"):
+        (dest / name).write_bytes((out / name).read_bytes())
+    for r in s["rows"]:
+        if not r["finished"]:
+            continue
+        src, d = out / run_name(r["kc_ratio"], r["dt"]), dest / run_name(r["kc_ratio"], r["dt"])
+        d.mkdir(exist_ok=True)
+        for name in ("config.json", "run_stats.json", sb.ENERGY_FILE, "log.txt"):
+            (d / name).write_bytes((src / name).read_bytes())
+        with np.load(src / "fields.npz", allow_pickle=False) as z:
+            np.savez_compressed(d / "fields.npz", **{k: z[k] for k in z.files})
+
+
+def _agree(a, ref, spread=None):
+    """|x − x_ref| ≤ 2 σ, σ the larger of the combined fit errors and √2 × the run-to-run spread
+    (the difference of two single runs)."""
+    (x, e), (x0, e0) = a, ref
     if None in (x, x0, e, e0) or not all(math.isfinite(v) for v in (x, x0, e, e0)):
         return False
-    return abs(x - x0) <= 2.0 * math.hypot(e, e0)
+    sigma = math.hypot(e, e0)
+    if spread is not None and math.isfinite(spread):
+        sigma = max(sigma, math.sqrt(2.0) * spread)
+    return abs(x - x0) <= 2.0 * sigma
 
 
 def markdown(s):
@@ -182,15 +240,21 @@ def markdown(s):
             continue
         e, ok = r["energy"], r["agrees"]
         mark = lambda k: "" if ok[k] else " ✗"  # noqa: E731
+
+        def spm(src, k, scale, fmt):  # value ± error in display units; "–" where there is none
+            x, err = src.get(k), src.get(k + "_err")
+            if x is None:
+                return "–"
+            return num(scale * x, fmt) if err is None else pm(scale * x, scale * err, fmt)
         main_rows.append([
             f"{r['kc_ratio']:g}", f"{r['dt'] * 1e6:g}",
-            pm(r["mu_macro"], r["mu_macro_err"], ".4f") + mark("mu_macro"),
-            pm(r["linear_intercept"], r["linear_intercept_err"], ".3g") + mark("linear_intercept"),
-            pm(1e3 * r["R_c_surface"], 1e3 * r["R_c_surface_err"], ".2f") + mark("R_c_surface"),
-            pm(1e3 * r["W_surface"], 1e3 * r["W_surface_err"], ".2f") + mark("W_surface"),
-            pm(1e6 * e["drive_power_W"], 1e6 * e["drive_power_W_err"], ".3g") + mark("drive_power_W"),
-            pm(1e6 * e["kinetic_J"], 1e6 * e["kinetic_J_err"], ".3g"),
-            pm(1e6 * e["elastic_J"], 1e6 * e["elastic_J_err"], ".3g"),
+            spm(r, "mu_macro", 1.0, ".4f") + mark("mu_macro"),
+            spm(r, "linear_intercept", 1.0, ".3g") + mark("linear_intercept"),
+            spm(r, "R_c_surface", 1e3, ".2f") + mark("R_c_surface"),
+            spm(r, "W_surface", 1e3, ".2f") + mark("W_surface"),
+            spm(e, "drive_power_W", 1e6, ".3g") + mark("drive_power_W"),
+            spm(e, "kinetic_J", 1e6, ".3g"),
+            spm(e, "elastic_J", 1e6, ".3g"),
             num(r["contacts_per_particle"], ".4f") + mark("contacts"),
         ])
     for c in s["classes"]:
@@ -199,16 +263,24 @@ def markdown(s):
     verdict = [[k, f"{v['reference_dt'] * 1e6:g}",
                 "none" if v["largest_agreeing_dt"] is None else f"{v['largest_agreeing_dt'] * 1e6:g}"]
                for k, v in s["verdict"].items()]
+    scale = {"R_c_surface": 1e3, "W_surface": 1e3, "drive_power_W": 1e6}
+    spread_rows = [[k] + [num(None if v["realisation_spread"].get(q) is None
+                              else scale.get(q, 1.0) * v["realisation_spread"][q], ".3g") for q in QUANTITIES]
+                   for k, v in s["verdict"].items()]
     P = s["parameters"]
     L = [f"# Time-step study, {s['preset']} preset", "",
          "Written by `scripts/dt_study.py report`. One settled packing (settled with the preset's dt = "
          f"{P['dt'] * 1e6:g} µs), sheared to t = {P['t_end']:g} s at each dt; analysis with the documented "
          f"defaults; energy record and contacts averaged over the window t ≥ {P['t_avg_start']:g} s (one row per "
          f"{CHECKPOINT_INTERVAL:g} s; error = standard error of the rows, which are correlated: a lower bound). "
-         "✗: differs from the smallest dt by more than twice the combined error.", "",
+         "✗: differs from the smallest dt by more than 2σ (σ: the larger of the combined fit errors and √2 × the run-to-run spread below).", "",
          "## Results against dt", "",
          _table(["kc/kp", "dt [µs]", "μ_macro", "c [Pa]", "R_c [mm]", "W [mm]", "drive power [µW]",
                  "E_kin [µJ]", "E_el [µJ]", "contacts / particle"], main_rows),
+         "", "## Run-to-run spread (replicas: dts within 1 % of each other)", "",
+         "Pooled standard deviation of single runs at the same dt (separate trajectories of one realisation); "
+         "where it is larger than the fit errors, the agreement test uses √2 × it.", "",
+         _table(["kc/kp", "μ_macro", "c [Pa]", "R_c [mm]", "W [mm]", "drive power [µW]", "contacts"], spread_rows),
          "", "## Largest dt that agrees with the smallest in every quantity", "",
          _table(["kc/kp", "reference dt [µs]", "largest agreeing dt [µs]"], verdict),
          "", "## Locus by pressure class", "",
@@ -232,6 +304,10 @@ def main(argv=None):
     o.add_argument("dt", type=float)
     p = sub.add_parser("report", help="analyse the finished runs: OUT/dt_study.md and .json")
     p.add_argument("out")
+    p.add_argument("--publish", default=None, metavar="DIR",
+                   help="also copy the study (study.json, the report, per run config.json, run_stats.json, "
+                        "energy.csv, log.txt and fields.npz compressed) into DIR, itself a study directory "
+                        "that `report` reads")
     a = ap.parse_args(argv)
     out = Path(a.out)
     try:
@@ -252,6 +328,8 @@ def main(argv=None):
             sb.atomic_json(out / "dt_study.json", s)
             (out / "dt_study.md").write_text(markdown(s))
             print(markdown(s))
+            if a.publish:
+                publish(out, Path(a.publish), s)
     except (sb.ConfigError, AnalysisInputError) as e:
         raise SystemExit(f"dt_study: error: {e}")
     return 0
