@@ -508,22 +508,10 @@ def parse_overrides(ns) -> dict:
 
 
 def preset_and_overrides(ns, argv, ignore=()) -> tuple[str, dict]:
-    """The preset and the parameter overrides of a command line: --config FILE's entries (without the
-    keys in `ignore`), its "preset" unless --preset was given, and the flags over both."""
-    over = parse_overrides(ns)
-    preset = ns.preset
-    if ns.config:
-        from_file = read_config_file(ns.config)
-        for k in ignore:
-            from_file.pop(k, None)
-        if "preset" in from_file and not any(a == "--preset" or a.startswith("--preset=") for a in argv):
-            preset = from_file["preset"]
-        from_file.pop("preset", None)
-        from_file.update(over)
-        over = from_file
-    if not isinstance(preset, str):
-        raise ConfigError(f"preset = {preset!r} is invalid: must be one of {', '.join(PRESETS)}")
-    return preset, over
+    """The preset and the parameter overrides of a command line (split_bottom's resolution, with this
+    scenario's flags, --config reader and presets)."""
+    return sb.preset_and_overrides(ns, argv, ignore, overrides=parse_overrides, reader=read_config_file,
+                                   presets=PRESETS)
 
 
 def read_config_file(path: str) -> dict:

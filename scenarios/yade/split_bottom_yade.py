@@ -428,55 +428,31 @@ class YadeCell:
         return ratio, time.time() - t0
 
     def cut_mold(self, n_mobile):
-        """The rough walls from the settled packing (split_bottom.prepare_packing's rules plus the
-        side planes), surplus removed from the top; returns layer geometry."""
+        """The rough walls from the settled packing (splitbottom.walls.cut_rough_walls, the rules of our
+        host, plus the side planes), surplus removed from the top; returns layer geometry."""
         O, cfg = self.O, self.cfg
         a = cfg["mean_radius"]
         ids = np.array(self.sphere_ids((MOBILE,)))
         P, _, _, R, _ = self.arrays(ids)
         r = np.hypot(P[:, 0], P[:, 1])
         reach = R + 0.5 * a
-        bottom = P[:, 2] < R + 1.2 * a
-        inner = r - cfg["r_inner"] < reach
-        outer = cfg["r_outer"] - r < reach
         if self.sector:
             phi = np.arctan2(P[:, 1], P[:, 0])
             side = (r * np.sin(phi) < reach) | (r * np.sin(self.theta - phi) < reach)
         else:
             side = np.zeros(len(ids), bool)
-        # Bottom particles straddling the split move radially to the side of their centre until they
-        # touch r = R_s (as split_bottom.prepare_packing does): no slot, and a static and a
-        # rotating wall sphere never overlap; mobile particles they would overlap are dropped.
-        R_s = cfg["r_split"]
-        straddle = bottom & (np.abs(r - R_s) < R)
-        if straddle.any():
-            r_new = np.where(r[straddle] < R_s, R_s - R[straddle], R_s + R[straddle])
-            P[straddle, :2] *= (r_new / r[straddle])[:, None]
-            r = np.hypot(P[:, 0], P[:, 1])
-            for q in np.flatnonzero(straddle):
-                O.bodies[int(ids[q])].state.pos = tuple(map(float, P[q]))
-        # High bottom particles at the split stay mobile (removed if they reach below z_f) and the
-        # smooth floor is raised to z_f = 1.2 <a> for the shear run (split_bottom.shear_floor_height:
+        # The rules of our host (splitbottom/walls.py) plus the side planes: the bottom particles
+        # straddling the split are moved off it (in P), high bottom particles at the split stay mobile.
+        cut = sb.cut_rough_walls(P, R, cfg, n_mobile, side=side)
+        wall, rotating, straddle, clash, keep = (cut[k] for k in ("wall", "rotating", "straddle", "clash", "keep"))
+        for q in np.flatnonzero(straddle):
+            O.bodies[int(ids[q])].state.pos = tuple(map(float, P[q]))
+        # The smooth floor is raised to z_f = 1.2 <a> for the shear run (split_bottom.shear_floor_height:
         # a mobile particle on the floor at the split is always above the wall particles it touches,
         # so it is squeezed out).
-        high = sb.split_zone_high(P, bottom, cfg)
-        bottom &= ~high
         floor = O.bodies[self.floor_id]
         floor.state.pos = (0.0, 0.0, sb.shear_floor_height(cfg))
         floor.state.refPos = floor.state.pos
-        wall = bottom | inner | outer | side
-        drop = (sb.split_zone_drop(P, R, high, cfg) | (high & straddle)) & ~wall
-        rotating = ((bottom & (r > R_s)) | outer) & wall
-        clash = drop.copy()
-        for x, rad in zip(P[straddle], R[straddle]):
-            clash |= np.linalg.norm(P - x, axis=1) < rad + R
-        mobile_idx = np.flatnonzero(~wall & ~clash)
-        if len(mobile_idx) < n_mobile:
-            raise RuntimeError(f"settling left only {len(mobile_idx)} mobile particles, {n_mobile} wanted; "
-                               "increase the insertion surplus")
-        order = mobile_idx[np.argsort(P[mobile_idx, 2], kind="stable")]
-        keep = wall.copy()
-        keep[order[:n_mobile]] = True
         for q in np.flatnonzero(~keep):
             O.bodies.erase(int(ids[q]))
             del self.kind[int(ids[q])]
@@ -498,18 +474,8 @@ class YadeCell:
         for i1, i2 in gone:
             O.interactions.erase(i1, i2)
         self.collider.doSort = True  # the moved straddlers: fresh bounds and a full sort next step
-        # layer geometry, as ours
-        kk = keep & wall
-        Pk, Rk, rk = P[kk], R[kk], r[kk]
-        bot = Pk[:, 2] < Rk + 1.2 * a
-        geo = dict(bottom_layer_height=float(np.max(Pk[bot, 2] + Rk[bot])) if bot.any() else 0.0)
-        cyl = (inner | outer)[kk] & ~bot
-        inn, out = cyl & (rk < cfg["r_split"]), cyl & (rk > cfg["r_split"])
-        t_in = (rk[inn] + Rk[inn] - cfg["r_inner"]).max() if inn.any() else 0.0
-        t_out = (cfg["r_outer"] - (rk[out] - Rk[out])).max() if out.any() else 0.0
-        geo["wall_layer_thickness"] = float(max(t_in, t_out))
-        sidek = side[kk] & ~bot & ~(inner | outer)[kk]
-        geo["n_side_wall"] = int(sidek.sum())
+        geo = dict(bottom_layer_height=cut["bottom_layer_height"], wall_layer_thickness=cut["wall_layer_thickness"])
+        geo["n_side_wall"] = int((keep & side & ~cut["cylinder"] & ~(P[:, 2] < R + 1.2 * a)).sum())
         geo["n_moved_straddle"] = int(straddle.sum())
         geo["n_dropped_clash"] = int((clash & ~wall).sum())
         return geo

@@ -25,6 +25,7 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "scenarios"))
 import yade_ext as ye  # noqa: E402
 import split_bottom as sb  # noqa: E402
+from splitbottom import cell as sb_cell, packing as sb_packing  # noqa: E402  (patched where used)
 
 PY = "/usr/bin/python3"
 A = 1e-3  # radius [m]
@@ -250,7 +251,7 @@ def test_scenario_blow_up_during_settling_exits_3_and_writes_no_run_files(tmp_pa
         s.max_overlap_fraction = 1e-6
         return s
 
-    monkeypatch.setattr(sb, "build_scene", build_scene)
+    monkeypatch.setattr(sb_cell, "build_scene", build_scene)
     out = tmp_path / "run"
     rc = sb.main(TINY + ["--out", str(out)])
     err = capsys.readouterr().err
@@ -264,7 +265,7 @@ def test_a_run_error_that_is_not_a_blow_up_exits_1(tmp_path, monkeypatch, capsys
     def fail(*a, **k):
         raise RuntimeError("Unable to cast Python instance to C++ type")
 
-    monkeypatch.setattr(sb, "packing_for", fail)
+    monkeypatch.setattr(sb_packing, "packing_for", fail)
     rc = sb.main(TINY + ["--out", str(tmp_path / "run")])
     err = capsys.readouterr().err
     assert rc == 1, err

@@ -28,6 +28,7 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "scenarios"))
 import yade_ext as ye  # noqa: E402
 import split_bottom as sb  # noqa: E402
+from splitbottom import files as sb_files, packing as sb_packing  # noqa: E402  (patched where used)
 
 A = 1e-3
 TINY = ["--preset", "smoke", "--n-particles", "60", "--settle-max-time", "0.12", "--t-end", "0.03",
@@ -265,9 +266,9 @@ def test_atomic_write_failure_keeps_the_old_file_and_leaves_no_temporary(tmp_pat
     elif failure == "writer-keyboard-interrupt":
         writer, exc_type = _fail_half(KeyboardInterrupt()), KeyboardInterrupt
     elif failure == "fsync":
-        monkeypatch.setattr(sb.os, "fsync", lambda fd: (_ for _ in ()).throw(OSError(errno.EIO, "I/O error")))
+        monkeypatch.setattr(sb_files.os, "fsync", lambda fd: (_ for _ in ()).throw(OSError(errno.EIO, "I/O error")))
     else:
-        monkeypatch.setattr(sb.os, "replace", lambda a, b: (_ for _ in ()).throw(OSError(errno.EXDEV, "rename failed")))
+        monkeypatch.setattr(sb_files.os, "replace", lambda a, b: (_ for _ in ()).throw(OSError(errno.EXDEV, "rename failed")))
     with pytest.raises(exc_type):
         sb.atomic_write_bytes(target, writer)
     assert target.read_bytes() == b"old complete content"
@@ -356,7 +357,7 @@ def test_a_refused_set_up_leaves_no_config_json(tiny, tmp_path, monkeypatch, cap
     """The engine refuses the set-up (ParameterError): status 2, and no config.json claims a run
     (the preliminary one written before the packing is removed again)."""
     packing = sb.unpack_state(sb.load_npz(tiny / "packing.npz"))
-    monkeypatch.setattr(sb, "packing_for", lambda ye_, cfg, out, log: packing)
+    monkeypatch.setattr(sb_packing, "packing_for", lambda ye_, cfg, out, log: packing)
 
     def refuse(self, *a, **k):
         raise ye.ParameterError("ToroidalAverager.width = -1 is invalid: must be > 0")
@@ -385,7 +386,7 @@ def test_disk_full_during_a_checkpoint_keeps_the_last_complete_one(tiny, tmp_pat
         if Path(path).name == "state.npz":
             seen["first"] = Path(path).read_bytes()
 
-    monkeypatch.setattr(sb, "atomic_npz", atomic_npz)
+    monkeypatch.setattr(sb_files, "atomic_npz", atomic_npz)
     rc = sb.main(TINY + ["--out", str(out)])
     err = capsys.readouterr().err
     assert rc == 1, err
