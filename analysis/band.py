@@ -90,8 +90,7 @@ def _failed(z, n, rmin, rmax, msg):
     return ErfFit(z, nan, nan, nan, nan, nan, n, rmin, rmax, ok=False, message=msg)
 
 
-def fit_erf_profile(r, omega_hat, z=float("nan"), factor=1.0, r_bounds=None,
-                    min_points=6):
+def fit_erf_profile(r, omega_hat, z=float("nan"), factor=1.0, r_bounds=None, min_points=6):
     """Fit omega_hat(r) = 1/2 + 1/2 erf((r - R_c)/W) with scipy.optimize.curve_fit.
 
     Args:
@@ -133,8 +132,7 @@ def fit_erf_profile(r, omega_hat, z=float("nan"), factor=1.0, r_bounds=None,
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", optimize.OptimizeWarning)
-            popt, pcov = optimize.curve_fit(erf_profile, r, y, p0=(R0, W0), bounds=bounds,
-                                            maxfev=20000)
+            popt, pcov = optimize.curve_fit(erf_profile, r, y, p0=(R0, W0), bounds=bounds, maxfev=20000)
     except (RuntimeError, ValueError) as exc:
         return _failed(z, int(r.size), lo, hi, f"curve_fit failed: {exc}")
     err = np.sqrt(np.clip(np.diag(pcov), 0, None)) * factor
@@ -143,8 +141,19 @@ def fit_erf_profile(r, omega_hat, z=float("nan"), factor=1.0, r_bounds=None,
         msg = "parameter errors undefined (band outside the data?)"
     else:
         msg = ""
-    return ErfFit(float(z), float(popt[0]), float(err[0]), float(popt[1]), float(err[1]),
-                  rms, int(r.size), lo, hi, ok=True, message=msg)
+    return ErfFit(
+        float(z),
+        float(popt[0]),
+        float(err[0]),
+        float(popt[1]),
+        float(err[1]),
+        rms,
+        int(r.size),
+        lo,
+        hi,
+        ok=True,
+        message=msg,
+    )
 
 
 @dataclass
@@ -185,8 +194,7 @@ class ShearBand:
         return float(np.interp(z, zs, [s.R_c for s in good]))
 
 
-def fit_shear_band(run, wall_margin=None, nu_surface=NU_SURFACE, surface_coverage=0.8,
-                   min_points=6):
+def fit_shear_band(run, wall_margin=None, nu_surface=NU_SURFACE, surface_coverage=0.8, min_points=6):
     """Fit the erf profile of omega/Omega_o in every height slab of ``run``.
 
     Args:
@@ -212,8 +220,7 @@ def fit_shear_band(run, wall_margin=None, nu_surface=NU_SURFACE, surface_coverag
         sel = mask[:, k] & np.isfinite(omega_hat[:, k])
         if not np.any(sel):
             continue
-        slabs.append(fit_erf_profile(run.r[sel], omega_hat[sel, k], z=zk, factor=factor,
-                                     min_points=min_points))
+        slabs.append(fit_erf_profile(run.r[sel], omega_hat[sel, k], z=zk, factor=factor, min_points=min_points))
         rows.append((k, int(np.count_nonzero(sel))))
     notes = []
     surf_idx = -1
@@ -222,31 +229,43 @@ def fit_shear_band(run, wall_margin=None, nu_surface=NU_SURFACE, surface_coverag
             surf_idx = j
             break
     if surf_idx < 0:
-        surface = _failed(float("nan"), 0, float("nan"), float("nan"),
-                          "no slab covers the cell below the free surface")
+        surface = _failed(float("nan"), 0, float("nan"), float("nan"), "no slab covers the cell below the free surface")
         notes.append("no surface slab found: R_c_surface and W_surface are undefined.")
     elif not slabs[surf_idx].centre_inside:
-        notes.append("the surface R_c lies outside the fitted r range: the band centre is "
-                     "extrapolated (band at a wall, or no band).")
+        notes.append(
+            "the surface R_c lies outside the fitted r range: the band centre is "
+            "extrapolated (band at a wall, or no band)."
+        )
     failed = [s for s in slabs if not s.ok]
     if failed:
-        notes.append(f"{len(failed)} of {len(slabs)} slab fits failed "
-                     f"(e.g. z = {failed[0].z * 1e3:.2f} mm: {failed[0].message}).")
+        notes.append(
+            f"{len(failed)} of {len(slabs)} slab fits failed "
+            f"(e.g. z = {failed[0].z * 1e3:.2f} mm: {failed[0].message})."
+        )
     if surf_idx >= 0:
         surface = slabs[surf_idx]
     outside = [s for s in slabs if s.ok and not s.centre_inside]
     if outside:
-        notes.append(f"{len(outside)} slab fits put R_c outside the fitted r range "
-                     "(extrapolated band centre).")
+        notes.append(f"{len(outside)} slab fits put R_c outside the fitted r range " "(extrapolated band centre).")
     corot = corotating_fraction(run, mask)
     if surface.ok and not surface.centre_inside and corot >= 0.5:
-        notes.append(f"{100 * corot:.0f} % of the bed above the static bottom (r < R_s) turns "
-                     f"with the outer cylinder (omega/Omega_o >= {COROTATING_THRESHOLD:g}): the "
-                     "shear sits on the static bottom and at the inner cylinder, not in a band "
-                     "that the erf fits can place.")
+        notes.append(
+            f"{100 * corot:.0f} % of the bed above the static bottom (r < R_s) turns "
+            f"with the outer cylinder (omega/Omega_o >= {COROTATING_THRESHOLD:g}): the "
+            "shear sits on the static bottom and at the inner cylinder, not in a band "
+            "that the erf fits can place."
+        )
     H, source = fill_height(run, nu_surface)
     R_s = float(run.geometry["r_split"])
-    return ShearBand(slabs=slabs, surface=surface, surface_index=surf_idx,
-                     fill_height=H, fill_height_source=source,
-                     R_c_fenistein=fenistein_R_c(H, R_s), omega_drive=run.omega_drive,
-                     correlation_factor=factor, corotating=corot, notes=notes)
+    return ShearBand(
+        slabs=slabs,
+        surface=surface,
+        surface_index=surf_idx,
+        fill_height=H,
+        fill_height_source=source,
+        R_c_fenistein=fenistein_R_c(H, R_s),
+        omega_drive=run.omega_drive,
+        correlation_factor=factor,
+        corotating=corot,
+        notes=notes,
+    )

@@ -48,35 +48,69 @@ def build_parser():
     p = argparse.ArgumentParser(
         prog="python3 -m analysis",
         description="Yield locus, shear band and ring-shear-tester numbers of split-bottom "
-                    "run directories (docs/RUN_DIRECTORY.md). See analysis/README.md.")
-    p.add_argument("runs", nargs="*", metavar="RUN_DIR",
-                   help="run directories; two or more switch to comparison mode")
-    p.add_argument("--compare", nargs="+", metavar="RUN_DIR", default=[],
-                   help="comparison mode over these run directories (after any positional "
-                        "ones); the first run listed is the reference, e.g. "
-                        "--compare OUR_RUN YADE_RUN")
-    p.add_argument("--out", metavar="DIR",
-                   help="output folder (one run: default the run directory; comparison: "
-                        "default <parent of the first run>/comparison)")
-    p.add_argument("--labels", nargs="+", metavar="LABEL",
-                   help="names of the runs in the comparison (default host:dirname)")
-    p.add_argument("--no-per-run", action="store_true",
-                   help="comparison mode: do not write each run's own report")
-    p.add_argument("--gamma-dot-c", type=_positive, metavar="1/s",
-                   help="strain-rate threshold of the yield locus (default 0.12 1/s x "
-                        "f_rotation / 0.01 1/s, doubled if the field has no 1/2)")
-    p.add_argument("--wall-margin", type=_non_negative, metavar="m",
-                   help="exclude bins closer than this to walls and bottom (default 2w)")
-    p.add_argument("--nu-surface", type=_fraction, default=0.3, metavar="NU",
-                   help="volume fraction marking the free surface (default 0.3)")
-    p.add_argument("--mu-reference", type=_positive, default=0.15, metavar="MU",
-                   help="reference line in the yield-locus figure (default 0.15, paper)")
-    p.add_argument("--depths", type=_fraction, nargs="+", default=[0.25, 0.5, 0.75],
-                   metavar="F", help="consolidation levels as depth/H below the surface "
-                                     "(default 0.25 0.5 0.75)")
-    p.add_argument("--rst-locus", choices=LOCUS_CHOICES, default="linear",
-                   help="locus for the ring-shear-tester numbers (default linear: "
-                        "tau = c + m p)")
+        "run directories (docs/RUN_DIRECTORY.md). See analysis/README.md.",
+    )
+    p.add_argument("runs", nargs="*", metavar="RUN_DIR", help="run directories; two or more switch to comparison mode")
+    p.add_argument(
+        "--compare",
+        nargs="+",
+        metavar="RUN_DIR",
+        default=[],
+        help="comparison mode over these run directories (after any positional "
+        "ones); the first run listed is the reference, e.g. "
+        "--compare OUR_RUN YADE_RUN",
+    )
+    p.add_argument(
+        "--out",
+        metavar="DIR",
+        help="output folder (one run: default the run directory; comparison: "
+        "default <parent of the first run>/comparison)",
+    )
+    p.add_argument(
+        "--labels", nargs="+", metavar="LABEL", help="names of the runs in the comparison (default host:dirname)"
+    )
+    p.add_argument("--no-per-run", action="store_true", help="comparison mode: do not write each run's own report")
+    p.add_argument(
+        "--gamma-dot-c",
+        type=_positive,
+        metavar="1/s",
+        help="strain-rate threshold of the yield locus (default 0.12 1/s x "
+        "f_rotation / 0.01 1/s, doubled if the field has no 1/2)",
+    )
+    p.add_argument(
+        "--wall-margin",
+        type=_non_negative,
+        metavar="m",
+        help="exclude bins closer than this to walls and bottom (default 2w)",
+    )
+    p.add_argument(
+        "--nu-surface",
+        type=_fraction,
+        default=0.3,
+        metavar="NU",
+        help="volume fraction marking the free surface (default 0.3)",
+    )
+    p.add_argument(
+        "--mu-reference",
+        type=_positive,
+        default=0.15,
+        metavar="MU",
+        help="reference line in the yield-locus figure (default 0.15, paper)",
+    )
+    p.add_argument(
+        "--depths",
+        type=_fraction,
+        nargs="+",
+        default=[0.25, 0.5, 0.75],
+        metavar="F",
+        help="consolidation levels as depth/H below the surface " "(default 0.25 0.5 0.75)",
+    )
+    p.add_argument(
+        "--rst-locus",
+        choices=LOCUS_CHOICES,
+        default="linear",
+        help="locus for the ring-shear-tester numbers (default linear: " "tau = c + m p)",
+    )
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     p.add_argument("-q", "--quiet", action="store_true", help="print nothing on success")
     return p
@@ -94,10 +128,15 @@ def main(argv=None):
         parser.error("--compare needs at least two run directories")
     if args.labels and len(args.labels) != len(dirs):
         parser.error(f"--labels has {len(args.labels)} names for {len(dirs)} runs")
-    opts = AnalysisOptions(gamma_dot_c=args.gamma_dot_c, wall_margin=args.wall_margin,
-                           nu_surface=args.nu_surface, mu_reference=args.mu_reference,
-                           depth_fractions=tuple(args.depths), rst_locus=args.rst_locus,
-                           figures=not args.no_figures)
+    opts = AnalysisOptions(
+        gamma_dot_c=args.gamma_dot_c,
+        wall_margin=args.wall_margin,
+        nu_surface=args.nu_surface,
+        mu_reference=args.mu_reference,
+        depth_fractions=tuple(args.depths),
+        rst_locus=args.rst_locus,
+        figures=not args.no_figures,
+    )
     try:
         runs = [load_run(d) for d in dirs]
     except AnalysisInputError as exc:
@@ -110,13 +149,14 @@ def main(argv=None):
             out = args.out if not comparison else None
             paths = write_run_outputs(a, out)
             s = a.summary
-            say(f"{a.run.path}: mu_macro = {fmt_or_none(s['mu_macro'])}, R_c_surface = "
+            say(
+                f"{a.run.path}: mu_macro = {fmt_or_none(s['mu_macro'])}, R_c_surface = "
                 f"{fmt_or_none(s['R_c_surface'])} m, {len(paths)} files written to "
-                f"{out or a.run.path}")
+                f"{out or a.run.path}"
+            )
     if comparison:
         out = args.out or default_out_dir(dirs)
-        write_comparison(analyses, out, args.labels, figures=not args.no_figures,
-                         mu_reference=args.mu_reference)
+        write_comparison(analyses, out, args.labels, figures=not args.no_figures, mu_reference=args.mu_reference)
         say(f"comparison of {len(analyses)} runs written to {out}/comparison.md")
     return 0
 

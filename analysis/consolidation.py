@@ -20,9 +20,11 @@ DEPTH_FRACTIONS = (0.25, 0.5, 0.75)
 COHESION_SIGMAS = 2.0
 LOCUS_CHOICES = ("linear", "origin", "quadratic")
 
-LABEL = ("Ring-shear-tester quantities from the critical-state locus: the steady-state "
-         "locus |tau|(p) of the split-bottom run is used as the yield locus, with the mean "
-         "pressure p standing in for the normal stress on the shear plane.")
+LABEL = (
+    "Ring-shear-tester quantities from the critical-state locus: the steady-state "
+    "locus |tau|(p) of the split-bottom run is used as the yield locus, with the mean "
+    "pressure p standing in for the normal stress on the shear plane."
+)
 
 
 def locus_from_fits(yield_locus, choice="linear"):
@@ -41,8 +43,7 @@ def locus_from_fits(yield_locus, choice="linear"):
         f = yield_locus.quadratic
         loc = PolynomialLocus.quadratic(f.params["mu"], f.params["b"])
     else:
-        raise ValueError(f"locus choice {choice!r} is invalid: must be one of "
-                         f"{', '.join(LOCUS_CHOICES)}")
+        raise ValueError(f"locus choice {choice!r} is invalid: must be one of " f"{', '.join(LOCUS_CHOICES)}")
     if not f.ok or not all(math.isfinite(c) for c in loc.coefficients):
         return None
     return loc
@@ -79,8 +80,7 @@ def ffc_range(yield_locus, locus_choice, sigma1, ffc):
     return out
 
 
-def consolidation_levels(run, band, yield_locus, depth_fractions=DEPTH_FRACTIONS,
-                         locus_choice="linear"):
+def consolidation_levels(run, band, yield_locus, depth_fractions=DEPTH_FRACTIONS, locus_choice="linear"):
     """Ring-shear-tester quantities at the depths ``depth_fractions`` x H.
 
     Args:
@@ -95,18 +95,24 @@ def consolidation_levels(run, band, yield_locus, depth_fractions=DEPTH_FRACTIONS
         the keys of :func:`analysis.mohr.ring_shear_tester`) and 'notes'.
     """
     loc = locus_from_fits(yield_locus, locus_choice)
-    out = {"label": LABEL, "locus": locus_choice, "notes": [],
-           "locus_form": {"linear": "tau = c + m p", "origin": "tau = mu p",
-                          "quadratic": "tau = mu p + b p^2"}[locus_choice],
-           "coefficients": list(loc.coefficients) if loc else None, "levels": []}
+    out = {
+        "label": LABEL,
+        "locus": locus_choice,
+        "notes": [],
+        "locus_form": {"linear": "tau = c + m p", "origin": "tau = mu p", "quadratic": "tau = mu p + b p^2"}[
+            locus_choice
+        ],
+        "coefficients": list(loc.coefficients) if loc else None,
+        "levels": [],
+    }
     if loc is None:
-        out["notes"].append(f"the {locus_choice} locus fit failed: no ring-shear-tester "
-                            "numbers.")
+        out["notes"].append(f"the {locus_choice} locus fit failed: no ring-shear-tester " "numbers.")
     H = band.fill_height
     pts = (run.r, run.z)
-    interp = {k: RegularGridInterpolator(pts, run.fields[k], bounds_error=False,
-                                         fill_value=np.nan)
-              for k in ("p", "tau", "density")}
+    interp = {
+        k: RegularGridInterpolator(pts, run.fields[k], bounds_error=False, fill_value=np.nan)
+        for k in ("p", "tau", "density")
+    }
     r_lo = float(run.geometry["r_inner"])
     r_hi = float(run.geometry["r_outer"])
     for frac in depth_fractions:
@@ -114,10 +120,18 @@ def consolidation_levels(run, band, yield_locus, depth_fractions=DEPTH_FRACTIONS
         r = band.R_c_at(z) if math.isfinite(z) else float("nan")
         if math.isfinite(r):
             r = min(max(r, r_lo), r_hi)
-        vals = {k: float(f([[r, z]])[0]) if math.isfinite(r) and math.isfinite(z)
-                else float("nan") for k, f in interp.items()}
-        level = {"depth_fraction": float(frac), "depth": H * float(frac), "z": z, "r": r,
-                 "p_field": vals["p"], "tau_field": abs(vals["tau"])}
+        vals = {
+            k: float(f([[r, z]])[0]) if math.isfinite(r) and math.isfinite(z) else float("nan")
+            for k, f in interp.items()
+        }
+        level = {
+            "depth_fraction": float(frac),
+            "depth": H * float(frac),
+            "z": z,
+            "r": r,
+            "p_field": vals["p"],
+            "tau_field": abs(vals["tau"]),
+        }
         rst = None
         if loc is not None and math.isfinite(vals["p"]) and vals["p"] > 0:
             try:
@@ -125,9 +139,21 @@ def consolidation_levels(run, band, yield_locus, depth_fractions=DEPTH_FRACTIONS
             except ValueError as exc:
                 out["notes"].append(f"depth {frac:g} H: {exc}")
         if rst is None:
-            rst = {k: float("nan") for k in ("sigma_pre", "tau_pre", "sigma1", "sigma2",
-                                             "sigma_c", "ffc", "phi_e_deg", "phi_lin_deg",
-                                             "cohesion", "tensile_strength")}
+            rst = {
+                k: float("nan")
+                for k in (
+                    "sigma_pre",
+                    "tau_pre",
+                    "sigma1",
+                    "sigma2",
+                    "sigma_c",
+                    "ffc",
+                    "phi_e_deg",
+                    "phi_lin_deg",
+                    "cohesion",
+                    "tensile_strength",
+                )
+            }
             rst["flowability"] = "undefined"
             rst["bulk_density"] = vals["density"]
         level.update(rst)
@@ -135,7 +161,9 @@ def consolidation_levels(run, band, yield_locus, depth_fractions=DEPTH_FRACTIONS
         level["ffc_infinite"] = bool(math.isinf(level["ffc"]))
         out["levels"].append(level)
     if any(lv["ffc_infinite"] for lv in out["levels"]):
-        out["notes"].append("sigma_c = 0 (the locus passes through or below the origin): "
-                            "ffc is infinite, written as null in summary.json with "
-                            "ffc_infinite = true; Jenike class 'free-flowing'.")
+        out["notes"].append(
+            "sigma_c = 0 (the locus passes through or below the origin): "
+            "ffc is infinite, written as null in summary.json with "
+            "ffc_infinite = true; Jenike class 'free-flowing'."
+        )
     return out

@@ -39,10 +39,8 @@ from .rundir import _load_json
 
 EXIT_BAD_INPUT = 2
 FREE = 0  # BodyKind::Free (yade_ext/core/snapshot.hpp)
-MATERIAL_KEYS = ("loading_stiffness", "unloading_stiffness_max", "adhesion_stiffness",
-                 "plasticity_depth")
-STATE_KEYS = ("position", "radius", "kind", "history_id_i", "history_id_j",
-              "history_max_overlap")
+MATERIAL_KEYS = ("loading_stiffness", "unloading_stiffness_max", "adhesion_stiffness", "plasticity_depth")
+STATE_KEYS = ("position", "radius", "kind", "history_id_i", "history_id_j", "history_max_overlap")
 
 
 def pull_off_force(max_overlap, a12, k1, kp, kc, plasticity_depth):
@@ -76,8 +74,9 @@ def _material(run_dir):
     for key in MATERIAL_KEYS:
         v = material.get(key)
         if not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
-            raise AnalysisInputError(f"config.json: material.{key} = {v!r} in {run_dir}; "
-                                     "must be a finite number >= 0")
+            raise AnalysisInputError(
+                f"config.json: material.{key} = {v!r} in {run_dir}; " "must be a finite number >= 0"
+            )
         values[key] = float(v)
     return values
 
@@ -85,8 +84,10 @@ def _material(run_dir):
 def _state(run_dir):
     path = os.path.join(run_dir, "checkpoint", "state.npz")
     if not os.path.isfile(path):
-        raise AnalysisInputError(f"checkpoint/state.npz: not found in {run_dir} (a run keeps "
-                                 "its last checkpoint; restore a carried run first)")
+        raise AnalysisInputError(
+            f"checkpoint/state.npz: not found in {run_dir} (a run keeps "
+            "its last checkpoint; restore a carried run first)"
+        )
     with np.load(path, allow_pickle=False) as raw:
         missing = [k for k in STATE_KEYS if k not in raw.files]
         if missing:
@@ -106,10 +107,8 @@ def _edges(text, name):
         values = [float(v) * 1e-3 for v in text.split(",")]
     except ValueError:
         raise argparse.ArgumentTypeError(f"{name} = {text!r}: must be comma-separated numbers [mm]")
-    if len(values) < 2 or any(not math.isfinite(v) for v in values) or \
-            any(b <= a for a, b in zip(values, values[1:])):
-        raise argparse.ArgumentTypeError(f"{name} = {text!r}: needs at least two increasing "
-                                         "finite numbers [mm]")
+    if len(values) < 2 or any(not math.isfinite(v) for v in values) or any(b <= a for a, b in zip(values, values[1:])):
+        raise argparse.ArgumentTypeError(f"{name} = {text!r}: needs at least two increasing " "finite numbers [mm]")
     return values
 
 
@@ -129,9 +128,14 @@ def adhesion_profile(run_dir, z_edges=(0.0, 0.01, 0.02, 0.03, 0.045), r_range=No
     i, j, dmax = i[free], j[free], dmax[free]
     rad, pos = st["radius"], st["position"]
     a12 = 2.0 * rad[i] * rad[j] / (rad[i] + rad[j])
-    f_adh, dstar, cap = pull_off_force(dmax, a12, mat["loading_stiffness"],
-                                       mat["unloading_stiffness_max"],
-                                       mat["adhesion_stiffness"], mat["plasticity_depth"])
+    f_adh, dstar, cap = pull_off_force(
+        dmax,
+        a12,
+        mat["loading_stiffness"],
+        mat["unloading_stiffness_max"],
+        mat["adhesion_stiffness"],
+        mat["plasticity_depth"],
+    )
     mid = 0.5 * (pos[i] + pos[j])  # the seam image only rotates about z: z and r are exact
     z, r = mid[:, 2], np.hypot(mid[:, 0], mid[:, 1])
     keep = np.ones(z.shape, bool)
@@ -142,24 +146,32 @@ def adhesion_profile(run_dir, z_edges=(0.0, 0.01, 0.02, 0.03, 0.045), r_range=No
         m = keep & (z >= lo) & (z < hi)
         n = int(np.count_nonzero(m))
         with np.errstate(invalid="ignore", divide="ignore"):
-            rows.append({
-                "z_lo": lo, "z_hi": hi, "n_contacts": n,
-                "median_dmax_over_dstar": float(np.median(dmax[m] / dstar[m])) if n else math.nan,
-                "fraction_at_limit": float(np.mean(dmax[m] >= dstar[m])) if n else math.nan,
-                "mean_pull_off": float(np.mean(f_adh[m])) if n else math.nan,
-                "mean_pull_off_over_cap": float(np.mean(f_adh[m] / cap[m])) if n else math.nan,
-            })
+            rows.append(
+                {
+                    "z_lo": lo,
+                    "z_hi": hi,
+                    "n_contacts": n,
+                    "median_dmax_over_dstar": float(np.median(dmax[m] / dstar[m])) if n else math.nan,
+                    "fraction_at_limit": float(np.mean(dmax[m] >= dstar[m])) if n else math.nan,
+                    "mean_pull_off": float(np.mean(f_adh[m])) if n else math.nan,
+                    "mean_pull_off_over_cap": float(np.mean(f_adh[m] / cap[m])) if n else math.nan,
+                }
+            )
     return rows
 
 
 def format_table(rows):
     """Markdown table of :func:`adhesion_profile` rows (z in mm, forces in mN)."""
-    out = ["| z [mm] | contacts | median δ_max/δ* | δ_max ≥ δ* | mean pull-off [mN] | "
-           "pull-off / its cap |", "|---|---|---|---|---|---|"]
+    out = [
+        "| z [mm] | contacts | median δ_max/δ* | δ_max ≥ δ* | mean pull-off [mN] | " "pull-off / its cap |",
+        "|---|---|---|---|---|---|",
+    ]
     for row in rows:
-        out.append(f"| {row['z_lo'] * 1e3:g}–{row['z_hi'] * 1e3:g} | {row['n_contacts']} | "
-                   f"{row['median_dmax_over_dstar']:.3f} | {row['fraction_at_limit']:.1%} | "
-                   f"{row['mean_pull_off'] * 1e3:.3f} | {row['mean_pull_off_over_cap']:.3f} |")
+        out.append(
+            f"| {row['z_lo'] * 1e3:g}–{row['z_hi'] * 1e3:g} | {row['n_contacts']} | "
+            f"{row['median_dmax_over_dstar']:.3f} | {row['fraction_at_limit']:.1%} | "
+            f"{row['mean_pull_off'] * 1e3:.3f} | {row['mean_pull_off_over_cap']:.3f} |"
+        )
     return "\n".join(out)
 
 
@@ -167,13 +179,21 @@ def main(argv=None):
     p = argparse.ArgumentParser(
         prog="python3 -m analysis.contact_history",
         description="Adhesion state of a run's contacts from its checkpoint (δ_max against the "
-                    "plastic limit δ*, pull-off forces) by height class.")
+        "plastic limit δ*, pull-off forces) by height class.",
+    )
     p.add_argument("run", metavar="RUN_DIR")
-    p.add_argument("--z-edges-mm", type=lambda t: _edges(t, "--z-edges-mm"),
-                   default=[0.0, 0.01, 0.02, 0.03, 0.045],
-                   help="height classes [mm], comma-separated, increasing (default 0,10,20,30,45)")
-    p.add_argument("--r-range-mm", type=lambda t: _edges(t, "--r-range-mm"), default=None,
-                   help="only contacts whose midpoint has R_LO <= r < R_HI [mm], e.g. 50,95")
+    p.add_argument(
+        "--z-edges-mm",
+        type=lambda t: _edges(t, "--z-edges-mm"),
+        default=[0.0, 0.01, 0.02, 0.03, 0.045],
+        help="height classes [mm], comma-separated, increasing (default 0,10,20,30,45)",
+    )
+    p.add_argument(
+        "--r-range-mm",
+        type=lambda t: _edges(t, "--r-range-mm"),
+        default=None,
+        help="only contacts whose midpoint has R_LO <= r < R_HI [mm], e.g. 50,95",
+    )
     args = p.parse_args(argv)
     if args.r_range_mm is not None and len(args.r_range_mm) != 2:
         p.error("--r-range-mm: needs exactly two numbers R_LO,R_HI [mm]")

@@ -50,7 +50,7 @@ def kernel_correlation_factor(width, dr, dz=None, kernel=""):
         return 1.0
     if dz is None:
         return math.sqrt(max(1.0, 2.0 * math.sqrt(math.pi) * width / dr))
-    return math.sqrt(max(1.0, 4.0 * math.pi * width ** 2 / (dr * dz)))
+    return math.sqrt(max(1.0, 4.0 * math.pi * width**2 / (dr * dz)))
 
 
 def inertial_number(strain_rate, p, mean_radius, material_density):
@@ -91,7 +91,7 @@ class Fit:
         p = np.asarray(p, dtype=float)
         k = self.params
         if "mu" in k and "b" in k:
-            return k["mu"] * p + k["b"] * p ** 2
+            return k["mu"] * p + k["b"] * p**2
         if "mu" in k:
             return k["mu"] * p
         if "slope" in k:
@@ -103,8 +103,9 @@ class Fit:
 
 def _nan_fit(form, names, n, msg):
     nan = float("nan")
-    return Fit(form, {k: nan for k in names}, {k: nan for k in names},
-               {k: nan for k in names}, nan, n, ok=False, message=msg)
+    return Fit(
+        form, {k: nan for k in names}, {k: nan for k in names}, {k: nan for k in names}, nan, n, ok=False, message=msg
+    )
 
 
 def _r2(y, yhat):
@@ -125,9 +126,14 @@ def _lstsq(design, y, names, form, factor):
     s2 = float(np.sum((y - yhat) ** 2)) / dof
     cov = s2 * np.linalg.inv(design.T @ design)
     err = np.sqrt(np.clip(np.diag(cov), 0, None))
-    return Fit(form, dict(zip(names, map(float, coef))),
-               dict(zip(names, map(float, err * factor))),
-               dict(zip(names, map(float, err))), _r2(y, yhat), n)
+    return Fit(
+        form,
+        dict(zip(names, map(float, coef))),
+        dict(zip(names, map(float, err * factor))),
+        dict(zip(names, map(float, err))),
+        _r2(y, yhat),
+        n,
+    )
 
 
 def fit_origin(p, tau, factor=1.0):
@@ -139,15 +145,13 @@ def fit_origin(p, tau, factor=1.0):
 def fit_linear(p, tau, factor=1.0):
     """Fit tau = intercept + slope p; params {'slope' [1], 'intercept' [Pa]}."""
     p, tau = np.asarray(p, float), np.asarray(tau, float)
-    return _lstsq(np.column_stack([p, np.ones_like(p)]), tau, ["slope", "intercept"],
-                  "tau = c + m p", factor)
+    return _lstsq(np.column_stack([p, np.ones_like(p)]), tau, ["slope", "intercept"], "tau = c + m p", factor)
 
 
 def fit_quadratic(p, tau, factor=1.0):
     """Fit tau = mu p + b p^2 through the origin; params {'mu' [1], 'b' [1/Pa]}."""
     p, tau = np.asarray(p, float), np.asarray(tau, float)
-    return _lstsq(np.column_stack([p, p ** 2]), tau, ["mu", "b"], "tau = mu p + b p^2",
-                  factor)
+    return _lstsq(np.column_stack([p, p**2]), tau, ["mu", "b"], "tau = mu p + b p^2", factor)
 
 
 def fit_power_law(p, tau, factor=1.0):
@@ -156,23 +160,28 @@ def fit_power_law(p, tau, factor=1.0):
     names, form = ["A", "n"], "tau = A (p / 1 Pa)^n"
     ok = (p > 0) & (tau > 0)
     if np.count_nonzero(ok) <= 2:
-        return _nan_fit(form, names, int(np.count_nonzero(ok)), "needs > 2 points with "
-                        "p > 0 and tau > 0")
+        return _nan_fit(form, names, int(np.count_nonzero(ok)), "needs > 2 points with " "p > 0 and tau > 0")
     lp, lt = np.log(p[ok]), np.log(tau[ok])
     n0, la0 = np.polyfit(lp, lt, 1)
     p, tau = p[ok], tau[ok]
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", optimize.OptimizeWarning)
-            popt, pcov = optimize.curve_fit(lambda x, a, n: a * np.power(x, n), p, tau,
-                                            p0=(math.exp(la0), n0), maxfev=10000)
+            popt, pcov = optimize.curve_fit(
+                lambda x, a, n: a * np.power(x, n), p, tau, p0=(math.exp(la0), n0), maxfev=10000
+            )
     except (RuntimeError, ValueError) as exc:
         return _nan_fit(form, names, len(p), f"curve_fit failed: {exc}")
     err = np.sqrt(np.clip(np.diag(pcov), 0, None))
     yhat = popt[0] * np.power(p, popt[1])
-    return Fit(form, {"A": float(popt[0]), "n": float(popt[1])},
-               {"A": float(err[0] * factor), "n": float(err[1] * factor)},
-               {"A": float(err[0]), "n": float(err[1])}, _r2(tau, yhat), int(p.size))
+    return Fit(
+        form,
+        {"A": float(popt[0]), "n": float(popt[1])},
+        {"A": float(err[0] * factor), "n": float(err[1] * factor)},
+        {"A": float(err[0]), "n": float(err[1])},
+        _r2(tau, yhat),
+        int(p.size),
+    )
 
 
 @dataclass
@@ -212,9 +221,15 @@ class YieldLocus:
         return self.quadratic
 
 
-def yield_locus(run, gamma_dot_c=None, wall_margin=None, nu_surface=NU_SURFACE,
-                class_factors=CLASS_FACTORS, inertial_limit=INERTIAL_LIMIT,
-                fit_mask=None):
+def yield_locus(
+    run,
+    gamma_dot_c=None,
+    wall_margin=None,
+    nu_surface=NU_SURFACE,
+    class_factors=CLASS_FACTORS,
+    inertial_limit=INERTIAL_LIMIT,
+    fit_mask=None,
+):
     """Select the yield-locus points of ``run`` and fit them.
 
     Args:
@@ -248,14 +263,18 @@ def yield_locus(run, gamma_dot_c=None, wall_margin=None, nu_surface=NU_SURFACE,
     cand = sheared & (p > 0)
     ii, kk = np.nonzero(cand)
     rr, zz = run.r[ii], run.z[kk]
-    pts = {"r": rr, "z": zz, "p": p[cand], "tau": np.abs(tau[cand]),
-           "strain_rate": sr[cand], "density": f["density"][cand]}
+    pts = {
+        "r": rr,
+        "z": zz,
+        "p": p[cand],
+        "tau": np.abs(tau[cand]),
+        "strain_rate": sr[cand],
+        "density": f["density"][cand],
+    }
     for key in ("p_err", "tau_err"):
         pts[key] = f[key][cand] if key in f else np.full(rr.shape, np.nan)
-    pts["inertial_number"] = inertial_number(pts["strain_rate"], pts["p"], run.mean_radius,
-                                             run.material_density)
-    pts["class_index"] = np.searchsorted(np.asarray(thresholds), pts["strain_rate"],
-                                         side="right") - 1
+    pts["inertial_number"] = inertial_number(pts["strain_rate"], pts["p"], run.mean_radius, run.material_density)
+    pts["class_index"] = np.searchsorted(np.asarray(thresholds), pts["strain_rate"], side="right") - 1
     pts["used"] = pts["strain_rate"] >= gamma_dot_c
     dr = float(np.median(np.diff(run.r)))
     dz = float(np.median(np.diff(run.z)))
@@ -266,23 +285,28 @@ def yield_locus(run, gamma_dot_c=None, wall_margin=None, nu_surface=NU_SURFACE,
         notes.append(f"{n_nonpos} sheared bulk bins with p <= 0 were left out of the locus.")
     n_used = int(pu.size)
     if n_used < 3:
-        notes.append(f"only {n_used} bins pass gamma_dot >= {gamma_dot_c:.4g} 1/s: the "
-                     "locus fits are undefined.")
+        notes.append(f"only {n_used} bins pass gamma_dot >= {gamma_dot_c:.4g} 1/s: the " "locus fits are undefined.")
     iu = pts["inertial_number"][pts["used"]]
     n_high = int(np.count_nonzero(iu > inertial_limit))
     if n_high:
-        notes.append(f"{n_high} of {n_used} locus bins have I > {inertial_limit:g} "
-                     "(not quasi-static).")
+        notes.append(f"{n_high} of {n_used} locus bins have I > {inertial_limit:g} " "(not quasi-static).")
     with np.errstate(divide="ignore", invalid="ignore"):
         mu_med = float(np.median(tu / pu)) if n_used else float("nan")
-    return YieldLocus(points=pts, gamma_dot_c=float(gamma_dot_c),
-                      class_thresholds=thresholds, wall_margin=float(wall_margin),
-                      nu_surface=float(nu_surface), correlation_factor=factor,
-                      origin=fit_origin(pu, tu, factor), linear=fit_linear(pu, tu, factor),
-                      quadratic=fit_quadratic(pu, tu, factor),
-                      power_law=fit_power_law(pu, tu, factor), mu_median=mu_med,
-                      n_used=n_used, n_high_inertia=n_high,
-                      inertial_max=float(np.max(iu)) if n_used else float("nan"),
-                      n_nonpositive_p=n_nonpos, notes=notes)
-
-
+    return YieldLocus(
+        points=pts,
+        gamma_dot_c=float(gamma_dot_c),
+        class_thresholds=thresholds,
+        wall_margin=float(wall_margin),
+        nu_surface=float(nu_surface),
+        correlation_factor=factor,
+        origin=fit_origin(pu, tu, factor),
+        linear=fit_linear(pu, tu, factor),
+        quadratic=fit_quadratic(pu, tu, factor),
+        power_law=fit_power_law(pu, tu, factor),
+        mu_median=mu_med,
+        n_used=n_used,
+        n_high_inertia=n_high,
+        inertial_max=float(np.max(iu)) if n_used else float("nan"),
+        n_nonpositive_p=n_nonpos,
+        notes=notes,
+    )

@@ -32,8 +32,13 @@ import numpy as np
 from scipy import optimize
 
 #: Jenike's flowability classes: (upper bound of ffc, name), checked in order.
-FLOWABILITY_CLASSES = ((1.0, "not flowing"), (2.0, "very cohesive"), (4.0, "cohesive"),
-                       (10.0, "easy-flowing"), (math.inf, "free-flowing"))
+FLOWABILITY_CLASSES = (
+    (1.0, "not flowing"),
+    (2.0, "very cohesive"),
+    (4.0, "cohesive"),
+    (10.0, "easy-flowing"),
+    (math.inf, "free-flowing"),
+)
 
 
 @dataclass(frozen=True)
@@ -194,8 +199,10 @@ def flowability_class(ffc):
 def ffc_text(ffc, lower=None, upper=None, determined=None):
     """ffc for a table: '∞', 'v (lo–hi)' with the range from the cohesion's error, or '> lo'
     when the cohesion is not significant (analysis.consolidation.ffc_range)."""
+
     def num(x):
         return "∞" if x is not None and math.isinf(x) else ("–" if x is None or math.isnan(x) else f"{x:.3g}")
+
     if ffc is None:  # JSON null: infinite
         return "∞"
     if determined is False:

@@ -18,14 +18,12 @@ SCHEMA_VERSION = 1
 
 #: figure file -> caption, in report order.
 FIGURES = {
-    "yield_locus.png": "Yield locus |τ|(p) of the sheared bins, coloured by strain-rate "
-                       "class (cf. paper Fig. 2)",
+    "yield_locus.png": "Yield locus |τ|(p) of the sheared bins, coloured by strain-rate " "class (cf. paper Fig. 2)",
     "field_maps.png": "Maps in (r, z) of ω/Ω_o, γ̇, p and μ = |τ|/p",
     "surface_profile.png": "Surface angular-velocity profile with its erf fit",
     "band_profile.png": "Band centre R_c(z) and width W(z)",
     "particles_top.png": "Top view coloured by displacement per second (cf. paper Fig. 1)",
-    "particles_front.png": "Front view coloured by displacement per second "
-                           "(cf. paper Fig. 1)",
+    "particles_front.png": "Front view coloured by displacement per second " "(cf. paper Fig. 1)",
 }
 
 
@@ -81,16 +79,17 @@ def analyse(run, options=None):
     """
     opt = options or AnalysisOptions()
     margin = opt.wall_margin if opt.wall_margin is not None else 2.0 * run.width
-    loc = yield_locus(run, opt.gamma_dot_c, margin, opt.nu_surface, opt.class_factors,
-                      opt.inertial_limit)
+    loc = yield_locus(run, opt.gamma_dot_c, margin, opt.nu_surface, opt.class_factors, opt.inertial_limit)
     band = fit_shear_band(run, margin, opt.nu_surface)
     rst = consolidation_levels(run, band, loc, opt.depth_fractions, opt.rst_locus)
     notes = list(run.notes) + loc.notes + band.notes + rst["notes"]
     if band.fill_height_source != "run_stats.json":
-        notes.append("fill height estimated from the volume-fraction field (run_stats.json "
-                     "has no usable fill_height).")
-    return Analysis(run=run, options=opt, mask=bulk_mask(run, margin, opt.nu_surface),
-                    locus=loc, band=band, rst=rst, notes=notes)
+        notes.append(
+            "fill height estimated from the volume-fraction field (run_stats.json " "has no usable fill_height)."
+        )
+    return Analysis(
+        run=run, options=opt, mask=bulk_mask(run, margin, opt.nu_surface), locus=loc, band=band, rst=rst, notes=notes
+    )
 
 
 def _stat(stats, key):
@@ -166,10 +165,20 @@ def summary_dict(a):
         "fill_height_source": band.fill_height_source,
         "R_c_fenistein": band.R_c_fenistein,
         "R_c_fenistein_rel_diff": band.R_c_fenistein_rel_diff,
-        "band_slabs": [{"z": b.z, "R_c": b.R_c, "R_c_err": b.R_c_err, "W": b.W,
-                        "W_err": b.W_err, "rms": b.rms, "n": b.n, "ok": b.ok,
-                        "inside": b.centre_inside}
-                       for b in band.slabs],
+        "band_slabs": [
+            {
+                "z": b.z,
+                "R_c": b.R_c,
+                "R_c_err": b.R_c_err,
+                "W": b.W,
+                "W_err": b.W_err,
+                "rms": b.rms,
+                "n": b.n,
+                "ok": b.ok,
+                "inside": b.centre_inside,
+            }
+            for b in band.slabs
+        ],
         "n_particles": _stat(stats, "n_particles"),
         "n_wall_particles": _stat(stats, "n_wall_particles"),
         "steps": _stat(stats, "steps"),
@@ -178,9 +187,23 @@ def summary_dict(a):
         "threads": _stat(stats, "threads"),
         "ring_shear_tester": a.rst,
     }
-    for key in ("sigma1", "sigma2", "sigma_c", "ffc", "flowability", "phi_e_deg",
-                "phi_lin_deg", "cohesion", "tensile_strength", "bulk_density",
-                "sigma_pre", "ffc_infinite", "ffc_lower", "ffc_upper", "ffc_determined"):
+    for key in (
+        "sigma1",
+        "sigma2",
+        "sigma_c",
+        "ffc",
+        "flowability",
+        "phi_e_deg",
+        "phi_lin_deg",
+        "cohesion",
+        "tensile_strength",
+        "bulk_density",
+        "sigma_pre",
+        "ffc_infinite",
+        "ffc_lower",
+        "ffc_upper",
+        "ffc_determined",
+    ):
         out["rst_" + key] = mid.get(key)
     out["rst_depth_fraction"] = mid.get("depth_fraction")
     out["notes"] = list(a.notes)
@@ -196,8 +219,20 @@ def locus_csv(a):
     (1 when I > the limit).
     """
     loc = a.locus
-    cols = ["r", "z", "p", "tau", "strain_rate", "inertial_number", "class", "mu_local",
-            "density", "p_err", "tau_err", "high_inertia"]
+    cols = [
+        "r",
+        "z",
+        "p",
+        "tau",
+        "strain_rate",
+        "inertial_number",
+        "class",
+        "mu_local",
+        "density",
+        "p_err",
+        "tau_err",
+        "high_inertia",
+    ]
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(cols)
@@ -205,13 +240,23 @@ def locus_csv(a):
     used = loc.points["used"]
     pts = {k: np.asarray(v)[used] for k, v in loc.points.items()}
     for i in range(int(np.count_nonzero(used))):
-        row = [pts["r"][i], pts["z"][i], pts["p"][i], pts["tau"][i], pts["strain_rate"][i],
-               pts["inertial_number"][i], th[pts["class_index"][i]],
-               pts["tau"][i] / pts["p"][i], pts["density"][i], pts["p_err"][i],
-               pts["tau_err"][i]]
-        w.writerow([("" if not math.isfinite(float(x)) else f"{float(x):.8g}")
-                    for x in row] + [int(pts["inertial_number"][i] > a.options.
-                                         inertial_limit)])
+        row = [
+            pts["r"][i],
+            pts["z"][i],
+            pts["p"][i],
+            pts["tau"][i],
+            pts["strain_rate"][i],
+            pts["inertial_number"][i],
+            th[pts["class_index"][i]],
+            pts["tau"][i] / pts["p"][i],
+            pts["density"][i],
+            pts["p_err"][i],
+            pts["tau_err"][i],
+        ]
+        w.writerow(
+            [("" if not math.isfinite(float(x)) else f"{float(x):.8g}") for x in row]
+            + [int(pts["inertial_number"][i] > a.options.inertial_limit)]
+        )
     return buf.getvalue()
 
 
@@ -222,10 +267,11 @@ def render_figures(a):
     run = a.run
     figs = {
         "yield_locus.png": plots.plot_yield_locus(
-            a.locus, a.options.mu_reference,
-            f"{run.name}: kc/kp = {run.kc_ratio:g}, γ̇_c = {a.locus.gamma_dot_c:.3g} 1/s"),
-        "field_maps.png": plots.plot_field_maps(run, a.band, a.mask, a.locus.gamma_dot_c,
-                                                a.options.nu_surface),
+            a.locus,
+            a.options.mu_reference,
+            f"{run.name}: kc/kp = {run.kc_ratio:g}, γ̇_c = {a.locus.gamma_dot_c:.3g} 1/s",
+        ),
+        "field_maps.png": plots.plot_field_maps(run, a.band, a.mask, a.locus.gamma_dot_c, a.options.nu_surface),
         "surface_profile.png": plots.plot_surface_profile(run, a.band, a.mask),
         "band_profile.png": plots.plot_band(run, a.band),
     }

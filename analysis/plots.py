@@ -50,22 +50,26 @@ def draw_yield_locus(ax, locus, mu_reference=0.15, title="", fits=("origin", "li
         used = g >= locus.gamma_dot_c * (1 - 1e-12)
         colour = CLASS_COLOURS[k % len(CLASS_COLOURS)] if used else "0.75"
         label = f"γ̇ ≥ {_fmt_class(g)} 1/s" + ("" if used else " (not fitted)")
-        ax.scatter(pts["p"][sel], pts["tau"][sel], s=8, c=colour, label=label,
-                   alpha=0.8, lw=0)
+        ax.scatter(pts["p"][sel], pts["tau"][sel], s=8, c=colour, label=label, alpha=0.8, lw=0)
     if p_max is None:
         p_max = float(np.max(pts["p"])) if pts["p"].size else 1.0
     pp = np.linspace(0, p_max * 1.05, 100)
     ax.plot(pp, mu_reference * pp, "k-", lw=1.2, label=f"μ = {mu_reference:g} (paper)")
     if "origin" in fits and locus.origin.ok:
         mu = locus.origin.params["mu"]
-        ax.plot(pp, mu * pp, "r--", lw=1.2,
-                label=f"fit τ = μp, μ = {mu:.4f} ± {locus.origin.errors['mu']:.4f}")
+        ax.plot(pp, mu * pp, "r--", lw=1.2, label=f"fit τ = μp, μ = {mu:.4f} ± {locus.origin.errors['mu']:.4f}")
     if "linear" in fits and locus.linear.ok:
-        ax.plot(pp, locus.linear.predict(pp), "m:", lw=1.2,
-                label=f"fit τ = c + mp, m = {locus.linear.params['slope']:.4f}")
+        ax.plot(
+            pp, locus.linear.predict(pp), "m:", lw=1.2, label=f"fit τ = c + mp, m = {locus.linear.params['slope']:.4f}"
+        )
     if "quadratic" in fits and locus.quadratic.ok:
-        ax.plot(pp, locus.quadratic.predict(pp), "c-.", lw=1.0,
-                label=f"fit τ = μp + bp², b = {locus.quadratic.params['b']:.3g} 1/Pa")
+        ax.plot(
+            pp,
+            locus.quadratic.predict(pp),
+            "c-.",
+            lw=1.0,
+            label=f"fit τ = μp + bp², b = {locus.quadratic.params['b']:.3g} 1/Pa",
+        )
     ax.set_xlabel("p [Pa]")
     ax.set_ylabel("|τ| [Pa]")
     ax.set_xlim(left=0)
@@ -89,10 +93,12 @@ def plot_field_maps(run, band, mask, gamma_dot_c, nu_surface=0.3):
     outside = f["volume_fraction"] < nu_surface
     with np.errstate(divide="ignore", invalid="ignore"):
         mu = np.abs(f["tau"]) / f["p"]
-    maps = [("ω/Ω_o [1]", f["omega"] / run.omega_drive, (0, 1)),
-            ("γ̇ [1/s]", f["strain_rate"], None),
-            ("p [Pa]", f["p"], None),
-            ("μ = |τ|/p [1]", mu, (0, 0.5))]
+    maps = [
+        ("ω/Ω_o [1]", f["omega"] / run.omega_drive, (0, 1)),
+        ("γ̇ [1/s]", f["strain_rate"], None),
+        ("p [Pa]", f["p"], None),
+        ("μ = |τ|/p [1]", mu, (0, 0.5)),
+    ]
     fig = Figure(figsize=(10, 6.5))
     for n, (label, data, lim) in enumerate(maps):
         ax = fig.add_subplot(2, 2, n + 1)
@@ -103,21 +109,17 @@ def plot_field_maps(run, band, mask, gamma_dot_c, nu_surface=0.3):
         if n == 0:
             good = [s for s in band.slabs if s.centre_inside]  # extrapolated ones lie off the map
             if good:
-                ax.plot([s.R_c * MM for s in good], [s.z * MM for s in good], "w.", ms=3,
-                        label="R_c(z)")
+                ax.plot([s.R_c * MM for s in good], [s.z * MM for s in good], "w.", ms=3, label="R_c(z)")
                 ax.legend(fontsize=7, loc="lower left")
         inside = data[~outside & np.isfinite(data)]
         if n == 1 and inside.size and inside.min() < gamma_dot_c < inside.max():
-            ax.contour(r, z, np.where(outside, np.nan, data).T, levels=[gamma_dot_c],
-                       colors="w", linewidths=0.8)
+            ax.contour(r, z, np.where(outside, np.nan, data).T, levels=[gamma_dot_c], colors="w", linewidths=0.8)
         if n == 3:
-            ax.contour(r, z, mask.T.astype(float), levels=[0.5], colors="w",
-                       linewidths=0.6)
+            ax.contour(r, z, mask.T.astype(float), levels=[0.5], colors="w", linewidths=0.6)
         ax.set_xlabel("r [mm]")
         ax.set_ylabel("z [mm]")
         ax.set_title(label.split(" [")[0], fontsize=9)
-    fig.suptitle("time-averaged fields (white: R_c(z) / γ̇ = γ̇_c / bulk region)",
-                 fontsize=9)
+    fig.suptitle("time-averaged fields (white: R_c(z) / γ̇ = γ̇_c / bulk region)", fontsize=9)
     fig.tight_layout()
     return fig
 
@@ -130,18 +132,31 @@ def plot_surface_profile(run, band, mask):
     if band.surface_index >= 0:
         k = int(np.argmin(np.abs(run.z - s.z)))
         sel = mask[:, k]
-        ax.plot(run.r[sel] * MM, run.fields["omega"][sel, k] / run.omega_drive, "ko",
-                ms=3, label=f"data, z = {s.z * MM:.1f} mm")
+        ax.plot(
+            run.r[sel] * MM,
+            run.fields["omega"][sel, k] / run.omega_drive,
+            "ko",
+            ms=3,
+            label=f"data, z = {s.z * MM:.1f} mm",
+        )
         rr = np.linspace(run.r[0], run.r[-1], 300)
-        ax.plot(rr * MM, erf_profile(rr, s.R_c, s.W), "r-",
-                label=f"erf fit: R_c = {s.R_c * MM:.2f} ± {s.R_c_err * MM:.2f} mm, "
-                      f"W = {s.W * MM:.2f} ± {s.W_err * MM:.2f} mm")
+        ax.plot(
+            rr * MM,
+            erf_profile(rr, s.R_c, s.W),
+            "r-",
+            label=f"erf fit: R_c = {s.R_c * MM:.2f} ± {s.R_c_err * MM:.2f} mm, "
+            f"W = {s.W * MM:.2f} ± {s.W_err * MM:.2f} mm",
+        )
         ax.axvline(s.R_c * MM, color="r", lw=0.6)
     if math.isfinite(band.R_c_fenistein):
-        ax.axvline(band.R_c_fenistein * MM, color="b", ls="--", lw=0.8,
-                   label=f"Fenistein–van Hecke R_c = {band.R_c_fenistein * MM:.1f} mm")
-    ax.axvline(float(run.geometry["r_split"]) * MM, color="0.5", ls=":", lw=0.8,
-               label="split R_s")
+        ax.axvline(
+            band.R_c_fenistein * MM,
+            color="b",
+            ls="--",
+            lw=0.8,
+            label=f"Fenistein–van Hecke R_c = {band.R_c_fenistein * MM:.1f} mm",
+        )
+    ax.axvline(float(run.geometry["r_split"]) * MM, color="0.5", ls=":", lw=0.8, label="split R_s")
     ax.set_xlabel("r [mm]")
     ax.set_ylabel("ω/Ω_o [1]")
     ax.set_ylim(-0.05, 1.1)
@@ -159,21 +174,31 @@ def plot_band(run, band):
     z = np.array([s.z for s in good]) * MM
     ax1, ax2 = fig.add_subplot(1, 2, 1), fig.add_subplot(1, 2, 2)
     if good:
-        ax1.errorbar([s.R_c * MM for s in good], z, xerr=[s.R_c_err * MM for s in good],
-                     fmt="o", ms=3, label="R_c(z)")
-        ax2.errorbar([s.W * MM for s in good], z, xerr=[s.W_err * MM for s in good],
-                     fmt="o", ms=3, color="tab:green", label="W(z)")
+        ax1.errorbar([s.R_c * MM for s in good], z, xerr=[s.R_c_err * MM for s in good], fmt="o", ms=3, label="R_c(z)")
+        ax2.errorbar(
+            [s.W * MM for s in good],
+            z,
+            xerr=[s.W_err * MM for s in good],
+            fmt="o",
+            ms=3,
+            color="tab:green",
+            label="W(z)",
+        )
     if out:  # no step inside the cell: drawn at the edge of the fitted range, hollow
-        ax1.plot([min(max(s.R_c, s.r_min), s.r_max) * MM for s in out], [s.z * MM for s in out],
-                 "o", ms=4, mfc="none", color="0.5",
-                 label=f"extrapolated ({len(out)} slabs), shown at the range's edge")
+        ax1.plot(
+            [min(max(s.R_c, s.r_min), s.r_max) * MM for s in out],
+            [s.z * MM for s in out],
+            "o",
+            ms=4,
+            mfc="none",
+            color="0.5",
+            label=f"extrapolated ({len(out)} slabs), shown at the range's edge",
+        )
     ax1.axvline(float(run.geometry["r_split"]) * MM, color="0.5", ls=":", label="R_s")
     if math.isfinite(band.R_c_fenistein) and math.isfinite(band.fill_height):
-        ax1.plot([band.R_c_fenistein * MM], [band.fill_height * MM], "b*", ms=10,
-                 label="Fenistein–van Hecke (surface)")
+        ax1.plot([band.R_c_fenistein * MM], [band.fill_height * MM], "b*", ms=10, label="Fenistein–van Hecke (surface)")
     if band.surface.centre_inside:
-        ax1.plot([band.surface.R_c * MM], [band.surface.z * MM], "rs", ms=6, mfc="none",
-                 label="surface slab")
+        ax1.plot([band.surface.R_c * MM], [band.surface.z * MM], "rs", ms=6, mfc="none", label="surface slab")
     for ax, xl in ((ax1, "R_c [mm]"), (ax2, "W [mm]")):
         if math.isfinite(band.fill_height):
             ax.axhline(band.fill_height * MM, color="0.6", lw=0.6, ls="--")
@@ -198,8 +223,7 @@ def displacement_legend(ax, drive_ratio, title="r dφ per second", **legend_kw):
     (:func:`displacement_classes`); ``legend_kw`` overrides the placement (default upper right).
     Returns the Legend."""
     lim = [x * drive_ratio * MM for x in DISPLACEMENT_LIMITS]
-    labels = [f"≤ {lim[0]:.3g} mm/s", f"≤ {lim[1]:.3g} mm/s", f"≤ {lim[2]:.3g} mm/s",
-              f"> {lim[2]:.3g} mm/s"]
+    labels = [f"≤ {lim[0]:.3g} mm/s", f"≤ {lim[1]:.3g} mm/s", f"≤ {lim[2]:.3g} mm/s", f"> {lim[2]:.3g} mm/s"]
     handles = [Line2D([], [], marker="o", ls="", color=c) for c in DISPLACEMENT_COLOURS]
     kw = dict(fontsize=7, loc="upper right", title=title, title_fontsize=7)
     kw.update(legend_kw)
@@ -252,8 +276,9 @@ def draw_front_view(ax, fig, run, legend=True, legend_title="r dφ per second"):
     ax.set_aspect("equal")
     order = np.argsort(-depth)
     span = max(np.ptp(along), 1e-9) * 1.05
-    coll = ax.scatter(along[order] * MM, pos[order, 2] * MM,
-                      s=_marker_sizes(ax, fig, rad[order], span), c=colours[order], lw=0)
+    coll = ax.scatter(
+        along[order] * MM, pos[order, 2] * MM, s=_marker_sizes(ax, fig, rad[order], span), c=colours[order], lw=0
+    )
     coll.particle_radius = rad[order]
     ax.set_xlabel("distance from the axis along the periodic face [mm]")
     ax.set_ylabel("z [mm]")
@@ -307,8 +332,7 @@ def plot_compare_loci(items, mu_reference=0.15):
             pmax = max(pmax, float(np.max(p)))
         ax.scatter(p, t, s=6, color=colour, alpha=0.5, lw=0)
         mu = loc.origin.params["mu"]
-        txt = (f"{label}: μ = {mu:.4f} ± {loc.origin.errors['mu']:.4f}"
-               if loc.origin.ok else f"{label}: no fit")
+        txt = f"{label}: μ = {mu:.4f} ± {loc.origin.errors['mu']:.4f}" if loc.origin.ok else f"{label}: no fit"
         ax.plot([], [], "o", color=colour, label=txt)
         if loc.origin.ok:
             pp = np.linspace(0, pmax * 1.05, 50)
@@ -342,10 +366,15 @@ def plot_loci_by_threshold(points, pressure, factors, gamma_dot_c=None, mu_refer
             if f != factor or not len(p):
                 continue
             ax.scatter(p, tau, s=5, color=colours[kc], alpha=0.35, lw=0)
-            rows = [r for r in pressure.get("rows", []) if r["kc_ratio"] == kc and r["factor"] == f
-                    and r["n"]]
-            ax.plot([r["mean_p"] for r in rows], [r["mean_tau"] for r in rows], "o-", ms=4,
-                    color=colours[kc], label=f"kc/kp = {kc:g} ({len(p)} bins)")
+            rows = [r for r in pressure.get("rows", []) if r["kc_ratio"] == kc and r["factor"] == f and r["n"]]
+            ax.plot(
+                [r["mean_p"] for r in rows],
+                [r["mean_tau"] for r in rows],
+                "o-",
+                ms=4,
+                color=colours[kc],
+                label=f"kc/kp = {kc:g} ({len(p)} bins)",
+            )
         pp = np.linspace(0, pmax * 1.05, 50)
         ax.plot(pp, mu_reference * pp, "k--", lw=1, label=f"μ = {mu_reference:g} (paper)")
         ax.set_xlabel("p [Pa]")
@@ -368,10 +397,8 @@ def plot_compare_band(items):
         z = [s.z * MM for s in good]
         if not good:
             label += " (no band inside the cell)"
-        ax1.plot([s.R_c * MM for s in good], z, "o-", ms=3, color=f"C{n % 10}",
-                 label=label)
-        ax2.plot([s.W * MM for s in good], z, "o-", ms=3, color=f"C{n % 10}",
-                 label=label)
+        ax1.plot([s.R_c * MM for s in good], z, "o-", ms=3, color=f"C{n % 10}", label=label)
+        ax2.plot([s.W * MM for s in good], z, "o-", ms=3, color=f"C{n % 10}", label=label)
     for ax, xl in ((ax1, "R_c [mm]"), (ax2, "W [mm]")):
         ax.set_xlabel(xl)
         ax.set_ylabel("z [mm]")

@@ -33,8 +33,9 @@ class PublishedLocus:
         self.points = points
         self.points["used"] = np.ones(len(points.get("p", [])), dtype=bool)
         ok = _finite(mu)
-        self.origin = SimpleNamespace(params={"mu": mu if ok else float("nan")},
-                                      errors={"mu": mu_err if _finite(mu_err) else float("nan")}, ok=ok)
+        self.origin = SimpleNamespace(
+            params={"mu": mu if ok else float("nan")}, errors={"mu": mu_err if _finite(mu_err) else float("nan")}, ok=ok
+        )
 
     def used(self, key):
         return self.points[key][self.points["used"]]
@@ -74,8 +75,16 @@ def load_published(path):
             raise AnalysisInputError(f"{lp}: column {k!r} is missing")
     # centre_inside as analysis.band.ErfFit has it; summaries written before the slabs
     # carried "inside" count a successful fit as inside
-    slabs = [SimpleNamespace(**{**dict(z=float("nan"), R_c=float("nan"), W=float("nan"), ok=False), **s,
-                                "centre_inside": bool(s.get("ok")) and s.get("inside", True) is not False})
-             for s in summary.get("band_slabs") or [] if isinstance(s, dict)]
+    slabs = [
+        SimpleNamespace(
+            **{
+                **dict(z=float("nan"), R_c=float("nan"), W=float("nan"), ok=False),
+                **s,
+                "centre_inside": bool(s.get("ok")) and s.get("inside", True) is not False,
+            }
+        )
+        for s in summary.get("band_slabs") or []
+        if isinstance(s, dict)
+    ]
     locus = PublishedLocus(points, summary.get("mu_macro"), summary.get("mu_macro_err"))
     return PublishedAnalysis(path, summary, locus, SimpleNamespace(slabs=slabs))

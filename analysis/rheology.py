@@ -29,15 +29,33 @@ from scipy.optimize import curve_fit
 
 from .errors import AnalysisInputError
 
-MIN_RATES_FOR_MU_FIT = 4   # three parameters and at least one degree of freedom
+MIN_RATES_FOR_MU_FIT = 4  # three parameters and at least one degree of freedom
 MIN_RATES_FOR_PHI_FIT = 3  # two parameters and at least one degree of freedom
 #: parameters that set the rate or the length of a run, not the material or the protocol
-RATE_KEYS = {"shear_rate", "inertial_number", "strain", "steady_strain", "sample_strain", "n_blocks",
-             "checkpoint_strain", "threads", "seed"}
+RATE_KEYS = {
+    "shear_rate",
+    "inertial_number",
+    "strain",
+    "steady_strain",
+    "sample_strain",
+    "n_blocks",
+    "checkpoint_strain",
+    "threads",
+    "seed",
+}
 #: parameters named in a series label when they differ between series
-LABEL_KEYS = (("friction", "μp"), ("kc_ratio", "kc/kp"), ("pressure", "p0 [Pa]"), ("n_particles", "N"),
-              ("k1", "k1"), ("kp", "kp"), ("gamma_n", "γn"), ("phi_f", "φf"), ("dt", "dt"),
-              ("control", "control"))
+LABEL_KEYS = (
+    ("friction", "μp"),
+    ("kc_ratio", "kc/kp"),
+    ("pressure", "p0 [Pa]"),
+    ("n_particles", "N"),
+    ("k1", "k1"),
+    ("kp", "kp"),
+    ("gamma_n", "γn"),
+    ("phi_f", "φf"),
+    ("dt", "dt"),
+    ("control", "control"),
+)
 
 
 @dataclass
@@ -80,13 +98,13 @@ def load_element_run(path) -> ElementRun:
         cfg = json.loads((d / "config.json").read_text())
         summary = json.loads((d / "summary.json").read_text())
     except FileNotFoundError as e:
-        raise AnalysisInputError(f"{Path(e.filename).name}: not found in {d} (not a finished "
-                                 "element test)") from None
+        raise AnalysisInputError(
+            f"{Path(e.filename).name}: not found in {d} (not a finished " "element test)"
+        ) from None
     except json.JSONDecodeError as e:
         raise AnalysisInputError(f"config.json/summary.json: not JSON in {d} ({e.msg})") from None
     if cfg.get("scenario") != "simple_shear":
-        raise AnalysisInputError(f"config.json: scenario is {cfg.get('scenario')!r}, not "
-                                 f"'simple_shear', in {d}")
+        raise AnalysisInputError(f"config.json: scenario is {cfg.get('scenario')!r}, not " f"'simple_shear', in {d}")
     mu, mu_err = _stat(summary, "mu", d)
     mu_yy, mu_yy_err = _stat(summary, "mu_yy", d)
     phi, phi_err = _stat(summary, "phi", d)
@@ -95,10 +113,21 @@ def load_element_run(path) -> ElementRun:
     inertial = summary.get("inertial_number")
     if not isinstance(inertial, (int, float)) or not inertial > 0:
         raise AnalysisInputError(f"summary.json: missing or malformed 'inertial_number' in {d}")
-    return ElementRun(path=d, host=str(cfg.get("host", "yade_ext")), params=dict(cfg.get("parameters", {})),
-                      inertial_number=float(inertial), mu=mu, mu_err=mu_err, mu_yy=mu_yy,
-                      mu_yy_err=mu_yy_err, phi=phi, phi_err=phi_err, p=p, coordination=z,
-                      strain_end=float(summary.get("strain_end", math.nan)))
+    return ElementRun(
+        path=d,
+        host=str(cfg.get("host", "yade_ext")),
+        params=dict(cfg.get("parameters", {})),
+        inertial_number=float(inertial),
+        mu=mu,
+        mu_err=mu_err,
+        mu_yy=mu_yy,
+        mu_yy_err=mu_yy_err,
+        phi=phi,
+        phi_err=phi_err,
+        p=p,
+        coordination=z,
+        strain_end=float(summary.get("strain_end", math.nan)),
+    )
 
 
 @dataclass
@@ -165,9 +194,14 @@ def fit_model(model: str, inertial, values, errors) -> Fit | None:
         return None
     dof = len(x) - len(names)
     chi2 = float(np.sum(((fn(x, *popt) - y) / s) ** 2))
-    return Fit(model=model, form=form, params=dict(zip(names, map(float, popt))),
-               errors=dict(zip(names, map(float, np.sqrt(np.diag(pcov))))),
-               chi2_dof=chi2 / dof if dof > 0 else math.nan, cov=pcov)
+    return Fit(
+        model=model,
+        form=form,
+        params=dict(zip(names, map(float, popt))),
+        errors=dict(zip(names, map(float, np.sqrt(np.diag(pcov))))),
+        chi2_dof=chi2 / dof if dof > 0 else math.nan,
+        cov=pcov,
+    )
 
 
 @dataclass
@@ -202,10 +236,12 @@ def group_runs(runs: list[ElementRun]) -> list[Series]:
             for m in ("jop", "power"):
                 s.fits[m] = fit_model(m, s.inertial, [r.mu for r in s.runs], [r.mu_err for r in s.runs])
         if n_rates >= MIN_RATES_FOR_PHI_FIT:
-            s.fits["phi_linear"] = fit_model("phi_linear", s.inertial, [r.phi for r in s.runs],
-                                             [r.phi_err for r in s.runs])
-    differing = [(k, sym) for k, sym in LABEL_KEYS
-                 if len({json.dumps(s.params.get(k)) for s in series}) > 1 or k == "friction"]
+            s.fits["phi_linear"] = fit_model(
+                "phi_linear", s.inertial, [r.phi for r in s.runs], [r.phi_err for r in s.runs]
+            )
+    differing = [
+        (k, sym) for k, sym in LABEL_KEYS if len({json.dumps(s.params.get(k)) for s in series}) > 1 or k == "friction"
+    ]
     hosts = {s.host for s in series}
     for s in series:
         parts = ([s.host] if len(hosts) > 1 else []) + [f"{sym} = {s.params.get(k)}" for k, sym in differing]
@@ -237,8 +273,13 @@ class SplitBottomBand:
         if n < 2:
             return dict(n=n, mu=math.nan, mu_err=math.nan, inertial=math.nan)
         err = float(self.mu_local[m].std(ddof=1) / math.sqrt(n) * self.correlation_factor)
-        return dict(n=n, mu=float(self.mu_local[m].mean()), mu_err=err,
-                    inertial=float(np.median(self.inertial_eng[m])), p_range=(p0 / math.sqrt(2), p0 * math.sqrt(2)))
+        return dict(
+            n=n,
+            mu=float(self.mu_local[m].mean()),
+            mu_err=err,
+            inertial=float(np.median(self.inertial_eng[m])),
+            p_range=(p0 / math.sqrt(2), p0 * math.sqrt(2)),
+        )
 
 
 def load_split_bottom(path) -> SplitBottomBand:
@@ -249,17 +290,25 @@ def load_split_bottom(path) -> SplitBottomBand:
         with open(d / "yield_locus.csv", newline="") as f:
             rows = list(csv.DictReader(f))
     except FileNotFoundError as e:
-        raise AnalysisInputError(f"--split-bottom: {Path(e.filename).name} not found in {d} (run "
-                                 "python3 -m analysis on it first)") from None
+        raise AnalysisInputError(
+            f"--split-bottom: {Path(e.filename).name} not found in {d} (run " "python3 -m analysis on it first)"
+        ) from None
     if not rows or "inertial_number" not in rows[0] or "mu_local" not in rows[0]:
-        raise AnalysisInputError(f"--split-bottom: yield_locus.csv in {d} has no locus points with "
-                                 "inertial_number and mu_local")
+        raise AnalysisInputError(
+            f"--split-bottom: yield_locus.csv in {d} has no locus points with " "inertial_number and mu_local"
+        )
     half = summary.get("strain_rate_half")
     factor = 2.0 if half in (None, True) else 1.0
     col = {k: np.array([float(r[k]) for r in rows]) for k in ("inertial_number", "p", "mu_local")}
-    return SplitBottomBand(path=d, inertial_eng=factor * col["inertial_number"], p=col["p"],
-                           mu_local=col["mu_local"], mu_macro=float(summary["mu_macro"]),
-                           mu_macro_err=float(summary["mu_macro_err"]),
-                           correlation_factor=float(summary.get("locus_correlation_factor", 1.0)),
-                           half_assumed=half is None, kc_ratio=float(summary.get("kc_ratio") or 0.0),
-                           friction=(summary.get("material") or {}).get("static_friction"))
+    return SplitBottomBand(
+        path=d,
+        inertial_eng=factor * col["inertial_number"],
+        p=col["p"],
+        mu_local=col["mu_local"],
+        mu_macro=float(summary["mu_macro"]),
+        mu_macro_err=float(summary["mu_macro_err"]),
+        correlation_factor=float(summary.get("locus_correlation_factor", 1.0)),
+        half_assumed=half is None,
+        kc_ratio=float(summary.get("kc_ratio") or 0.0),
+        friction=(summary.get("material") or {}).get("static_friction"),
+    )

@@ -17,24 +17,47 @@ import numpy as np
 from .errors import AnalysisInputError
 
 #: fields.npz keys the analysis cannot do without (all (nr, nz) except r, z).
-REQUIRED_FIELDS = ("r", "z", "volume_fraction", "density", "omega",
-                   "strain_rate", "p", "tau")
+REQUIRED_FIELDS = ("r", "z", "volume_fraction", "density", "omega", "strain_rate", "p", "tau")
 #: optional (nr, nz) fields that are used when present.
-OPTIONAL_FIELDS = ("v_phi", "v_r", "v_z", "p_err", "tau_err", "omega_err",
-                   "strain_rate_err", "density_err", "volume_fraction_err")
+OPTIONAL_FIELDS = (
+    "v_phi",
+    "v_r",
+    "v_z",
+    "p_err",
+    "tau_err",
+    "omega_err",
+    "strain_rate_err",
+    "density_err",
+    "volume_fraction_err",
+)
 #: 0-d metadata keys copied when present.
-METADATA_KEYS = ("t_start", "t_end", "n_snapshots", "kernel", "width", "cutoff",
-                 "wedge_angle", "stress_forces", "strain_rate_half", "n_blocks")
+METADATA_KEYS = (
+    "t_start",
+    "t_end",
+    "n_snapshots",
+    "kernel",
+    "width",
+    "cutoff",
+    "wedge_angle",
+    "stress_forces",
+    "strain_rate_half",
+    "n_blocks",
+)
 #: config.json keys (dotted for nested) the analysis needs.
-REQUIRED_CONFIG = ("kc_ratio", "material.density", "geometry.r_inner",
-                   "geometry.r_split", "geometry.r_outer", "mean_radius",
-                   "f_rotation")
+REQUIRED_CONFIG = (
+    "kc_ratio",
+    "material.density",
+    "geometry.r_inner",
+    "geometry.r_split",
+    "geometry.r_outer",
+    "mean_radius",
+    "f_rotation",
+)
 #: optional config.json geometry keys that must be numbers when present.
 OPTIONAL_GEOMETRY = ("wedge_deg", "wall_layer_thickness", "bottom_layer_height")
 REQUIRED_PARTICLES = ("position", "radius", "kind", "displacement_per_second")
 #: metadata keys that must be numbers when present (the others are text or flags).
-NUMERIC_METADATA = ("t_start", "t_end", "n_snapshots", "width", "cutoff", "wedge_angle",
-                    "n_blocks")
+NUMERIC_METADATA = ("t_start", "t_end", "n_snapshots", "width", "cutoff", "wedge_angle", "n_blocks")
 
 #: particles.npz ``kind`` codes (docs/RUN_DIRECTORY.md); the engine's BodyKind values
 #: (Free, Fixed, Kinematic: ``yade_ext.BODY_KINDS``), and those of every host's run directory.
@@ -155,15 +178,13 @@ def _load_json(path, required):
         with open(path, encoding="utf-8") as fh:
             data = json.load(fh)
     except (OSError, ValueError) as exc:  # JSONDecodeError, UnicodeDecodeError, int digits
-        raise AnalysisInputError(
-            f"{os.path.basename(path)}: cannot be read as JSON ({exc}): {path}") from None
+        raise AnalysisInputError(f"{os.path.basename(path)}: cannot be read as JSON ({exc}): {path}") from None
     except RecursionError:
         raise AnalysisInputError(
-            f"{os.path.basename(path)}: cannot be read as JSON (nested too deeply): "
-            f"{path}") from None
+            f"{os.path.basename(path)}: cannot be read as JSON (nested too deeply): " f"{path}"
+        ) from None
     if not isinstance(data, dict):
-        raise AnalysisInputError(
-            f"{os.path.basename(path)}: top level must be a JSON object: {path}")
+        raise AnalysisInputError(f"{os.path.basename(path)}: top level must be a JSON object: {path}")
     return data
 
 
@@ -178,8 +199,7 @@ def _dotted(cfg, key):
 
 def _is_number(val):
     """True for a real number (int or float, not a bool, not text)."""
-    return isinstance(val, (int, float, np.integer, np.floating)) and not isinstance(
-        val, (bool, np.bool_))
+    return isinstance(val, (int, float, np.integer, np.floating)) and not isinstance(val, (bool, np.bool_))
 
 
 def _check_config(cfg, path):
@@ -204,8 +224,7 @@ def _check_config(cfg, path):
     averaging = cfg.get("averaging")
     if averaging is not None and not isinstance(averaging, dict):
         problems.append(f"key 'averaging' = {averaging!r} must be an object")
-    elif averaging is not None and averaging.get("width") is not None \
-            and not _is_number(averaging["width"]):
+    elif averaging is not None and averaging.get("width") is not None and not _is_number(averaging["width"]):
         problems.append(f"key 'averaging.width' = {averaging['width']!r} is not a number")
     geometry = cfg.get("geometry")
     for key in OPTIONAL_GEOMETRY:
@@ -257,8 +276,7 @@ def _load_npz(path, required, what):
     missing = [k for k in required if k not in data]
     if missing:
         keys = ", ".join(f"'{k}'" for k in missing)
-        raise AnalysisInputError(f"{name}: missing key{'s' if len(missing) > 1 else ''} "
-                                 f"{keys} ({what}) in {path}")
+        raise AnalysisInputError(f"{name}: missing key{'s' if len(missing) > 1 else ''} " f"{keys} ({what}) in {path}")
     return data
 
 
@@ -275,8 +293,7 @@ def _check_fields(raw, path):
     if problems:
         raise AnalysisInputError(f"fields.npz: {'; '.join(problems)} in {path}")
     if not (np.all(np.diff(r) > 0) and np.all(np.diff(z) > 0)):
-        raise AnalysisInputError(f"fields.npz: keys 'r' and 'z' must be strictly increasing "
-                                 f"in {path}")
+        raise AnalysisInputError(f"fields.npz: keys 'r' and 'z' must be strictly increasing " f"in {path}")
     shape = (r.size, z.size)
     fields = {"r": r, "z": z}
     for key in REQUIRED_FIELDS[2:] + OPTIONAL_FIELDS:
@@ -322,8 +339,7 @@ def _check_particles(raw, path):
         problems.append(f"key 'position' must have shape (N, 3), got {pos.shape}")
     for key in ("radius", "kind", "displacement_per_second"):
         if np.asarray(raw[key]).shape != (n,):
-            problems.append(f"key '{key}' must have shape ({n},), got "
-                            f"{np.asarray(raw[key]).shape}")
+            problems.append(f"key '{key}' must have shape ({n},), got " f"{np.asarray(raw[key]).shape}")
     if problems:
         raise AnalysisInputError(f"particles.npz: {'; '.join(problems)} in {path}")
     out = {k: np.asarray(v) for k, v in raw.items()}
@@ -350,27 +366,33 @@ def load_run(path):
         raise AnalysisInputError(f"run directory not found: {path}")
     cfg = _load_json(os.path.join(path, "config.json"), required=True)
     _check_config(cfg, path)
-    raw = _load_npz(os.path.join(path, "fields.npz"), REQUIRED_FIELDS,
-                    "time-averaged fields")
+    raw = _load_npz(os.path.join(path, "fields.npz"), REQUIRED_FIELDS, "time-averaged fields")
     fields, metadata = _check_fields(raw, path)
     notes = []
     stats = _load_json(os.path.join(path, "run_stats.json"), required=False)
     if stats is None:
-        notes.append("run_stats.json is absent: run statistics are not reported and the "
-                     "fill height is estimated from the volume-fraction field.")
+        notes.append(
+            "run_stats.json is absent: run statistics are not reported and the "
+            "fill height is estimated from the volume-fraction field."
+        )
         planned, reached = cfg.get("t_end"), metadata.get("t_end")
         step = (cfg.get("parameters") or {}).get("avg_interval", 0.0)
-        if (isinstance(planned, (int, float)) and isinstance(reached, (int, float))
-                and isinstance(step, (int, float)) and reached < planned - 0.5 * step):
-            notes.append(f"PRELIMINARY: the run is not finished (no run_stats.json); its fields are "
-                         f"averaged until t = {reached:.6g} s of the planned t_end = {planned:.6g} s.")
+        if (
+            isinstance(planned, (int, float))
+            and isinstance(reached, (int, float))
+            and isinstance(step, (int, float))
+            and reached < planned - 0.5 * step
+        ):
+            notes.append(
+                f"PRELIMINARY: the run is not finished (no run_stats.json); its fields are "
+                f"averaged until t = {reached:.6g} s of the planned t_end = {planned:.6g} s."
+            )
     ppath = os.path.join(path, "particles.npz")
     particles = None
     if os.path.isfile(ppath):
-        particles = _check_particles(_load_npz(ppath, REQUIRED_PARTICLES, "final particle "
-                                               "state"), path)
+        particles = _check_particles(_load_npz(ppath, REQUIRED_PARTICLES, "final particle " "state"), path)
     else:
-        notes.append("particles.npz is absent: the particle views (Fig. 1 style) are "
-                     "skipped.")
-    return Run(path=path, config=cfg, fields=fields, metadata=metadata, run_stats=stats,
-               particles=particles, notes=notes)
+        notes.append("particles.npz is absent: the particle views (Fig. 1 style) are " "skipped.")
+    return Run(
+        path=path, config=cfg, fields=fields, metadata=metadata, run_stats=stats, particles=particles, notes=notes
+    )

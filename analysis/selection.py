@@ -135,4 +135,4 @@ def bulk_mask(run, wall_margin=None, nu_surface=NU_SURFACE):
     h = surface_height(r, z, nu, nu_surface)
     col = interior_r_mask(run, wall_margin)
     below = z[None, :] <= np.where(np.isfinite(h), h, -np.inf)[:, None]
-    return (col[:, None] & (z[None, :] >= wall_margin + bottom_layer(run)) & (nu >= nu_surface) & below)
+    return col[:, None] & (z[None, :] >= wall_margin + bottom_layer(run)) & (nu >= nu_surface) & below

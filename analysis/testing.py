@@ -43,31 +43,47 @@ class SyntheticTruth:
     def R_c(self, z):
         """Band centre [m] at height z [m]."""
         zz = np.clip(np.asarray(z, dtype=float) / self.fill_height, 0, None)
-        return self.r_split - (self.r_split - self.R_c_top) * zz ** 1.5
+        return self.r_split - (self.r_split - self.R_c_top) * zz**1.5
 
     def W(self, z):
         """Band width [m] at height z [m]."""
-        return self.W_bottom + (self.W_top - self.W_bottom) * (np.asarray(z, dtype=float)
-                                                                 / self.fill_height)
+        return self.W_bottom + (self.W_top - self.W_bottom) * (np.asarray(z, dtype=float) / self.fill_height)
 
 
-def default_config(kc_ratio=0.0, f_rotation=0.01, mean_radius=1.1e-3, host="yade_ext",
-                   preset="synthetic", wedge_deg=30.0):
+def default_config(
+    kc_ratio=0.0, f_rotation=0.01, mean_radius=1.1e-3, host="yade_ext", preset="synthetic", wedge_deg=30.0
+):
     """config.json content with the paper's defaults (docs/PHYSICS.md §0.2)."""
     return {
-        "host": host, "preset": preset, "kc_ratio": kc_ratio,
-        "material": {"density": 2000.0, "loading_stiffness": 100.0,
-                     "unloading_stiffness_max": 500.0,
-                     "adhesion_stiffness": 500.0 * kc_ratio, "plasticity_depth": 0.05,
-                     "tangential_stiffness": 20.0, "static_friction": 0.01,
-                     "dynamic_friction": 0.01, "normal_viscosity": 2e-3,
-                     "tangential_viscosity": 5e-4, "coulomb_reference": "fn_plus_kc"},
-        "geometry": {"r_inner": 0.01467, "r_split": 0.085, "r_outer": 0.110,
-                     "wedge_deg": wedge_deg},
-        "mean_radius": mean_radius, "f_rotation": f_rotation,
-        "dt": 4e-6, "t_end": 60.0, "t_avg_start": 20.0,
-        "averaging": {"kernel": "gauss", "width": mean_radius, "dr": mean_radius,
-                      "dz": mean_radius, "every_steps": 25000},
+        "host": host,
+        "preset": preset,
+        "kc_ratio": kc_ratio,
+        "material": {
+            "density": 2000.0,
+            "loading_stiffness": 100.0,
+            "unloading_stiffness_max": 500.0,
+            "adhesion_stiffness": 500.0 * kc_ratio,
+            "plasticity_depth": 0.05,
+            "tangential_stiffness": 20.0,
+            "static_friction": 0.01,
+            "dynamic_friction": 0.01,
+            "normal_viscosity": 2e-3,
+            "tangential_viscosity": 5e-4,
+            "coulomb_reference": "fn_plus_kc",
+        },
+        "geometry": {"r_inner": 0.01467, "r_split": 0.085, "r_outer": 0.110, "wedge_deg": wedge_deg},
+        "mean_radius": mean_radius,
+        "f_rotation": f_rotation,
+        "dt": 4e-6,
+        "t_end": 60.0,
+        "t_avg_start": 20.0,
+        "averaging": {
+            "kernel": "gauss",
+            "width": mean_radius,
+            "dr": mean_radius,
+            "dz": mean_radius,
+            "every_steps": 25000,
+        },
     }
 
 
@@ -76,11 +92,27 @@ def _write_json(path, data):
         json.dump(data, fh, indent=2)
 
 
-def make_synthetic_run(path, mu=0.15, b=0.0, fill_height=0.040, R_c_top=0.072,
-                       W_top=0.010, W_bottom=0.003, kc_ratio=0.0, f_rotation=0.01,
-                       noise=0.01, seed=1, n_particles=1500, host="yade_ext",
-                       with_particles=True, with_run_stats=True, run_stats_fill_height=True,
-                       omit_fields=(), nu_bulk=0.6, particle_steps_per_s=2.0e6):
+def make_synthetic_run(
+    path,
+    mu=0.15,
+    b=0.0,
+    fill_height=0.040,
+    R_c_top=0.072,
+    W_top=0.010,
+    W_bottom=0.003,
+    kc_ratio=0.0,
+    f_rotation=0.01,
+    noise=0.01,
+    seed=1,
+    n_particles=1500,
+    host="yade_ext",
+    with_particles=True,
+    with_run_stats=True,
+    run_stats_fill_height=True,
+    omit_fields=(),
+    nu_bulk=0.6,
+    particle_steps_per_s=2.0e6,
+):
     """Write a synthetic run directory at ``path`` and return its :class:`SyntheticTruth`.
 
     Args:
@@ -100,15 +132,13 @@ def make_synthetic_run(path, mu=0.15, b=0.0, fill_height=0.040, R_c_top=0.072,
     geo = cfg["geometry"]
     rho_p = cfg["material"]["density"]
     omega_drive = 2 * math.pi * f_rotation
-    truth = SyntheticTruth(path, mu, b, fill_height, R_c_top, W_top, W_bottom,
-                           geo["r_split"], omega_drive, w)
+    truth = SyntheticTruth(path, mu, b, fill_height, R_c_top, W_top, W_bottom, geo["r_split"], omega_drive, w)
     r = np.arange(geo["r_inner"], geo["r_outer"] + 1e-12, w)
     z = np.arange(0.0, fill_height + 6 * w, w)
     R, Z = np.meshgrid(r, z, indexing="ij")
     u = (Z - fill_height) / (math.sqrt(2) * w)
     nu = nu_bulk * 0.5 * special.erfc(u)
-    p = nu_bulk * rho_p * G * (w / math.sqrt(2)) * (np.exp(-u * u) / math.sqrt(math.pi)
-                                                     - u * special.erfc(u))
+    p = nu_bulk * rho_p * G * (w / math.sqrt(2)) * (np.exp(-u * u) / math.sqrt(math.pi) - u * special.erfc(u))
     rng = np.random.default_rng(seed)
     tau = (mu * p + b * p * p) * (1.0 + noise * rng.standard_normal(p.shape))
     Rc, W = truth.R_c(Z), truth.W(Z)
@@ -116,8 +146,7 @@ def make_synthetic_run(path, mu=0.15, b=0.0, fill_height=0.040, R_c_top=0.072,
     omega_hat = 0.5 + 0.5 * special.erf(xi)
     omega = omega_drive * omega_hat
     gauss = np.exp(-xi * xi) / (math.sqrt(math.pi) * W)
-    dRc = -(geo["r_split"] - R_c_top) * 1.5 * np.sqrt(np.clip(Z, 0, None) / fill_height) \
-        / fill_height
+    dRc = -(geo["r_split"] - R_c_top) * 1.5 * np.sqrt(np.clip(Z, 0, None) / fill_height) / fill_height
     dW = (W_top - W_bottom) / fill_height
     d_r = omega_drive * gauss
     d_z = -omega_drive * gauss * (dRc + xi * dW)
@@ -132,19 +161,36 @@ def make_synthetic_run(path, mu=0.15, b=0.0, fill_height=0.040, R_c_top=0.072,
     sigma[..., 0, 1] = sigma[..., 1, 0] = tau * math.cos(theta)
     sigma[..., 2, 1] = sigma[..., 1, 2] = tau * math.sin(theta)
     fields = {
-        "r": r, "z": z, "volume_fraction": nu, "density": density,
+        "r": r,
+        "z": z,
+        "volume_fraction": nu,
+        "density": density,
         "momentum": np.stack([zeros, density * v_phi, zeros], axis=-1),
-        "v_r": zeros, "v_phi": v_phi, "v_z": zeros, "omega": omega,
-        "strain_rate": strain_rate, "sigma": sigma, "sigma_contact": sigma,
-        "sigma_kinetic": np.zeros_like(sigma), "p": p, "tau": np.abs(tau),
+        "v_r": zeros,
+        "v_phi": v_phi,
+        "v_z": zeros,
+        "omega": omega,
+        "strain_rate": strain_rate,
+        "sigma": sigma,
+        "sigma_contact": sigma,
+        "sigma_kinetic": np.zeros_like(sigma),
+        "p": p,
+        "tau": np.abs(tau),
     }
     for key in ("volume_fraction", "density", "v_phi", "omega", "strain_rate", "p", "tau"):
         fields[key + "_err"] = 0.01 * np.abs(fields[key])
-    fields.update(t_start=np.array(20.0), t_end=np.array(60.0), n_snapshots=np.array(400),
-                  kernel=np.array("gauss"), width=np.array(w), cutoff=np.array(3 * w),
-                  wedge_angle=np.array(math.radians(geo["wedge_deg"])),
-                  stress_forces=np.array("normal"), strain_rate_half=np.array(True),
-                  n_blocks=np.array(4))
+    fields.update(
+        t_start=np.array(20.0),
+        t_end=np.array(60.0),
+        n_snapshots=np.array(400),
+        kernel=np.array("gauss"),
+        width=np.array(w),
+        cutoff=np.array(3 * w),
+        wedge_angle=np.array(math.radians(geo["wedge_deg"])),
+        stress_forces=np.array("normal"),
+        strain_rate_half=np.array(True),
+        n_blocks=np.array(4),
+    )
     for key in omit_fields:
         fields.pop(key, None)
     _write_json(os.path.join(path, "config.json"), cfg)
@@ -152,9 +198,15 @@ def make_synthetic_run(path, mu=0.15, b=0.0, fill_height=0.040, R_c_top=0.072,
     n_wall = 200
     if with_run_stats:
         steps = 15_000_000
-        stats = {"n_particles": n_particles, "n_wall_particles": n_wall, "steps": steps,
-                 "wall_time_s": (n_particles + n_wall) * steps / particle_steps_per_s,
-                 "particle_steps_per_s": particle_steps_per_s, "threads": 2, "host": host}
+        stats = {
+            "n_particles": n_particles,
+            "n_wall_particles": n_wall,
+            "steps": steps,
+            "wall_time_s": (n_particles + n_wall) * steps / particle_steps_per_s,
+            "particle_steps_per_s": particle_steps_per_s,
+            "threads": 2,
+            "host": host,
+        }
         if run_stats_fill_height:
             stats["fill_height"] = fill_height
         _write_json(os.path.join(path, "run_stats.json"), stats)
@@ -163,18 +215,21 @@ def make_synthetic_run(path, mu=0.15, b=0.0, fill_height=0.040, R_c_top=0.072,
         rad = rng.uniform(0.5 * w, 1.5 * w, n_particles + n_wall)
         rp = np.sqrt(rng.uniform(geo["r_inner"] ** 2, geo["r_outer"] ** 2, rad.size))
         ph = rng.uniform(0, wedge, rad.size)
-        zp = np.concatenate([rng.uniform(w, fill_height - w, n_particles),
-                             np.full(n_wall, -0.5 * w)])
-        vphi = rp * omega_drive * (0.5 + 0.5 * special.erf((rp - truth.R_c(zp))
-                                                              / truth.W(zp)))
-        kind = np.concatenate([np.zeros(n_particles, int),
-                               np.where(rp[n_particles:] > geo["r_split"], 2, 1)])
-        vphi[n_particles:] = np.where(kind[n_particles:] == KIND_ROTATING_WALL,
-                                      rp[n_particles:] * omega_drive, 0.0)
+        zp = np.concatenate([rng.uniform(w, fill_height - w, n_particles), np.full(n_wall, -0.5 * w)])
+        vphi = rp * omega_drive * (0.5 + 0.5 * special.erf((rp - truth.R_c(zp)) / truth.W(zp)))
+        kind = np.concatenate([np.zeros(n_particles, int), np.where(rp[n_particles:] > geo["r_split"], 2, 1)])
+        vphi[n_particles:] = np.where(kind[n_particles:] == KIND_ROTATING_WALL, rp[n_particles:] * omega_drive, 0.0)
         pos = np.column_stack([rp * np.cos(ph), rp * np.sin(ph), zp])
         vel = np.column_stack([-vphi * np.sin(ph), vphi * np.cos(ph), np.zeros_like(rp)])
-        np.savez(os.path.join(path, "particles.npz"), id=np.arange(rad.size),
-                 position=pos, velocity=vel, angular_velocity=np.zeros_like(pos),
-                 radius=rad, mass=4.0 / 3.0 * math.pi * rad ** 3 * rho_p, kind=kind,
-                 displacement_per_second=vphi)
+        np.savez(
+            os.path.join(path, "particles.npz"),
+            id=np.arange(rad.size),
+            position=pos,
+            velocity=vel,
+            angular_velocity=np.zeros_like(pos),
+            radius=rad,
+            mass=4.0 / 3.0 * math.pi * rad**3 * rho_p,
+            kind=kind,
+            displacement_per_second=vphi,
+        )
     return truth

@@ -52,8 +52,8 @@ std::shared_ptr<Scene> lattice_scene() {
         s->add_sphere(Vec3(x + jitter * u(rng), y + jitter * u(rng), z), kA, 0, BodyKind::Free);
       }
   s->dt = 4e-6;
-  s->engines = {std::make_shared<ForceResetter>(), std::make_shared<VerletCollider>(),
-                std::make_shared<InteractionLoop>(), std::make_shared<GravityEngine>(),
+  s->engines = {std::make_shared<ForceResetter>(),    std::make_shared<VerletCollider>(),
+                std::make_shared<InteractionLoop>(),  std::make_shared<GravityEngine>(),
                 std::make_shared<NewtonIntegrator>(), std::make_shared<KinematicMotion>()};
   s->run(1);  // contact list and forces
   return s;

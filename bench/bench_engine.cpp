@@ -3,8 +3,8 @@
 #include <benchmark/benchmark.h>
 
 #include <cmath>
-#include <memory>
 #include <map>
+#include <memory>
 #include <random>
 #include <vector>
 
@@ -50,8 +50,8 @@ std::shared_ptr<Scene> settled_packing(int n) {
       }
   }
   s->dt = 4e-6;
-  s->engines = {std::make_shared<ForceResetter>(), std::make_shared<VerletCollider>(),
-                std::make_shared<InteractionLoop>(), std::make_shared<GravityEngine>(),
+  s->engines = {std::make_shared<ForceResetter>(),    std::make_shared<VerletCollider>(),
+                std::make_shared<InteractionLoop>(),  std::make_shared<GravityEngine>(),
                 std::make_shared<NewtonIntegrator>(), std::make_shared<KinematicMotion>()};
   std::static_pointer_cast<NewtonIntegrator>(s->engines[4])->damping = 0.3;
   s->run(100000);  // 0.4 s of settling
@@ -130,7 +130,11 @@ void BM_StepSettledPacking(benchmark::State& state) {
       benchmark::Counter(double(state.iterations()) * 100 * s->size(), benchmark::Counter::kIsRate);
   state.counters["contacts_per_particle"] = double(s->contact_count()) / s->size();
 }
-BENCHMARK(BM_StepSettledPacking)->Args({10000, 1})->Args({10000, 2})->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_StepSettledPacking)
+    ->Args({10000, 1})
+    ->Args({10000, 2})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 }  // namespace
 

@@ -32,8 +32,10 @@ import split_bottom as sb  # noqa: E402
 def load_run(ye, run_dir: Path, threads: int, scratch: Path):
     cfg_path, ck = run_dir / "config.json", run_dir / "checkpoint" / "state.npz"
     if not cfg_path.is_file() or not ck.is_file():
-        raise SystemExit(f"checkpoint_speed.py: {run_dir} has no config.json and checkpoint/state.npz "
-                         "(RUN_DIR must be a shear run directory with a checkpoint)")
+        raise SystemExit(
+            f"checkpoint_speed.py: {run_dir} has no config.json and checkpoint/state.npz "
+            "(RUN_DIR must be a shear run directory with a checkpoint)"
+        )
     saved = json.loads(cfg_path.read_text())
     cfg = dict(saved["parameters"])
     cfg["threads"] = threads
@@ -74,13 +76,22 @@ def main(argv=None) -> int:
         scene.batch_kernel = not a.scalar_kernel
         rates = [a.steps / t for t in time_steps(scene, a.steps, a.reps)]
     n = len(np.asarray(scene.positions))
-    print(json.dumps({
-        "run_dir": str(a.run_dir), "particles": n, "threads": a.threads, "steps": a.steps, "reps": a.reps,
-        "batch_kernel": bool(scene.batch_kernel and ye.Scene.batch_kernel_available),
-        "best_steps_per_s": max(rates), "median_steps_per_s": statistics.median(rates),
-        "best_particle_steps_per_s": max(rates) * n,
-        "positions_sha256": hashlib.sha256(np.ascontiguousarray(scene.positions).tobytes()).hexdigest()[:16],
-    }))
+    print(
+        json.dumps(
+            {
+                "run_dir": str(a.run_dir),
+                "particles": n,
+                "threads": a.threads,
+                "steps": a.steps,
+                "reps": a.reps,
+                "batch_kernel": bool(scene.batch_kernel and ye.Scene.batch_kernel_available),
+                "best_steps_per_s": max(rates),
+                "median_steps_per_s": statistics.median(rates),
+                "best_particle_steps_per_s": max(rates) * n,
+                "positions_sha256": hashlib.sha256(np.ascontiguousarray(scene.positions).tobytes()).hexdigest()[:16],
+            }
+        )
+    )
     return 0
 
 

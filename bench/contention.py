@@ -73,9 +73,16 @@ def worker(size: str, threads: int, seconds: float) -> dict:
             steps += chunk
         wall = time.perf_counter() - t0
         decisions = scene.pop_thread_log()
-        return dict(particles=len(scene), mobile=int(np.sum(scene.kinds == sb.KIND_MOBILE)), steps=steps, wall_s=wall,
-                    steps_per_s=steps / wall, particle_steps_per_s=len(scene) * steps / wall,
-                    final_team=int(scene.thread_team), decisions=decisions[:20])
+        return dict(
+            particles=len(scene),
+            mobile=int(np.sum(scene.kinds == sb.KIND_MOBILE)),
+            steps=steps,
+            wall_s=wall,
+            steps_per_s=steps / wall,
+            particle_steps_per_s=len(scene) * steps / wall,
+            final_team=int(scene.thread_team),
+            decisions=decisions[:20],
+        )
     finally:
         shutil.rmtree(scratch, ignore_errors=True)
 
@@ -102,9 +109,13 @@ def point(size: str, threads: int, extra: dict, seconds: float, competitors: int
     # The competitors start first and run for the whole point (packing load included).
     procs = start_competitors(competitors, seconds + 60)
     try:
-        res = subprocess.run([PY, __file__, "--worker", "--size", size, "--threads", str(threads),
-                              "--seconds", str(seconds)], env=clean_env(extra), capture_output=True,
-                             text=True, timeout=seconds + 300)
+        res = subprocess.run(
+            [PY, __file__, "--worker", "--size", size, "--threads", str(threads), "--seconds", str(seconds)],
+            env=clean_env(extra),
+            capture_output=True,
+            text=True,
+            timeout=seconds + 300,
+        )
     finally:
         stop(procs)
     if res.returncode != 0:
@@ -118,8 +129,19 @@ def end_to_end(threads: int | None, competitors: int) -> dict:
     out.mkdir()
     cached = ROOT / "bench" / "cache" / "quick" / "packing.npz"
     shutil.copy(cached, out / "packing.npz")
-    args = [PY, str(ROOT / "scenarios" / "split_bottom.py"), "--preset", "quick", "--t-end", "0.5",
-            "--t-avg-start", "0.3", "--out", str(out), "--quiet"]
+    args = [
+        PY,
+        str(ROOT / "scenarios" / "split_bottom.py"),
+        "--preset",
+        "quick",
+        "--t-end",
+        "0.5",
+        "--t-avg-start",
+        "0.3",
+        "--out",
+        str(out),
+        "--quiet",
+    ]
     if threads is not None:
         args += ["--threads", str(threads)]
     procs = start_competitors(competitors, 900)
@@ -133,36 +155,56 @@ def end_to_end(threads: int | None, competitors: int) -> dict:
         if res.returncode != 0:
             raise RuntimeError(f"split_bottom.py failed: {res.stderr[-2000:]}")
         stats = json.loads((out / "run_stats.json").read_text())
-        log = [l for l in (out / "log.txt").read_text().splitlines() if "threads:" in l]
-        return dict(threads_flag="default" if threads is None else threads, competitors=competitors,
-                    process_wall_s=wall, shear_wall_s=stats["wall_time_s"], steps=stats["steps"],
-                    steps_per_s=stats["steps"] / stats["wall_time_s"], thread_log=log[:10])
+        log = [line for line in (out / "log.txt").read_text().splitlines() if "threads:" in line]
+        return dict(
+            threads_flag="default" if threads is None else threads,
+            competitors=competitors,
+            process_wall_s=wall,
+            shear_wall_s=stats["wall_time_s"],
+            steps=stats["steps"],
+            steps_per_s=stats["steps"] / stats["wall_time_s"],
+            thread_log=log[:10],
+        )
     finally:
         shutil.rmtree(out.parent, ignore_errors=True)
 
 
 def table(rows: list, e2e: list, meta: dict) -> str:
-    lines = [f"# Speed under shared load ({meta['date']}, commit {meta['commit']})", "",
-             f"Command: `{meta['command']}`. Machine: {meta['nproc']} cores, {meta['cpu']}.",
-             f"Packing: {meta['size']} ({rows[0]['particles']} particles, quick preset), {meta['seconds']:g} s "
-             "of shear per point; competitors are busy loops started by the benchmark.", "",
-             "| configuration | idle: steps/s | 1 competitor: steps/s | 2 competitors: steps/s | "
-             "vs 1 thread (1 competitor) | vs best 2-thread (idle) |", "|---|---|---|---|---|---|"]
+    lines = [
+        f"# Speed under shared load ({meta['date']}, commit {meta['commit']})",
+        "",
+        f"Command: `{meta['command']}`. Machine: {meta['nproc']} cores, {meta['cpu']}.",
+        f"Packing: {meta['size']} ({rows[0]['particles']} particles, quick preset), {meta['seconds']:g} s "
+        "of shear per point; competitors are busy loops started by the benchmark.",
+        "",
+        "| configuration | idle: steps/s | 1 competitor: steps/s | 2 competitors: steps/s | "
+        "vs 1 thread (1 competitor) | vs best 2-thread (idle) |",
+        "|---|---|---|---|---|---|",
+    ]
     by = {(r["config"], r["competitors"]): r for r in rows}
     one = {c: by[("1 thread", c)]["steps_per_s"] for c in (0, 1, 2)}
     best2 = max(by[(k, 0)]["steps_per_s"] for k in CONFIGS if k.startswith("2 threads"))
     for name in CONFIGS:
         cells = [by[(name, c)]["steps_per_s"] for c in (0, 1, 2)]
-        lines.append(f"| {name} | {cells[0]:.0f} | {cells[1]:.0f} | {cells[2]:.0f} | "
-                     f"{cells[1] / one[1]:.2f} | {cells[0] / best2:.2f} |")
+        lines.append(
+            f"| {name} | {cells[0]:.0f} | {cells[1]:.0f} | {cells[2]:.0f} | "
+            f"{cells[1] / one[1]:.2f} | {cells[0] / best2:.2f} |"
+        )
     gov = [r for r in rows if r["config"].startswith("threads = 0")]
     lines += ["", "Governor: team size at the end and its decisions:", ""]
     for r in gov:
-        lines.append(f"- {r['competitors']} competitor(s): ends on {r['final_team']} thread(s); "
-                     + ("; ".join(r["decisions"][:3]) or "no decision logged"))
+        lines.append(
+            f"- {r['competitors']} competitor(s): ends on {r['final_team']} thread(s); "
+            + ("; ".join(r["decisions"][:3]) or "no decision logged")
+        )
     if e2e:
-        lines += ["", "End to end, `scenarios/split_bottom.py --preset quick --t-end 0.5` with one competitor:", "",
-                  "| --threads | shear wall [s] | steps/s |", "|---|---|---|"]
+        lines += [
+            "",
+            "End to end, `scenarios/split_bottom.py --preset quick --t-end 0.5` with one competitor:",
+            "",
+            "| --threads | shear wall [s] | steps/s |",
+            "|---|---|---|",
+        ]
         for r in e2e:
             lines.append(f"| {r['threads_flag']} | {r['shear_wall_s']:.1f} | {r['steps_per_s']:.0f} |")
     return "\n".join(lines) + "\n"
@@ -175,8 +217,9 @@ def main(argv=None) -> int:
     ap.add_argument("--threads", type=int, default=0, help=argparse.SUPPRESS)
     ap.add_argument("--seconds", type=float, default=8.0, help="measured wall time per point [s], > 0")
     ap.add_argument("--no-end-to-end", action="store_true", help="skip the split_bottom.py runs")
-    ap.add_argument("--out", default=str(ROOT / "bench" / "results" / "contention"),
-                    help="output prefix (.json and .md are added)")
+    ap.add_argument(
+        "--out", default=str(ROOT / "bench" / "results" / "contention"), help="output prefix (.json and .md are added)"
+    )
     a = ap.parse_args(argv)
     if not (a.seconds > 0):
         ap.error(f"--seconds = {a.seconds} is invalid: must be > 0")
@@ -189,22 +232,38 @@ def main(argv=None) -> int:
             r = point(a.size, threads, extra, a.seconds, competitors)
             r.update(config=name, competitors=competitors, threads=threads, environment=extra)
             rows.append(r)
-            print(f"[contention] {competitors} competitor(s), {name}: {r['steps_per_s']:.0f} steps/s "
-                  f"(ends on {r['final_team']})", flush=True)
+            print(
+                f"[contention] {competitors} competitor(s), {name}: {r['steps_per_s']:.0f} steps/s "
+                f"(ends on {r['final_team']})",
+                flush=True,
+            )
     e2e = []
     if not a.no_end_to_end:
         for threads in (None, 1, 2):
             e2e.append(end_to_end(threads, 1))
-            print(f"[contention] end to end, --threads {e2e[-1]['threads_flag']}: {e2e[-1]['shear_wall_s']:.1f} s",
-                  flush=True)
-    cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")), "?")
-    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
-                            cwd=ROOT).stdout.strip()
-    dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], capture_output=True,
-                           text=True, cwd=ROOT).stdout.strip() != ""
-    meta = dict(date=datetime.datetime.now().isoformat(timespec="seconds"), nproc=os.cpu_count(), cpu=cpu,
-                commit=commit + ("+uncommitted changes" if dirty else ""), size=a.size, seconds=a.seconds,
-                command="/usr/bin/python3 bench/contention.py " + " ".join(argv if argv is not None else sys.argv[1:]))
+            print(
+                f"[contention] end to end, --threads {e2e[-1]['threads_flag']}: {e2e[-1]['shear_wall_s']:.1f} s",
+                flush=True,
+            )
+    cpu = next((x.split(":", 1)[1].strip() for x in open("/proc/cpuinfo") if x.startswith("model name")), "?")
+    commit = subprocess.run(
+        ["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True, cwd=ROOT
+    ).stdout.strip()
+    dirty = (
+        subprocess.run(
+            ["git", "status", "--porcelain", "--untracked-files=no"], capture_output=True, text=True, cwd=ROOT
+        ).stdout.strip()
+        != ""
+    )
+    meta = dict(
+        date=datetime.datetime.now().isoformat(timespec="seconds"),
+        nproc=os.cpu_count(),
+        cpu=cpu,
+        commit=commit + ("+uncommitted changes" if dirty else ""),
+        size=a.size,
+        seconds=a.seconds,
+        command="/usr/bin/python3 bench/contention.py " + " ".join(argv if argv is not None else sys.argv[1:]),
+    )
     out = Path(a.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.with_suffix(".json").write_text(json.dumps(dict(meta=meta, points=rows, end_to_end=e2e), indent=2) + "\n")

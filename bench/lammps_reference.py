@@ -15,10 +15,11 @@ counterpart: the box is closed (boundary f f f) and the contacts across the seam
 (3.8 % of the contacts of the kc/kp = 0.2 state at t = 30 s).
 
 Then, unless --no-ours, our engine runs the same state (as bench/checkpoint_speed.py: the Luding
-law, averagers on) on --threads threads (default 1; LAMMPS on --procs MPI ranks, default 1). Prints one JSON object: LAMMPS's particle-steps/s from its
-"Loop time" (best of the repetitions), its neighbours per atom and pair/neighbour shares of the
-time, and ours. Both count every particle, wall particles included (the particle-steps of
-our benchmarks). Run it on an otherwise idle machine (pause a running sweep with kill -STOP).
+law, averagers on) on --threads threads (default 1; LAMMPS on --procs MPI ranks, default 1).
+Prints one JSON object: LAMMPS's particle-steps/s from its "Loop time" (best of the repetitions),
+its neighbours per atom and pair/neighbour shares of the time, and ours. Both count every
+particle, wall particles included (the particle-steps of our benchmarks). Run it on an otherwise
+idle machine (pause a running sweep with kill -STOP).
 """
 from __future__ import annotations
 
@@ -40,8 +41,7 @@ FREE, FIXED, KINEMATIC = 0, 1, 2  # BodyKind (yade_ext/core/snapshot.hpp)
 LAMMPS_TYPE = {FREE: 1, FIXED: 2, KINEMATIC: 3}
 
 
-def write_data(path: Path, position, velocity, angular_velocity, radius, kind, density,
-               margin: float) -> dict:
+def write_data(path: Path, position, velocity, angular_velocity, radius, kind, density, margin: float) -> dict:
     """LAMMPS `atom_style sphere` data file (ids 1..N, types 1 free, 2 fixed, 3 rotating).
 
     Returns the box and the counts per type. ``margin`` [m] pads the bounding box of the spheres.
@@ -50,21 +50,24 @@ def write_data(path: Path, position, velocity, angular_velocity, radius, kind, d
     radius = np.asarray(radius, float)
     kind = np.asarray(kind)
     n = len(radius)
-    if position.shape != (n, 3) or np.asarray(velocity).shape != (n, 3) or \
-            np.asarray(angular_velocity).shape != (n, 3) or kind.shape != (n,):
-        raise ValueError("write_data: position, velocity, angular_velocity must be (N, 3) and "
-                         f"kind (N,) for N = {n} radii")
+    if (
+        position.shape != (n, 3)
+        or np.asarray(velocity).shape != (n, 3)
+        or np.asarray(angular_velocity).shape != (n, 3)
+        or kind.shape != (n,)
+    ):
+        raise ValueError(
+            "write_data: position, velocity, angular_velocity must be (N, 3) and " f"kind (N,) for N = {n} radii"
+        )
     unknown = set(np.unique(kind).tolist()) - set(LAMMPS_TYPE)
     if unknown:
-        raise ValueError(f"write_data: kind values {sorted(unknown)} are not 0 (free), 1 (fixed) "
-                         "or 2 (kinematic)")
+        raise ValueError(f"write_data: kind values {sorted(unknown)} are not 0 (free), 1 (fixed) " "or 2 (kinematic)")
     if not (density > 0 and margin >= 0):
         raise ValueError(f"write_data: density = {density} must be > 0 and margin = {margin} >= 0")
     lo = (position - radius[:, None]).min(axis=0) - margin
     hi = (position + radius[:, None]).max(axis=0) + margin
     types = np.vectorize(LAMMPS_TYPE.get)(kind) if n else np.zeros(0, int)
-    lines = ["LAMMPS data file: split-bottom state (bench/lammps_reference.py)", "",
-             f"{n} atoms", "3 atom types", ""]
+    lines = ["LAMMPS data file: split-bottom state (bench/lammps_reference.py)", "", f"{n} atoms", "3 atom types", ""]
     for axis, a, b in zip("xyz", lo, hi):
         lines.append(f"{a:.17g} {b:.17g} {axis}lo {axis}hi")
     lines += ["", "Atoms # sphere", ""]
@@ -76,13 +79,19 @@ def write_data(path: Path, position, velocity, angular_velocity, radius, kind, d
         v, w = velocity[i], angular_velocity[i]
         lines.append(f"{i + 1} {v[0]:.17g} {v[1]:.17g} {v[2]:.17g} {w[0]:.17g} {w[1]:.17g} {w[2]:.17g}")
     path.write_text("\n".join(lines) + "\n")
-    return {"box_lo": lo.tolist(), "box_hi": hi.tolist(),
-            "counts": {name: int(np.count_nonzero(kind == k))
-                       for name, k in (("free", FREE), ("fixed", FIXED), ("kinematic", KINEMATIC))}}
+    return {
+        "box_lo": lo.tolist(),
+        "box_hi": hi.tolist(),
+        "counts": {
+            name: int(np.count_nonzero(kind == k))
+            for name, k in (("free", FREE), ("fixed", FIXED), ("kinematic", KINEMATIC))
+        },
+    }
 
 
-def lammps_input(steps: int, dt: float, skin: float, kn: float, gamma_n: float, mu: float,
-                 gravity: float, omega: float) -> str:
+def lammps_input(
+    steps: int, dt: float, skin: float, kn: float, gamma_n: float, mu: float, gravity: float, omega: float
+) -> str:
     """The LAMMPS input: read the data, the Hookean history law, a setup run, then `steps`."""
     rotate = ""
     if omega != 0:
@@ -121,11 +130,17 @@ def parse_log(text: str) -> dict:
     if not loops:
         raise ValueError("no 'Loop time of ...' line in the LAMMPS output")
     t, procs, steps, atoms = loops[-1]
-    tail = text[text.rfind("Loop time of"):]
+    tail = text[text.rfind("Loop time of") :]
     shares = {name.lower(): float(pct) for name, pct in SECTION.findall(tail)}
     neighs = NEIGHS.findall(tail)
-    return {"loop_time_s": float(t), "procs": int(procs), "steps": int(steps), "atoms": int(atoms),
-            "percent": shares, "neighs_per_atom": float(neighs[-1]) if neighs else math.nan}
+    return {
+        "loop_time_s": float(t),
+        "procs": int(procs),
+        "steps": int(steps),
+        "atoms": int(atoms),
+        "percent": shares,
+        "neighs_per_atom": float(neighs[-1]) if neighs else math.nan,
+    }
 
 
 def run_lammps(lmp: str, folder: Path, procs: int = 1) -> dict:
@@ -139,8 +154,9 @@ def run_lammps(lmp: str, folder: Path, procs: int = 1) -> dict:
     done = subprocess.run(cmd, cwd=folder, env=env, capture_output=True, text=True)
     log = (folder / "log.lammps").read_text() if (folder / "log.lammps").is_file() else ""
     if done.returncode != 0:
-        raise SystemExit(f"lammps_reference.py: {lmp} failed (exit {done.returncode}): "
-                         f"{(done.stderr or log)[-800:]}")
+        raise SystemExit(
+            f"lammps_reference.py: {lmp} failed (exit {done.returncode}): " f"{(done.stderr or log)[-800:]}"
+        )
     return parse_log(log)
 
 
@@ -154,8 +170,7 @@ def main(argv=None) -> int:
     ap.add_argument("--threads", type=int, default=1, help="our engine's OpenMP threads (>= 1)")
     ap.add_argument("--no-ours", action="store_true", help="only LAMMPS")
     a = ap.parse_args(argv)
-    for name, value in (("--steps", a.steps), ("--reps", a.reps), ("--procs", a.procs),
-                        ("--threads", a.threads)):
+    for name, value in (("--steps", a.steps), ("--reps", a.reps), ("--procs", a.procs), ("--threads", a.threads)):
         if value < 1:
             ap.error(f"{name} = {value} is invalid: must be >= 1")
     lmp = shutil.which(a.lmp)
@@ -163,47 +178,73 @@ def main(argv=None) -> int:
         ap.error(f"--lmp = {a.lmp!r}: not found (Debian: apt-get install lammps)")
     cfg_path, ck = a.run_dir / "config.json", a.run_dir / "checkpoint" / "state.npz"
     if not cfg_path.is_file() or not ck.is_file():
-        ap.error(f"{a.run_dir} has no config.json and checkpoint/state.npz (RUN_DIR must be a "
-                 "shear run directory with a checkpoint)")
+        ap.error(
+            f"{a.run_dir} has no config.json and checkpoint/state.npz (RUN_DIR must be a "
+            "shear run directory with a checkpoint)"
+        )
     saved = json.loads(cfg_path.read_text())
     par = saved["parameters"]
     with np.load(ck) as st:
-        state = {k: np.asarray(st[k]) for k in ("position", "velocity", "angular_velocity",
-                                                "radius", "kind", "kin_omega", "dt", "gravity")}
+        state = {
+            k: np.asarray(st[k])
+            for k in ("position", "velocity", "angular_velocity", "radius", "kind", "kin_omega", "dt", "gravity")
+        }
     mean_radius = float(par["mean_radius"])
     m_mean = float(par["density"]) * 4.0 / 3.0 * math.pi * mean_radius**3
     kin = state["kind"] == KINEMATIC
     omega = float(np.median(state["kin_omega"][kin])) if kin.any() else 0.0
-    out = {"run_dir": str(a.run_dir), "particles": int(len(state["radius"])), "steps": a.steps,
-           "reps": a.reps}
+    out = {"run_dir": str(a.run_dir), "particles": int(len(state["radius"])), "steps": a.steps, "reps": a.reps}
     with tempfile.TemporaryDirectory(prefix="lammps_reference_") as tmp:
         folder = Path(tmp)
-        out["data"] = write_data(folder / "data.packing", state["position"], state["velocity"],
-                                 state["angular_velocity"], state["radius"], state["kind"],
-                                 float(par["density"]), margin=4 * mean_radius)
+        out["data"] = write_data(
+            folder / "data.packing",
+            state["position"],
+            state["velocity"],
+            state["angular_velocity"],
+            state["radius"],
+            state["kind"],
+            float(par["density"]),
+            margin=4 * mean_radius,
+        )
         # LAMMPS's gamma_n is per unit effective mass: ours [kg/s] over the mean pair's m_eff.
-        (folder / "in.bench").write_text(lammps_input(
-            a.steps, float(state["dt"]), 0.2 * mean_radius, float(par["k1"]),
-            float(par["gamma_n"]) / (0.5 * m_mean), float(par["friction"]),
-            float(np.linalg.norm(state["gravity"])), omega))
+        (folder / "in.bench").write_text(
+            lammps_input(
+                a.steps,
+                float(state["dt"]),
+                0.2 * mean_radius,
+                float(par["k1"]),
+                float(par["gamma_n"]) / (0.5 * m_mean),
+                float(par["friction"]),
+                float(np.linalg.norm(state["gravity"])),
+                omega,
+            )
+        )
         runs = [run_lammps(lmp, folder, a.procs) for _ in range(a.reps)]
     best = min(runs, key=lambda r: r["loop_time_s"])
-    out["lammps"] = dict(best, particle_steps_per_s=best["atoms"] * best["steps"] / best["loop_time_s"],
-                         all_loop_times_s=[r["loop_time_s"] for r in runs])
+    out["lammps"] = dict(
+        best,
+        particle_steps_per_s=best["atoms"] * best["steps"] / best["loop_time_s"],
+        all_loop_times_s=[r["loop_time_s"] for r in runs],
+    )
     if not a.no_ours:
         sys.path.insert(0, str(ROOT))
         sys.path.insert(0, str(ROOT / "scenarios"))
         sys.path.insert(0, str(ROOT / "bench"))
         import checkpoint_speed  # noqa: E402
         import split_bottom as sb  # noqa: E402
+
         ye = sb.import_engine()
         with tempfile.TemporaryDirectory(prefix="lammps_reference_ours_") as scratch:
             scene = checkpoint_speed.load_run(ye, a.run_dir, a.threads, Path(scratch))
             times = checkpoint_speed.time_steps(scene, a.steps, a.reps)
         n = out["particles"]
-        out["ours"] = {"threads": a.threads, "best_time_s": min(times), "all_times_s": times,
-                       "particle_steps_per_s": n * a.steps / min(times),
-                       "contacts": int(len(scene.contacts()["id_i"]))}
+        out["ours"] = {
+            "threads": a.threads,
+            "best_time_s": min(times),
+            "all_times_s": times,
+            "particle_steps_per_s": n * a.steps / min(times),
+            "contacts": int(len(scene.contacts()["id_i"])),
+        }
         out["ours_over_lammps"] = out["ours"]["particle_steps_per_s"] / out["lammps"]["particle_steps_per_s"]
     print(json.dumps(out, indent=1))
     return 0

@@ -29,9 +29,22 @@ import split_bottom as sb  # noqa: E402
 
 
 def point(threads: int, seconds: float) -> dict:
-    res = subprocess.run(["/usr/bin/python3", str(ROOT / "bench" / "whole_run.py"), "--size", "paper",
-                          "--threads", str(threads), "--seconds", str(seconds)],
-                         cwd=ROOT, capture_output=True, text=True, check=True)
+    res = subprocess.run(
+        [
+            "/usr/bin/python3",
+            str(ROOT / "bench" / "whole_run.py"),
+            "--size",
+            "paper",
+            "--threads",
+            str(threads),
+            "--seconds",
+            str(seconds),
+        ],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        check=True,
+    )
     return json.loads(res.stdout.strip().splitlines()[-1])
 
 
@@ -57,31 +70,51 @@ def main(argv=None) -> int:
             r = point(threads, a.seconds)
             r["repeat"] = rep
             rows.append(r)
-            print(f"[paper_speed] repeat {rep}, {threads} thread(s): {r['particle_steps_per_s']:.3g} particle-steps/s",
-                  flush=True)
+            print(
+                f"[paper_speed] repeat {rep}, {threads} thread(s): {r['particle_steps_per_s']:.3g} particle-steps/s",
+                flush=True,
+            )
     cfg = sb.resolve("paper", {})
-    out = dict(command="/usr/bin/python3 bench/paper_speed.py " + " ".join(argv if argv is not None else sys.argv[1:]),
-               time=time.strftime("%Y-%m-%dT%H:%M:%S"), load_average_end=os.getloadavg()[0],
-               cpu_count=os.cpu_count(), points=rows, summary={})
+    out = dict(
+        command="/usr/bin/python3 bench/paper_speed.py " + " ".join(argv if argv is not None else sys.argv[1:]),
+        time=time.strftime("%Y-%m-%dT%H:%M:%S"),
+        load_average_end=os.getloadavg()[0],
+        cpu_count=os.cpu_count(),
+        points=rows,
+        summary={},
+    )
     n = rows[0]["particles"]
     for threads in (1, 2):
         rates = [r["particle_steps_per_s"] for r in rows if r["threads"] == threads]
         med = statistics.median(rates)
         out["summary"][str(threads)] = dict(
-            median=med, low=min(rates), high=max(rates), per_core=med / threads,
+            median=med,
+            low=min(rates),
+            high=max(rates),
+            per_core=med / threads,
             ns_per_particle_step=1e9 / med * threads,
-            paper_run_hours={f"{dt:g}": n * cfg["t_end"] / dt / med / 3600 for dt in dts})
+            paper_run_hours={f"{dt:g}": n * cfg["t_end"] / dt / med / 3600 for dt in dts},
+        )
     Path(a.out + ".json").write_text(json.dumps(out, indent=1))
-    L = [f"# Paper-preset speed ({out['time']}, {out['cpu_count']} cores, load average at the end "
-         f"{out['load_average_end']:.2f})", "", f"Command: `{out['command']}`", "",
-         f"Packing: the paper's 90° wedge, {rows[0]['mobile']} mobile of {n} particles "
-         f"(`bench/whole_run.py --size paper`), {rows[0]['contacts_per_particle']:.2f} contacts per particle.", "",
-         "| threads | particle-steps/s (median) | range | per core | ns per particle-step × threads | "
-         + " | ".join(f"paper run (t_end = {cfg['t_end']:g} s) at dt = {dt * 1e6:g} µs [h]" for dt in dts) + " |",
-         "|---|---|---|---|---|" + "---|" * len(dts)]
+    L = [
+        f"# Paper-preset speed ({out['time']}, {out['cpu_count']} cores, load average at the end "
+        f"{out['load_average_end']:.2f})",
+        "",
+        f"Command: `{out['command']}`",
+        "",
+        f"Packing: the paper's 90° wedge, {rows[0]['mobile']} mobile of {n} particles "
+        f"(`bench/whole_run.py --size paper`), {rows[0]['contacts_per_particle']:.2f} contacts per particle.",
+        "",
+        "| threads | particle-steps/s (median) | range | per core | ns per particle-step × threads | "
+        + " | ".join(f"paper run (t_end = {cfg['t_end']:g} s) at dt = {dt * 1e6:g} µs [h]" for dt in dts)
+        + " |",
+        "|---|---|---|---|---|" + "---|" * len(dts),
+    ]
     for t, s in out["summary"].items():
-        L.append(f"| {t} | {s['median']:.3g} | {s['low']:.3g}–{s['high']:.3g} | {s['per_core']:.3g} | "
-                 f"{s['ns_per_particle_step']:.0f} | " + " | ".join(f"{h:.1f}" for h in s["paper_run_hours"].values()) + " |")
+        L.append(
+            f"| {t} | {s['median']:.3g} | {s['low']:.3g}–{s['high']:.3g} | {s['per_core']:.3g} | "
+            f"{s['ns_per_particle_step']:.0f} | " + " | ".join(f"{h:.1f}" for h in s["paper_run_hours"].values()) + " |"
+        )
     Path(a.out + ".md").write_text("\n".join(L) + "\n")
     print("\n".join(L))
     return 0

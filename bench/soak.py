@@ -82,10 +82,16 @@ def cpu_model() -> str:
 
 def git_commit() -> str:
     try:
-        sha = subprocess.run(["git", "rev-parse", "HEAD"], cwd=ROOT, capture_output=True, text=True,
-                             timeout=30).stdout.strip()
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=ROOT,
-                               capture_output=True, text=True, timeout=30).stdout.strip()
+        sha = subprocess.run(
+            ["git", "rev-parse", "HEAD"], cwd=ROOT, capture_output=True, text=True, timeout=30
+        ).stdout.strip()
+        dirty = subprocess.run(
+            ["git", "status", "--porcelain", "--untracked-files=no"],
+            cwd=ROOT,
+            capture_output=True,
+            text=True,
+            timeout=30,
+        ).stdout.strip()
         return sha + (" (working tree modified)" if dirty else "")
     except (OSError, subprocess.SubprocessError):
         return "unknown"
@@ -112,9 +118,15 @@ def worst_contact(scene, cfg) -> tuple[float, dict | None]:
     q = int(np.argmax(ratio))
     a, b = int(i[q]), int(j[q])
     return float(ratio[q]), dict(
-        id_i=a, id_j=b, kind_i=int(kinds[a]), kind_j=int(kinds[b]) if b >= 0 else "wall",
-        r_i=float(np.hypot(pos[a, 0], pos[a, 1])), z_i=float(pos[a, 2]), radius_i=float(radii[a]),
-        r_split=cfg["r_split"])
+        id_i=a,
+        id_j=b,
+        kind_i=int(kinds[a]),
+        kind_j=int(kinds[b]) if b >= 0 else "wall",
+        r_i=float(np.hypot(pos[a, 0], pos[a, 1])),
+        z_i=float(pos[a, 2]),
+        radius_i=float(radii[a]),
+        r_split=cfg["r_split"],
+    )
 
 
 def parse_args(argv=None):
@@ -123,11 +135,13 @@ def parse_args(argv=None):
     ap.add_argument("--kc-ratio", type=float, default=0.5, help="adhesion kc/kp (default 0.5)")
     ap.add_argument("--steps", type=int, default=1_000_000, help="shear steps (default 10^6)")
     ap.add_argument("--sample-every", type=int, default=10_000, help="steps per sample (default 10^4)")
-    ap.add_argument("--checkpoint-every", type=int, default=100_000,
-                    help="steps between checkpoints (default 10^5)")
+    ap.add_argument("--checkpoint-every", type=int, default=100_000, help="steps between checkpoints (default 10^5)")
     ap.add_argument("--threads", type=int, default=1, help="OpenMP threads (default 1)")
-    ap.add_argument("--out", default=str(ROOT / "bench" / "results"),
-                    help="folder for soak.json and soak.md (default bench/results)")
+    ap.add_argument(
+        "--out",
+        default=str(ROOT / "bench" / "results"),
+        help="folder for soak.json and soak.md (default bench/results)",
+    )
     a = ap.parse_args(argv)
     for name in ("n_particles", "steps", "sample_every", "checkpoint_every"):
         if getattr(a, name) < 1:
@@ -145,10 +159,19 @@ def main(argv=None) -> int:
 
     dt = sb.PRESETS["smoke"]["dt"]
     t_end = args.steps * dt
-    cfg = sb.resolve("smoke", dict(
-        n_particles=args.n_particles, kc_ratio=args.kc_ratio, t_end=t_end, t_avg_start=0.0,
-        avg_interval=args.sample_every * dt, checkpoint_interval=args.checkpoint_every * dt,
-        settle_max_time=0.3, threads=args.threads))
+    cfg = sb.resolve(
+        "smoke",
+        dict(
+            n_particles=args.n_particles,
+            kc_ratio=args.kc_ratio,
+            t_end=t_end,
+            t_avg_start=0.0,
+            avg_interval=args.sample_every * dt,
+            checkpoint_interval=args.checkpoint_every * dt,
+            settle_max_time=0.3,
+            threads=args.threads,
+        ),
+    )
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     started = _dt.datetime.now(_dt.timezone.utc)
@@ -168,8 +191,10 @@ def main(argv=None) -> int:
     scene = run.scene
     run.phi_start, run.t_phi_start, run.wall_time = np.zeros(len(scene)), 0.0, 0.0
     n_all, n_mob = len(scene), int(np.sum(scene.kinds == sb.KIND_MOBILE))
-    log(f"{n_mob} mobile + {n_all - n_mob} wall particles, dt = {scene.dt:g} s, kc/kp = {args.kc_ratio}, "
-        f"{args.steps} steps, threads {args.threads}")
+    log(
+        f"{n_mob} mobile + {n_all - n_mob} wall particles, dt = {scene.dt:g} s, kc/kp = {args.kc_ratio}, "
+        f"{args.steps} steps, threads {args.threads}"
+    )
 
     samples = []
     blow_up = None
@@ -186,15 +211,29 @@ def main(argv=None) -> int:
             ekin, eel = scene.kinetic_energy(), scene.elastic_energy()
             ov, worst = worst_contact(scene, cfg)
             rss, hwm = rss_kib()
-            samples.append(dict(checkpoint=bool(scene.step % args.checkpoint_every == 0), step=int(scene.step), time=float(scene.time), e_kin=ekin, e_el=eel,
-                                e_total=ekin + eel, contacts=int(scene.contact_count()),
-                                max_overlap_over_radius=ov, worst_contact=worst, rss_kib=rss, hwm_kib=hwm,
-                                steps_per_s=args.sample_every / wall))
+            samples.append(
+                dict(
+                    checkpoint=bool(scene.step % args.checkpoint_every == 0),
+                    step=int(scene.step),
+                    time=float(scene.time),
+                    e_kin=ekin,
+                    e_el=eel,
+                    e_total=ekin + eel,
+                    contacts=int(scene.contact_count()),
+                    max_overlap_over_radius=ov,
+                    worst_contact=worst,
+                    rss_kib=rss,
+                    hwm_kib=hwm,
+                    steps_per_s=args.sample_every / wall,
+                )
+            )
             if len(samples) % 10 == 0 or scene.step >= args.steps:
                 s = samples[-1]
-                log(f"step {s['step']}: E = {s['e_total']:.4g} J (kin {s['e_kin']:.3g}, el {s['e_el']:.3g}), "
+                log(
+                    f"step {s['step']}: E = {s['e_total']:.4g} J (kin {s['e_kin']:.3g}, el {s['e_el']:.3g}), "
                     f"{s['contacts']} contacts, max overlap {ov:.3g} a, RSS {rss / 1024:.1f} MiB, "
-                    f"{s['steps_per_s']:.0f} steps/s")
+                    f"{s['steps_per_s']:.0f} steps/s"
+                )
     except ye.BlowUpError as e:
         blow_up = str(e)
         log(f"BLOW-UP: {e}")
@@ -213,44 +252,79 @@ def main(argv=None) -> int:
     warm = next((k for k, x in enumerate(samples) if x["checkpoint"]), 0)
     growth_mib = float(rss[-1] - rss[warm]) / 1024
     tail = np.arange(warm, len(rss))
-    slope = (float(np.polyfit([samples[k]["step"] for k in tail], rss[tail] / 1024, 1)[0]) * 1e6
-             if len(tail) >= 3 else math.nan)
+    slope = (
+        float(np.polyfit([samples[k]["step"] for k in tail], rss[tail] / 1024, 1)[0]) * 1e6
+        if len(tail) >= 3
+        else math.nan
+    )
     memory_flat = growth_mib <= RSS_FLAT_LIMIT_MIB
     steps_done = int(scene.step)
     result = dict(
         date=started.isoformat(timespec="seconds"),
-        machine=dict(host=platform.node(), nproc=nproc(), cpu_model=cpu_model(),
-                     python=platform.python_version(), loadavg_start=load_start,
-                     loadavg_end=os.getloadavg()),
+        machine=dict(
+            host=platform.node(),
+            nproc=nproc(),
+            cpu_model=cpu_model(),
+            python=platform.python_version(),
+            loadavg_start=load_start,
+            loadavg_end=os.getloadavg(),
+        ),
         git_commit=git_commit(),
         command="nice /usr/bin/python3 bench/soak.py " + " ".join(argv if argv is not None else sys.argv[1:]),
-        config=dict(preset="smoke", n_mobile=n_mob, n_wall=n_all - n_mob, n_total=n_all, dt=scene.dt,
-                    kc_ratio=args.kc_ratio, steps=args.steps, sample_every=args.sample_every,
-                    checkpoint_every=args.checkpoint_every, threads=args.threads,
-                    simulated_time_s=steps_done * scene.dt, f_rotation=cfg["f_rotation"]),
+        config=dict(
+            preset="smoke",
+            n_mobile=n_mob,
+            n_wall=n_all - n_mob,
+            n_total=n_all,
+            dt=scene.dt,
+            kc_ratio=args.kc_ratio,
+            steps=args.steps,
+            sample_every=args.sample_every,
+            checkpoint_every=args.checkpoint_every,
+            threads=args.threads,
+            simulated_time_s=steps_done * scene.dt,
+            f_rotation=cfg["f_rotation"],
+        ),
         results=dict(
-            steps_done=steps_done, blow_up=blow_up, preparation_wall_s=t_prep, loop_wall_s=loop_wall,
+            steps_done=steps_done,
+            blow_up=blow_up,
+            preparation_wall_s=t_prep,
+            loop_wall_s=loop_wall,
             steps_per_s=steps_done / max(run.wall_time, 1e-9),
             particle_steps_per_s=n_all * steps_done / max(run.wall_time, 1e-9),
-            steps_per_s_chunk_min=float(sps.min()), steps_per_s_chunk_max=float(sps.max()),
-            energy_total_min_J=float(np.min(e)), energy_total_max_J=float(np.max(e)),
-            energy_total_median_J=med, energy_total_first_J=float(e[0]), energy_total_last_J=float(e[-1]),
+            steps_per_s_chunk_min=float(sps.min()),
+            steps_per_s_chunk_max=float(sps.max()),
+            energy_total_min_J=float(np.min(e)),
+            energy_total_max_J=float(np.max(e)),
+            energy_total_median_J=med,
+            energy_total_first_J=float(e[0]),
+            energy_total_last_J=float(e[-1]),
             energy_kinetic_max_J=max((s["e_kin"] for s in samples), default=math.nan),
             energy_elastic_max_J=max((s["e_el"] for s in samples), default=math.nan),
             max_overlap_over_radius=max((s["max_overlap_over_radius"] for s in samples), default=math.nan),
             max_overlap_sample=max(samples, key=lambda s: s["max_overlap_over_radius"]) if samples else None,
             blow_up_guard_fraction=scene.max_overlap_fraction,
-            samples_above_half_the_guard=[dict(step=x["step"], ratio=x["max_overlap_over_radius"], contact=x["worst_contact"])
-                                          for x in samples
-                                          if x["max_overlap_over_radius"] > 0.5 * scene.max_overlap_fraction],
+            samples_above_half_the_guard=[
+                dict(step=x["step"], ratio=x["max_overlap_over_radius"], contact=x["worst_contact"])
+                for x in samples
+                if x["max_overlap_over_radius"] > 0.5 * scene.max_overlap_fraction
+            ],
             energy_bounded=energy_bounded,
-            rss_first_MiB=float(rss[0]) / 1024, rss_last_MiB=float(rss[-1]) / 1024,
-            rss_max_MiB=float(rss.max()) / 1024, rss_min_MiB=float(rss.min()) / 1024,
-            rss_warm_step=samples[warm]["step"] if samples else 0, rss_warm_MiB=float(rss[warm]) / 1024,
-            rss_growth_MiB=growth_mib, rss_slope_MiB_per_1e6_steps=slope, memory_flat=memory_flat,
-            temp_files_left=leftovers),
-        criteria=dict(energy=f"all samples finite, no blow-up, max E <= {ENERGY_BOUND_FACTOR:g} x median E",
-                      memory=f"VmRSS(last sample) - VmRSS(first checkpoint) <= {RSS_FLAT_LIMIT_MIB:g} MiB"),
+            rss_first_MiB=float(rss[0]) / 1024,
+            rss_last_MiB=float(rss[-1]) / 1024,
+            rss_max_MiB=float(rss.max()) / 1024,
+            rss_min_MiB=float(rss.min()) / 1024,
+            rss_warm_step=samples[warm]["step"] if samples else 0,
+            rss_warm_MiB=float(rss[warm]) / 1024,
+            rss_growth_MiB=growth_mib,
+            rss_slope_MiB_per_1e6_steps=slope,
+            memory_flat=memory_flat,
+            temp_files_left=leftovers,
+        ),
+        criteria=dict(
+            energy=f"all samples finite, no blow-up, max E <= {ENERGY_BOUND_FACTOR:g} x median E",
+            memory=f"VmRSS(last sample) - VmRSS(first checkpoint) <= {RSS_FLAT_LIMIT_MIB:g} MiB",
+        ),
         samples=samples,
         log=lines,
     )
@@ -264,28 +338,40 @@ def where(sample) -> str:
     w = sample and sample.get("worst_contact")
     if not w:
         return ""
-    partner = {0: "a mobile particle", 1: "a static wall particle", 2: "a rotating wall particle",
-               "wall": "a smooth wall"}[w["kind_j"]]
-    return (f" at step {sample['step']}: particle {w['id_i']} (kind {w['kind_i']}, a = {w['radius_i'] * 1e3:.2f} mm, "
-            f"r = {w['r_i'] * 1e3:.2f} mm, z = {w['z_i'] * 1e3:.2f} mm; R_s = {w['r_split'] * 1e3:g} mm) "
-            f"against {partner} ({w['id_j']})")
+    partner = {
+        0: "a mobile particle",
+        1: "a static wall particle",
+        2: "a rotating wall particle",
+        "wall": "a smooth wall",
+    }[w["kind_j"]]
+    return (
+        f" at step {sample['step']}: particle {w['id_i']} (kind {w['kind_i']}, a = {w['radius_i'] * 1e3:.2f} mm, "
+        f"r = {w['r_i'] * 1e3:.2f} mm, z = {w['z_i'] * 1e3:.2f} mm; R_s = {w['r_split'] * 1e3:g} mm) "
+        f"against {partner} ({w['id_j']})"
+    )
 
 
 def markdown(r: dict) -> str:
     m, c, s = r["machine"], r["config"], r["results"]
     yes = lambda b: "yes" if b else "**NO**"  # noqa: E731
     out = [
-        "# Soak benchmark (bench/soak.py)", "",
-        f"- date: {r['date']}", f"- machine: {m['host']}, nproc {m['nproc']}, {m['cpu_model']}, "
+        "# Soak benchmark (bench/soak.py)",
+        "",
+        f"- date: {r['date']}",
+        f"- machine: {m['host']}, nproc {m['nproc']}, {m['cpu_model']}, "
         f"Python {m['python']}; load average at start {m['loadavg_start'][0]:.2f}, at end "
         f"{m['loadavg_end'][0]:.2f} (shared machine)",
-        f"- git commit: {r['git_commit']}", f"- command: `{r['command']}`", "",
+        f"- git commit: {r['git_commit']}",
+        f"- command: `{r['command']}`",
+        "",
         f"Smoke geometry (20° wedge, R_i/R_s/R_o = 20/45/60 mm, f_o = {c['f_rotation']} /s), "
         f"{c['n_mobile']} mobile + {c['n_wall']} wall particles, kc/kp = {c['kc_ratio']}, dt = {c['dt']:g} s, "
         f"{c['steps']} steps ({c['simulated_time_s']:g} s simulated) on {c['threads']} thread(s); "
         f"sample every {c['sample_every']} steps, checkpoint (atomic npz + fields) every "
-        f"{c['checkpoint_every']} steps. Settling beforehand: {s['preparation_wall_s']:.1f} s.", "",
-        "| figure | value |", "|---|---|",
+        f"{c['checkpoint_every']} steps. Settling beforehand: {s['preparation_wall_s']:.1f} s.",
+        "",
+        "| figure | value |",
+        "|---|---|",
         f"| steps done | {s['steps_done']}{' (BLOW-UP: ' + s['blow_up'] + ')' if s['blow_up'] else ''} |",
         f"| total energy E_kin + E_el: min / median / max [J] | {s['energy_total_min_J']:.4g} / "
         f"{s['energy_total_median_J']:.4g} / {s['energy_total_max_J']:.4g} |",
@@ -305,19 +391,30 @@ def markdown(r: dict) -> str:
         f"| particle-steps/s | {s['particle_steps_per_s']:.3g} |",
         f"| temporary files left by the checkpoints | {len(s['temp_files_left'])} |",
         f"| samples whose largest overlap exceeds half the guard | {len(s['samples_above_half_the_guard'])}"
-        + (": " + "; ".join(f"step {x['step']}: {x['ratio']:.3f}, particle {x['contact']['id_i']} at r = "
-                            f"{x['contact']['r_i'] * 1e3:.2f} mm, z = {x['contact']['z_i'] * 1e3:.2f} mm vs "
-                            f"{x['contact']['id_j']} (kind {x['contact']['kind_j']})"
-                            for x in s["samples_above_half_the_guard"]) if s["samples_above_half_the_guard"] else "")
+        + (
+            ": "
+            + "; ".join(
+                f"step {x['step']}: {x['ratio']:.3f}, particle {x['contact']['id_i']} at r = "
+                f"{x['contact']['r_i'] * 1e3:.2f} mm, z = {x['contact']['z_i'] * 1e3:.2f} mm vs "
+                f"{x['contact']['id_j']} (kind {x['contact']['kind_j']})"
+                for x in s["samples_above_half_the_guard"]
+            )
+            if s["samples_above_half_the_guard"]
+            else ""
+        )
         + " |",
-        "", "Every 10th sample:", "",
+        "",
+        "Every 10th sample:",
+        "",
         "| step | E_total [J] | E_kin [J] | E_el [J] | contacts | max δ/a | RSS [MiB] | steps/s |",
         "|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for k, x in enumerate(r["samples"]):
         if k % 10 == 9 or k == 0:
-            out.append(f"| {x['step']} | {x['e_total']:.4g} | {x['e_kin']:.3g} | {x['e_el']:.3g} | {x['contacts']} | "
-                       f"{x['max_overlap_over_radius']:.3g} | {x['rss_kib'] / 1024:.2f} | {x['steps_per_s']:.0f} |")
+            out.append(
+                f"| {x['step']} | {x['e_total']:.4g} | {x['e_kin']:.3g} | {x['e_el']:.3g} | {x['contacts']} | "
+                f"{x['max_overlap_over_radius']:.3g} | {x['rss_kib'] / 1024:.2f} | {x['steps_per_s']:.0f} |"
+            )
     return "\n".join(out) + "\n"
 
 

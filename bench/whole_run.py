@@ -88,8 +88,9 @@ def tile(state: dict, wedge: float, k: int) -> tuple[dict, float]:
         for key in ("history_tangential_spring", "history_rolling_spring"):
             v = state[key] @ rot[m].T
             cols[key].append(np.where(swap[:, None], -v, v))
-        cols["history_torsion_spring"].append(np.where(swap, -state["history_torsion_spring"],
-                                                       state["history_torsion_spring"]))
+        cols["history_torsion_spring"].append(
+            np.where(swap, -state["history_torsion_spring"], state["history_torsion_spring"])
+        )
     for key, parts in cols.items():
         out[key] = np.concatenate(parts)
     # The scene's periodic opening comes from the state (set_state): without this the copies would
@@ -157,14 +158,25 @@ def measure(size: str, threads: int, seconds: float, fixed_steps: int = 0, scala
     step_time = wall / steps
     rate = n * steps / wall
     return dict(
-        size=size, preset=preset, tiles=tiles, particles=n, mobile=int(np.sum(scene.kinds == sb.KIND_MOBILE)),
-        threads=threads, batch_kernel=scene.batch_kernel and ye.Scene.batch_kernel_available,
-        steps=steps, wall_s=wall, particle_steps_per_s=rate,
-        particle_steps_per_s_per_core=rate / threads, ns_per_particle_step=1e9 / rate * threads,
-        contacts_per_particle=scene.contact_count() / n, pairs_per_particle=scene.n_pairs / n,
+        size=size,
+        preset=preset,
+        tiles=tiles,
+        particles=n,
+        mobile=int(np.sum(scene.kinds == sb.KIND_MOBILE)),
+        threads=threads,
+        batch_kernel=scene.batch_kernel and ye.Scene.batch_kernel_available,
+        steps=steps,
+        wall_s=wall,
+        particle_steps_per_s=rate,
+        particle_steps_per_s_per_core=rate / threads,
+        ns_per_particle_step=1e9 / rate * threads,
+        contacts_per_particle=scene.contact_count() / n,
+        pairs_per_particle=scene.n_pairs / n,
         engine_fraction={k.split("(")[0]: (v / total if total > 0 else 0.0) for k, v in split.items()},
-        averager_snapshot_s=snap, averager_share_at_default_interval=snap / (snap + steps_per_snapshot * step_time),
-        peak_rss_bytes=peak_rss_bytes(), scene_rss_bytes=rss_bytes() - rss0,
+        averager_snapshot_s=snap,
+        averager_share_at_default_interval=snap / (snap + steps_per_snapshot * step_time),
+        peak_rss_bytes=peak_rss_bytes(),
+        scene_rss_bytes=rss_bytes() - rss0,
         bytes_per_particle=(rss_bytes() - rss0) / n,
     )
 
@@ -174,10 +186,17 @@ def main(argv=None) -> int:
     ap.add_argument("--size", choices=list(SIZES), required=True)
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--seconds", type=float, default=15.0, help="measured wall time per point [s]")
-    ap.add_argument("--steps", type=int, default=0,
-                    help="measure exactly this many steps instead of --seconds (A/B of two builds), >= 0")
-    ap.add_argument("--scalar-kernel", action="store_true",
-                    help="contacts through the scalar kernel only (Scene.batch_kernel = False; same bits)")
+    ap.add_argument(
+        "--steps",
+        type=int,
+        default=0,
+        help="measure exactly this many steps instead of --seconds (A/B of two builds), >= 0",
+    )
+    ap.add_argument(
+        "--scalar-kernel",
+        action="store_true",
+        help="contacts through the scalar kernel only (Scene.batch_kernel = False; same bits)",
+    )
     a = ap.parse_args(argv)
     if a.threads < 1:
         ap.error("--threads must be >= 1")

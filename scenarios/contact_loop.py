@@ -124,23 +124,33 @@ class _Parser(argparse.ArgumentParser):
 
 def build_parser(specs):
     """The command line; material defaults, units and ranges come from the law's spec table."""
-    p = _Parser(prog=PROG, description=__doc__.split("\n\n")[0],
-                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = _Parser(prog=PROG, description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter)
     for opt, name in MATERIAL_OPTIONS.items():
         s = specs[name]
         what = "static_friction = dynamic_friction" if opt == "mu" else name
         doc = "Coulomb friction coefficient" if opt == "mu" else s["doc"]
-        p.add_argument("--" + opt.replace("_", "-"), dest=opt, type=float, default=s["default"],
-                       help=f"{doc} ({what}) [{s['unit']}], {s['range']}; "
-                       f"default {s['default']:g}")
-    p.add_argument("--coulomb-reference", choices=("shifted", "absolute"), default="shifted",
-                   help="Coulomb limit mu (f_n + kc delta) (Luding 2008) or mu |f_n| (YADE)")
+        p.add_argument(
+            "--" + opt.replace("_", "-"),
+            dest=opt,
+            type=float,
+            default=s["default"],
+            help=f"{doc} ({what}) [{s['unit']}], {s['range']}; " f"default {s['default']:g}",
+        )
+    p.add_argument(
+        "--coulomb-reference",
+        choices=("shifted", "absolute"),
+        default="shifted",
+        help="Coulomb limit mu (f_n + kc delta) (Luding 2008) or mu |f_n| (YADE)",
+    )
     p.add_argument("--radius", type=float, default=1e-3, help="radius of both spheres [m] (> 0)")
-    p.add_argument("--path", type=str, default="0,0.06,0.02,0,0.10,0.03,-0.01",
-                   help="overlaps in units of the radius, comma-separated, each in "
-                   f"[{PATH_RANGE[0]:g}, {PATH_RANGE[1]:g}], at least 2")
-    p.add_argument("--speed", type=float, default=0.01,
-                   help="largest speed of the moving sphere [m/s] (> 0)")
+    p.add_argument(
+        "--path",
+        type=str,
+        default="0,0.06,0.02,0,0.10,0.03,-0.01",
+        help="overlaps in units of the radius, comma-separated, each in "
+        f"[{PATH_RANGE[0]:g}, {PATH_RANGE[1]:g}], at least 2",
+    )
+    p.add_argument("--speed", type=float, default=0.01, help="largest speed of the moving sphere [m/s] (> 0)")
     p.add_argument("--dt", type=float, default=1e-6, help="time step [s] (> 0)")
     p.add_argument("--out", type=str, default="loop.csv", help="CSV file; the PNG goes beside it")
     p.add_argument("--no-plot", action="store_true", help="write the CSV only")
@@ -162,8 +172,10 @@ def check_inputs(args):
     if not problems:
         steps = sum(n for _, _, n in segments(path, args.radius, args.speed, args.dt)) + 1
         if steps > MAX_STEPS:
-            problems.append(f"--dt = {args.dt:g} is invalid: the path needs {steps} steps, "
-                            f"more than {MAX_STEPS}; use a larger --dt or --speed")
+            problems.append(
+                f"--dt = {args.dt:g} is invalid: the path needs {steps} steps, "
+                f"more than {MAX_STEPS}; use a larger --dt or --speed"
+            )
     if problems:
         raise InputError(problems)
     return path
@@ -182,7 +194,7 @@ def make_material(ye, args):
             for opt, name in MATERIAL_OPTIONS.items():
                 prefix = f"HystereticAdhesiveMat.{name} ="
                 if msg.startswith(prefix):
-                    msg = f"--{opt.replace('_', '-')} ({name}) =" + msg[len(prefix):]
+                    msg = f"--{opt.replace('_', '-')} ({name}) =" + msg[len(prefix) :]
                     break
             lines.append(msg.replace("HystereticAdhesiveMat.", ""))
         raise InputError(lines) from None
@@ -203,8 +215,13 @@ def run_probe(ye, mat, path, radius, speed, dt):
     mover = scene.add_sphere(position=(0.0, 0.0, z0), radius=radius, material=m, kind="kinematic")
     scene.gravity = (0.0, 0.0, 0.0)
     scene.dt = dt
-    scene.engines = [ye.ForceResetter(), ye.VerletCollider(skin=0.2 * radius, sort_every=0),
-                     ye.InteractionLoop(), ye.NewtonIntegrator(damping=0.0), ye.KinematicMotion()]
+    scene.engines = [
+        ye.ForceResetter(),
+        ye.VerletCollider(skin=0.2 * radius, sort_every=0),
+        ye.InteractionLoop(),
+        ye.NewtonIntegrator(damping=0.0),
+        ye.KinematicMotion(),
+    ]
     scene.check()
     start_at, k = {}, 0
     for a, b, n in segments(path, radius, speed, dt):
@@ -255,23 +272,26 @@ def plot_loop(png, overlap, fn, radius, args):
     fig, ax = plt.subplots(figsize=(6, 4.5), dpi=120)
     lo, hi = min(0.0, min(overlap)), max(overlap)
     xs = [lo + (hi - lo) * q / 100 for q in range(101)]
-    guides = [(r"$k_1\delta$", lambda d: args.k1 * d),
-              (r"$k_p(\delta-\phi_f a_{12})$", lambda d: args.kp * (d - args.phi_f * radius))]
+    guides = [
+        (r"$k_1\delta$", lambda d: args.k1 * d),
+        (r"$k_p(\delta-\phi_f a_{12})$", lambda d: args.kp * (d - args.phi_f * radius)),
+    ]
     if args.kc > 0:
         guides.append((r"$-k_c\delta$", lambda d: -args.kc * d))
     for label, f in guides:
         pos = [d for d in xs if d >= 0]
-        ax.plot([d / radius for d in pos], [f(d) * 1e3 for d in pos], ls="--", lw=0.7,
-                color="0.55", label=label)
-    ax.plot([d / radius for d in overlap], [f * 1e3 for f in fn], lw=1.3, color="C0",
-            label="contact probe")
+        ax.plot([d / radius for d in pos], [f(d) * 1e3 for d in pos], ls="--", lw=0.7, color="0.55", label=label)
+    ax.plot([d / radius for d in overlap], [f * 1e3 for f in fn], lw=1.3, color="C0", label="contact probe")
     ax.set_ylim(1.15 * min(0.0, min(fn)) * 1e3 - 0.5, 1.1 * max(fn) * 1e3 + 0.5)
     ax.legend(fontsize=8, loc="upper left")
     ax.axhline(0.0, color="0.6", lw=0.6)
     ax.set_xlabel(r"overlap $\delta/a$")
     ax.set_ylabel(r"normal force $f_n$ [mN] (> 0 repulsive)")
-    ax.set_title(f"kp={args.kp:g} k1={args.k1:g} kc={args.kc:g} N/m, phi_f={args.phi_f:g}, "
-                 f"gamma_n={args.gamma_n:g} kg/s, a={radius:g} m", fontsize=9)
+    ax.set_title(
+        f"kp={args.kp:g} k1={args.k1:g} kc={args.kc:g} N/m, phi_f={args.phi_f:g}, "
+        f"gamma_n={args.gamma_n:g} kg/s, a={radius:g} m",
+        fontsize=9,
+    )
     fig.tight_layout()
     fig.savefig(png)
     plt.close(fig)

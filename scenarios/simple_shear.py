@@ -61,32 +61,81 @@ CHECKPOINT_VERSION = 1
 # Parameters. The material (and dt, seed, threads) entries are split_bottom's own, by import: same
 # names, units, ranges and validation. The element test adds its own entries in the same format.
 # ------------------------------------------------------------------------------------------------
-SHARED = ("kc_ratio", "kp", "k1", "kt", "phi_f", "friction", "gamma_n", "gamma_t", "density",
-          "mean_radius", "polydispersity", "coulomb_reference", "dt", "seed", "threads")
+SHARED = (
+    "kc_ratio",
+    "kp",
+    "k1",
+    "kt",
+    "phi_f",
+    "friction",
+    "gamma_n",
+    "gamma_t",
+    "density",
+    "mean_radius",
+    "polydispersity",
+    "coulomb_reference",
+    "dt",
+    "seed",
+    "threads",
+)
 OWN = [
     ("n_particles", "1", int, (50, 10_000_000, False, False), "number of particles N"),
-    ("pressure", "Pa", float, (0, INF, True, False),
-     "target p0: mean stress of the preparation, sigma_yy of the shear (control = stress)"),
-    ("shear_rate", "1/s", float, (0, INF, False, False),
-     "shear rate gamma_dot = du_x/dy (0 = from inertial_number; give exactly one of the two)"),
-    ("inertial_number", "1", float, (0, INF, False, False),
-     "I = gamma_dot d / sqrt(p0/rho), d = 2<a> (0 = from shear_rate)"),
+    (
+        "pressure",
+        "Pa",
+        float,
+        (0, INF, True, False),
+        "target p0: mean stress of the preparation, sigma_yy of the shear (control = stress)",
+    ),
+    (
+        "shear_rate",
+        "1/s",
+        float,
+        (0, INF, False, False),
+        "shear rate gamma_dot = du_x/dy (0 = from inertial_number; give exactly one of the two)",
+    ),
+    (
+        "inertial_number",
+        "1",
+        float,
+        (0, INF, False, False),
+        "I = gamma_dot d / sqrt(p0/rho), d = 2<a> (0 = from shear_rate)",
+    ),
     ("strain", "1", float, (0, 1000, True, False), "total shear strain gamma of the shear phase"),
-    ("steady_strain", "1", float, (0, 1000, False, False),
-     "transient cut: steady-state statistics over strain >= this (must be < strain)"),
-    ("control", "", str, ("stress", "volume"),
-     "stress: box height servo-controlled to sigma_yy = p0; volume: constant volume"),
-    ("servo_time", "s", float, (0, INF, True, False),
-     "servo relaxation time tau: gain = 1/(K tau), K = k1/(2<a>)"),
-    ("compression_rate", "1/s", float, (0, INF, True, False),
-     "isotropic compression rate of the preparation until p >= p0 (also the servo's rate limit there)"),
+    (
+        "steady_strain",
+        "1",
+        float,
+        (0, 1000, False, False),
+        "transient cut: steady-state statistics over strain >= this (must be < strain)",
+    ),
+    (
+        "control",
+        "",
+        str,
+        ("stress", "volume"),
+        "stress: box height servo-controlled to sigma_yy = p0; volume: constant volume",
+    ),
+    ("servo_time", "s", float, (0, INF, True, False), "servo relaxation time tau: gain = 1/(K tau), K = k1/(2<a>)"),
+    (
+        "compression_rate",
+        "1/s",
+        float,
+        (0, INF, True, False),
+        "isotropic compression rate of the preparation until p >= p0 (also the servo's rate limit there)",
+    ),
     ("initial_packing_fraction", "1", float, (0, 0.5, True, False), "packing fraction of the random insertion"),
     ("settle_ratio", "1", float, (0, INF, True, False), "preparation ends when E_kin/E_el < this (and p = p0 +- 2 %)"),
     ("prep_max_time", "s", float, (0, INF, True, False), "longest preparation time"),
     ("sample_strain", "1", float, (0, INF, True, False), "shear strain between time-series samples"),
     ("n_blocks", "1", int, (2, 1000, False, False), "blocks for the block-averaged standard errors"),
-    ("checkpoint_strain", "1", float, (0, INF, False, False),
-     "shear strain between checkpoints (checkpoint/state.npz; 0 = none); --resume continues bitwise"),
+    (
+        "checkpoint_strain",
+        "1",
+        float,
+        (0, INF, False, False),
+        "shear strain between checkpoints (checkpoint/state.npz; 0 = none); --resume continues bitwise",
+    ),
 ]
 PARAMETERS = [sb.PARAM[k] for k in SHARED] + OWN
 PARAM = {p[0]: p for p in PARAMETERS}
@@ -94,18 +143,46 @@ PARAM = {p[0]: p for p in PARAMETERS}
 PAPER_MATERIAL = {k: sb.PAPER[k] for k in SHARED}
 PRESETS = {
     # Tests: a pipeline check in a few seconds (small box, fast shear, short strain).
-    "smoke": dict(PAPER_MATERIAL, dt=5e-6, n_particles=150, pressure=100.0, shear_rate=0.0,
-                  inertial_number=0.05, strain=0.3, steady_strain=0.1, control="stress",
-                  servo_time=0.01, compression_rate=5.0, initial_packing_fraction=0.3,
-                  settle_ratio=1e-2, prep_max_time=0.5, sample_strain=0.005, n_blocks=5,
-                  checkpoint_strain=0.1),
+    "smoke": dict(
+        PAPER_MATERIAL,
+        dt=5e-6,
+        n_particles=150,
+        pressure=100.0,
+        shear_rate=0.0,
+        inertial_number=0.05,
+        strain=0.3,
+        steady_strain=0.1,
+        control="stress",
+        servo_time=0.01,
+        compression_rate=5.0,
+        initial_packing_fraction=0.3,
+        settle_ratio=1e-2,
+        prep_max_time=0.5,
+        sample_strain=0.005,
+        n_blocks=5,
+        checkpoint_strain=0.1,
+    ),
     # A measurement: 2000 particles, I = 1e-2, strain 2 with the first 0.5 cut; dt = 4e-6 s as the
     # split-bottom quick and reduced presets (t_c/29 of the lightest pair).
-    "standard": dict(PAPER_MATERIAL, dt=4e-6, n_particles=2000, pressure=100.0, shear_rate=0.0,
-                     inertial_number=0.01, strain=2.0, steady_strain=0.5, control="stress",
-                     servo_time=0.01, compression_rate=2.0, initial_packing_fraction=0.3,
-                     settle_ratio=1e-2, prep_max_time=1.0, sample_strain=0.01, n_blocks=10,
-                     checkpoint_strain=0.1),
+    "standard": dict(
+        PAPER_MATERIAL,
+        dt=4e-6,
+        n_particles=2000,
+        pressure=100.0,
+        shear_rate=0.0,
+        inertial_number=0.01,
+        strain=2.0,
+        steady_strain=0.5,
+        control="stress",
+        servo_time=0.01,
+        compression_rate=2.0,
+        initial_packing_fraction=0.3,
+        settle_ratio=1e-2,
+        prep_max_time=1.0,
+        sample_strain=0.01,
+        n_blocks=10,
+        checkpoint_strain=0.1,
+    ),
 }
 
 
@@ -125,20 +202,26 @@ def validate(cfg: dict) -> None:
     errors += sb.check_table(cfg, OWN)  # the element test's own entries, in split_bottom's wording
     if not errors:
         if (cfg["shear_rate"] > 0) == (cfg["inertial_number"] > 0):
-            errors.append(f"shear_rate = {cfg['shear_rate']} and inertial_number = {cfg['inertial_number']} are "
-                          "invalid: exactly one of them must be > 0")
+            errors.append(
+                f"shear_rate = {cfg['shear_rate']} and inertial_number = {cfg['inertial_number']} are "
+                "invalid: exactly one of them must be > 0"
+            )
         if cfg["steady_strain"] >= cfg["strain"]:
             errors.append(f"steady_strain = {cfg['steady_strain']} is invalid: must be < strain = {cfg['strain']}")
         n_samples = (cfg["strain"] - cfg["steady_strain"]) / cfg["sample_strain"]
         if n_samples < cfg["n_blocks"]:
-            errors.append(f"sample_strain = {cfg['sample_strain']} is invalid: the steady window "
-                          f"[{cfg['steady_strain']}, {cfg['strain']}] must hold >= n_blocks = {cfg['n_blocks']} samples")
+            errors.append(
+                f"sample_strain = {cfg['sample_strain']} is invalid: the steady window "
+                f"[{cfg['steady_strain']}, {cfg['strain']}] must hold >= n_blocks = {cfg['n_blocks']} samples"
+            )
         L_min = box_length(cfg, 0.74)  # densest packing: the smallest box the run can reach
         need = 2 * reach(cfg)
         if L_min <= need:
             n_min = int(math.ceil(cfg["n_particles"] * (need / L_min) ** 3))
-            errors.append(f"n_particles = {cfg['n_particles']} is invalid: the box must stay wider than "
-                          f"2 (2 a_max + skin) = {need:g} m; need n_particles >= {n_min}")
+            errors.append(
+                f"n_particles = {cfg['n_particles']} is invalid: the box must stay wider than "
+                f"2 (2 a_max + skin) = {need:g} m; need n_particles >= {n_min}"
+            )
     if errors:
         raise ConfigError("; ".join(errors))
 
@@ -199,7 +282,7 @@ def insert_particles(cfg: dict, rng) -> tuple[np.ndarray, np.ndarray, float]:
     n, a, p = cfg["n_particles"], cfg["mean_radius"], cfg["polydispersity"]
     radii = a * (1 + p * (2 * rng.random(n) - 1))
     radii = radii[np.argsort(-radii, kind="stable")]  # large first: easier to place
-    L = (np.sum(4.0 / 3.0 * math.pi * radii ** 3) / cfg["initial_packing_fraction"]) ** (1 / 3)
+    L = (np.sum(4.0 / 3.0 * math.pi * radii**3) / cfg["initial_packing_fraction"]) ** (1 / 3)
     pos = np.empty((n, 3))
     for k in range(n):
         for _ in range(10000):
@@ -226,13 +309,18 @@ def make_scene(ye, cfg: dict, L: float, kc_ratio: float):
 def make_engines(ye, cfg: dict, damping: float):
     deformation = ye.PeriodicBoxDeformation(measure=True)
     integrator = ye.NewtonIntegrator(damping=damping)
-    engines = [ye.ForceResetter(), ye.PeriodicBoxCollider(skin=skin(cfg), sort_every=10), ye.InteractionLoop(),
-               deformation, integrator]
+    engines = [
+        ye.ForceResetter(),
+        ye.PeriodicBoxCollider(skin=skin(cfg), sort_every=10),
+        ye.InteractionLoop(),
+        deformation,
+        integrator,
+    ]
     return engines, deformation, integrator
 
 
 def packing_fraction(scene) -> float:
-    return float(np.sum(4.0 / 3.0 * math.pi * scene.radii ** 3) / scene.periodic_box.volume)
+    return float(np.sum(4.0 / 3.0 * math.pi * scene.radii**3) / scene.periodic_box.volume)
 
 
 def prepare(ye, cfg: dict, log):
@@ -247,8 +335,10 @@ def prepare(ye, cfg: dict, log):
     scene.engines = engines
     p0 = cfg["pressure"]
     chunk = max(10, int(round(0.1 * cfg["servo_time"] / scene.dt)))
-    log(f"preparation: N = {len(scene)}, L = {L * 1e3:.3f} mm, phi0 = {packing_fraction(scene):.3f}, "
-        f"dt = {scene.dt:.3g} s, compression at {cfg['compression_rate']:g} 1/s to p0 = {p0:g} Pa")
+    log(
+        f"preparation: N = {len(scene)}, L = {L * 1e3:.3f} mm, phi0 = {packing_fraction(scene):.3f}, "
+        f"dt = {scene.dt:.3g} s, compression at {cfg['compression_rate']:g} 1/s to p0 = {p0:g} Pa"
+    )
     t0 = time.time()
     rate = cfg["compression_rate"]
     deform.strain_rate = (-rate, -rate, -rate)
@@ -263,8 +353,10 @@ def prepare(ye, cfg: dict, log):
     deform.target_stress = p0
     deform.gain = servo_gain(cfg)
     deform.max_strain_rate = rate
-    log(f"compressed to p = {p:.4g} Pa at t = {scene.time:.4f} s, phi = {packing_fraction(scene):.4f}; "
-        f"mean-stress servo (gain {deform.gain:.3g} 1/(Pa s))")
+    log(
+        f"compressed to p = {p:.4g} Pa at t = {scene.time:.4f} s, phi = {packing_fraction(scene):.4f}; "
+        f"mean-stress servo (gain {deform.gain:.3g} 1/(Pa s))"
+    )
     ratio = INF
     settled = False
     next_log = scene.time + 0.1 * cfg["prep_max_time"]
@@ -279,24 +371,54 @@ def prepare(ye, cfg: dict, log):
             break
         if scene.time >= next_log:
             next_log += 0.1 * cfg["prep_max_time"]
-            left = (time.time() - wall_settle0) * (cfg["prep_max_time"] - scene.time) / max(scene.time - t_settle0, 1e-30)
-            log(f"  t = {scene.time:.4f} s: p = {p:.4g} Pa, phi = {packing_fraction(scene):.4f}, "
+            left = (
+                (time.time() - wall_settle0) * (cfg["prep_max_time"] - scene.time) / max(scene.time - t_settle0, 1e-30)
+            )
+            log(
+                f"  t = {scene.time:.4f} s: p = {p:.4g} Pa, phi = {packing_fraction(scene):.4f}, "
                 f"E_kin/E_el = {ratio:.3g} (done below {cfg['settle_ratio']:g}), wall {time.time() - t0:.1f} s, "
-                f"ETA preparation <= {left:.0f} s")
-    facts = dict(time=scene.time, steps=scene.step, p=p, kinetic_elastic_ratio=ratio, settled=settled,
-                 phi=packing_fraction(scene), box_size=[float(x) for x in scene.periodic_box.size],
-                 wall_time_s=time.time() - t0)
-    log(f"prepared{'' if settled else ' (NOT settled: prep_max_time reached)'}: t = {scene.time:.4f} s, "
-        f"p = {p:.4g} Pa, phi = {facts['phi']:.4f}, E_kin/E_el = {ratio:.3g}, wall {facts['wall_time_s']:.1f} s")
+                f"ETA preparation <= {left:.0f} s"
+            )
+    facts = dict(
+        time=scene.time,
+        steps=scene.step,
+        p=p,
+        kinetic_elastic_ratio=ratio,
+        settled=settled,
+        phi=packing_fraction(scene),
+        box_size=[float(x) for x in scene.periodic_box.size],
+        wall_time_s=time.time() - t0,
+    )
+    log(
+        f"prepared{'' if settled else ' (NOT settled: prep_max_time reached)'}: t = {scene.time:.4f} s, "
+        f"p = {p:.4g} Pa, phi = {facts['phi']:.4f}, E_kin/E_el = {ratio:.3g}, wall {facts['wall_time_s']:.1f} s"
+    )
     return scene, facts
 
 
 # ------------------------------------------------------------------------------------------------
 # Shear and statistics
 # ------------------------------------------------------------------------------------------------
-COLUMNS = ("strain", "time", "sigma_xy", "sigma_yy", "p", "sigma_xx", "sigma_zz", "sigma_xy_normal",
-           "sigma_yy_normal", "p_normal", "mu", "mu_yy", "phi", "coordination", "kinetic_energy",
-           "elastic_energy", "box_height", "samples")
+COLUMNS = (
+    "strain",
+    "time",
+    "sigma_xy",
+    "sigma_yy",
+    "p",
+    "sigma_xx",
+    "sigma_zz",
+    "sigma_xy_normal",
+    "sigma_yy_normal",
+    "p_normal",
+    "mu",
+    "mu_yy",
+    "phi",
+    "coordination",
+    "kinetic_energy",
+    "elastic_energy",
+    "box_height",
+    "samples",
+)
 
 
 def sample_row(ye, scene, deform) -> dict:
@@ -305,12 +427,26 @@ def sample_row(ye, scene, deform) -> dict:
     sxy, sxy_n = 0.5 * (S[0, 1] + S[1, 0]), 0.5 * (Sn[0, 1] + Sn[1, 0])
     p, pn = np.trace(S) / 3, np.trace(Sn) / 3
     box = scene.periodic_box
-    return dict(strain=box.shear_strain, time=scene.time, sigma_xy=sxy, sigma_yy=S[1, 1], p=p, sigma_xx=S[0, 0],
-                sigma_zz=S[2, 2], sigma_xy_normal=sxy_n, sigma_yy_normal=Sn[1, 1], p_normal=pn,
-                mu=abs(sxy) / p if p > 0 else math.nan, mu_yy=abs(sxy) / S[1, 1] if S[1, 1] > 0 else math.nan,
-                phi=packing_fraction(scene), coordination=2.0 * scene.contact_count() / len(scene),
-                kinetic_energy=ye.box_kinetic_energy(scene), elastic_energy=scene.elastic_energy(),
-                box_height=float(box.size[1]), samples=int(av["samples"]))
+    return dict(
+        strain=box.shear_strain,
+        time=scene.time,
+        sigma_xy=sxy,
+        sigma_yy=S[1, 1],
+        p=p,
+        sigma_xx=S[0, 0],
+        sigma_zz=S[2, 2],
+        sigma_xy_normal=sxy_n,
+        sigma_yy_normal=Sn[1, 1],
+        p_normal=pn,
+        mu=abs(sxy) / p if p > 0 else math.nan,
+        mu_yy=abs(sxy) / S[1, 1] if S[1, 1] > 0 else math.nan,
+        phi=packing_fraction(scene),
+        coordination=2.0 * scene.contact_count() / len(scene),
+        kinetic_energy=ye.box_kinetic_energy(scene),
+        elastic_energy=scene.elastic_energy(),
+        box_height=float(box.size[1]),
+        samples=int(av["samples"]),
+    )
 
 
 def block_stats(values: np.ndarray, n_blocks: int) -> tuple[float, float]:
@@ -329,11 +465,16 @@ def summarise(rows: list[dict], cfg: dict, gamma_dot: float) -> dict:
     nb = cfg["n_blocks"]
     m = int(keep.sum()) // nb
     sel = {k: v[keep][: m * nb].reshape(nb, m).mean(axis=1) for k, v in data.items()}
-    out = dict(transient_cut_strain=cfg["steady_strain"], strain_end=float(data["strain"][-1]),
-               n_samples=int(keep.sum()), n_blocks=nb, samples_per_block=m,
-               definition="mu = |<sigma_xy>|/<p>, mu_yy = |<sigma_xy>|/<sigma_yy>, sigma_xy symmetrised, "
-                          "compression positive; means over the steady window, standard errors from "
-                          "n_blocks contiguous block means; *_normal: normal contact forces only")
+    out = dict(
+        transient_cut_strain=cfg["steady_strain"],
+        strain_end=float(data["strain"][-1]),
+        n_samples=int(keep.sum()),
+        n_blocks=nb,
+        samples_per_block=m,
+        definition="mu = |<sigma_xy>|/<p>, mu_yy = |<sigma_xy>|/<sigma_yy>, sigma_xy symmetrised, "
+        "compression positive; means over the steady window, standard errors from "
+        "n_blocks contiguous block means; *_normal: normal contact forces only",
+    )
 
     def stat(block_values):
         return dict(mean=float(block_values.mean()), stderr=float(block_values.std(ddof=1) / math.sqrt(nb)))
@@ -341,8 +482,9 @@ def summarise(rows: list[dict], cfg: dict, gamma_dot: float) -> dict:
     mean = {k: float(v[keep].mean()) for k, v in data.items()}
     out["mu"] = dict(stat(np.abs(sel["sigma_xy"]) / sel["p"]), mean=abs(mean["sigma_xy"]) / mean["p"])
     out["mu_yy"] = dict(stat(np.abs(sel["sigma_xy"]) / sel["sigma_yy"]), mean=abs(mean["sigma_xy"]) / mean["sigma_yy"])
-    out["mu_normal"] = dict(stat(np.abs(sel["sigma_xy_normal"]) / sel["p_normal"]),
-                            mean=abs(mean["sigma_xy_normal"]) / mean["p_normal"])
+    out["mu_normal"] = dict(
+        stat(np.abs(sel["sigma_xy_normal"]) / sel["p_normal"]), mean=abs(mean["sigma_xy_normal"]) / mean["p_normal"]
+    )
     for k in ("phi", "p", "sigma_yy", "sigma_xy", "coordination", "kinetic_energy", "elastic_energy"):
         out[k] = dict(stat(sel[k]), mean=mean[k])
     out["shear_rate"] = gamma_dot
@@ -354,12 +496,14 @@ def summarise(rows: list[dict], cfg: dict, gamma_dot: float) -> dict:
 def write_csv(path: Path, rows: list[dict]) -> None:
     def writer(f):
         import io
+
         text = io.StringIO()
         w = csv.DictWriter(text, fieldnames=COLUMNS)
         w.writeheader()
         for r in rows:
             w.writerow({k: (repr(float(r[k])) if k != "samples" else int(r[k])) for k in COLUMNS})
         f.write(text.getvalue().encode())
+
     sb.atomic_write_bytes(path, writer)
 
 
@@ -384,8 +528,9 @@ def sampling(cfg: dict, dt: float) -> tuple[int, int, int]:
     gamma_dot = shear_rate(cfg)
     steps_per_sample = max(1, int(round(cfg["sample_strain"] / (gamma_dot * dt))))
     n_samples = int(math.ceil(cfg["strain"] / (gamma_dot * dt) / steps_per_sample - 1e-9))
-    per_checkpoint = (max(1, int(round(cfg["checkpoint_strain"] / cfg["sample_strain"])))
-                      if cfg["checkpoint_strain"] > 0 else 0)
+    per_checkpoint = (
+        max(1, int(round(cfg["checkpoint_strain"] / cfg["sample_strain"]))) if cfg["checkpoint_strain"] > 0 else 0
+    )
     return steps_per_sample, n_samples, per_checkpoint
 
 
@@ -429,9 +574,12 @@ def shear_loop(ye, scene, deform, cfg: dict, out: Path, log, rows: list[dict]) -
         last = k + 1 == n_samples
         if (k + 1) % max(1, n_samples // 10) == 0 or last:
             r = rows[-1]
-            log(f"strain {r['strain']:.3f}: sigma_yy = {r['sigma_yy']:.4g} Pa, p = {r['p']:.4g} Pa, "
-                f"mu = {r['mu']:.4f}, phi = {r['phi']:.4f}, Z = {r['coordination']:.2f}, wall {time.time() - t0:.1f} s, "
-                f"ETA shear {(time.time() - t0) * (n_samples - k - 1) / (k + 1 - k0):.0f} s (the end of the run)")
+            log(
+                f"strain {r['strain']:.3f}: sigma_yy = {r['sigma_yy']:.4g} Pa, p = {r['p']:.4g} Pa, "
+                f"mu = {r['mu']:.4f}, phi = {r['phi']:.4f}, Z = {r['coordination']:.2f}, "
+                f"wall {time.time() - t0:.1f} s, "
+                f"ETA shear {(time.time() - t0) * (n_samples - k - 1) / (k + 1 - k0):.0f} s (the end of the run)"
+            )
         if per_checkpoint and (k + 1) % per_checkpoint == 0 and not last:
             write_csv(out / "timeseries.csv", rows)
             save_checkpoint(ye, scene, rows, out)
@@ -444,8 +592,10 @@ def shear(ye, scene, cfg: dict, out: Path, log) -> list[dict]:
     scene.periodic_box.shear_strain = 0.0
     ye.add_streaming_velocity(scene)  # start on the linear profile
     steps_per_sample, n_samples, _ = sampling(cfg, scene.dt)
-    log(f"shear: gamma_dot = {gamma_dot:.4g} 1/s, I(p0) = {inertial_number(gamma_dot, cfg['pressure'], cfg):.3g}, "
-        f"control = {cfg['control']}, {n_samples} samples of {steps_per_sample} steps")
+    log(
+        f"shear: gamma_dot = {gamma_dot:.4g} 1/s, I(p0) = {inertial_number(gamma_dot, cfg['pressure'], cfg):.3g}, "
+        f"control = {cfg['control']}, {n_samples} samples of {steps_per_sample} steps"
+    )
     return shear_loop(ye, scene, deform, cfg, out, log, [])
 
 
@@ -464,19 +614,31 @@ def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(
         prog="simple_shear.py",
         description="Homogeneous simple shear of a periodic Lees-Edwards box (element test) with the split-bottom "
-                    "material. Every parameter defaults to the chosen preset's value.",
+        "material. Every parameter defaults to the chosen preset's value.",
         formatter_class=argparse.RawDescriptionHelpFormatter,
-        epilog="presets:\n" + "\n".join(
+        epilog="presets:\n"
+        + "\n".join(
             f"  {k:9s} N = {v['n_particles']}, p0 = {v['pressure']:g} Pa, I = {v['inertial_number']:g}, "
-            f"strain {v['strain']:g} (steady from {v['steady_strain']:g})" for k, v in PRESETS.items()))
+            f"strain {v['strain']:g} (steady from {v['steady_strain']:g})"
+            for k, v in PRESETS.items()
+        ),
+    )
     ap.add_argument("--preset", default="smoke", help="smoke | standard (default smoke)")
     ap.add_argument("--out", default=None, help="run directory (default results/simple_shear_<preset>)")
-    ap.add_argument("--config", default=None, metavar="FILE",
-                    help="JSON object of parameters (names as in config.json 'parameters'); flags override it")
+    ap.add_argument(
+        "--config",
+        default=None,
+        metavar="FILE",
+        help="JSON object of parameters (names as in config.json 'parameters'); flags override it",
+    )
     ap.add_argument("--resume", default=None, metavar="DIR", help="continue a stopped run from its last checkpoint")
-    ap.add_argument("--packing", default=None, metavar="FILE",
-                    help="start the shear from another run's packing.npz (its preparation reused; the same "
-                         "n_particles and pressure are expected)")
+    ap.add_argument(
+        "--packing",
+        default=None,
+        metavar="FILE",
+        help="start the shear from another run's packing.npz (its preparation reused; the same "
+        "n_particles and pressure are expected)",
+    )
     ap.add_argument("--quiet", action="store_true", help="no progress lines")
     for name, unit, typ, rng, doc in PARAMETERS:
         flag = "--" + name.replace("_", "-")
@@ -497,21 +659,26 @@ def parse_overrides(ns) -> dict:
             if typ is int:
                 x = float(v)
                 if not x.is_integer():
-                    raise ConfigError(f"{name} ({flag}) = {v!r} is invalid: must be an integer {sb._describe(PARAM[name])}")
+                    raise ConfigError(
+                        f"{name} ({flag}) = {v!r} is invalid: must be an integer {sb._describe(PARAM[name])}"
+                    )
                 over[name] = int(x)
             else:
                 over[name] = typ(v)
         except (ValueError, OverflowError):
-            raise ConfigError(f"{name} ({flag}) = {v!r} is invalid: must be "
-                              f"{'a number ' if typ is not str else ''}{sb._describe(PARAM[name])}")
+            raise ConfigError(
+                f"{name} ({flag}) = {v!r} is invalid: must be "
+                f"{'a number ' if typ is not str else ''}{sb._describe(PARAM[name])}"
+            )
     return over
 
 
 def preset_and_overrides(ns, argv, ignore=()) -> tuple[str, dict]:
     """The preset and the parameter overrides of a command line (split_bottom's resolution, with this
     scenario's flags, --config reader and presets)."""
-    return sb.preset_and_overrides(ns, argv, ignore, overrides=parse_overrides, reader=read_config_file,
-                                   presets=PRESETS)
+    return sb.preset_and_overrides(
+        ns, argv, ignore, overrides=parse_overrides, reader=read_config_file, presets=PRESETS
+    )
 
 
 def read_config_file(path: str) -> dict:
@@ -527,14 +694,28 @@ def run(ye, cfg: dict, out: Path, quiet: bool, argv: list[str], packing: Path | 
     out.mkdir(parents=True, exist_ok=True)
     log = make_logger(out / "log.txt", quiet)
     gamma_dot = shear_rate(cfg)
-    sb.atomic_json(out / "config.json", dict(
-        host="yade_ext", scenario="simple_shear", preset=cfg["preset"], parameters=dict(cfg),
-        command=["scenarios/simple_shear.py"] + list(argv),
-        derived=dict(shear_rate=gamma_dot, inertial_number_target_pressure=inertial_number(gamma_dot, cfg["pressure"], cfg),
-                     servo_gain=servo_gain(cfg), skin=skin(cfg), mean_diameter=2 * cfg["mean_radius"]),
-        conventions=dict(axes="x flow, y gradient, z vorticity; Lees-Edwards images across the y faces",
-                         stress="compression positive; sigma = (sum m v'v' + sum f l)/V; sigma_xy symmetrised",
-                         inertial_number="I = gamma_dot d / sqrt(p/rho), d = 2 <a>")))
+    sb.atomic_json(
+        out / "config.json",
+        dict(
+            host="yade_ext",
+            scenario="simple_shear",
+            preset=cfg["preset"],
+            parameters=dict(cfg),
+            command=["scenarios/simple_shear.py"] + list(argv),
+            derived=dict(
+                shear_rate=gamma_dot,
+                inertial_number_target_pressure=inertial_number(gamma_dot, cfg["pressure"], cfg),
+                servo_gain=servo_gain(cfg),
+                skin=skin(cfg),
+                mean_diameter=2 * cfg["mean_radius"],
+            ),
+            conventions=dict(
+                axes="x flow, y gradient, z vorticity; Lees-Edwards images across the y faces",
+                stress="compression positive; sigma = (sum m v'v' + sum f l)/V; sigma_xy symmetrised",
+                inertial_number="I = gamma_dot d / sqrt(p/rho), d = 2 <a>",
+            ),
+        ),
+    )
     if packing is None:
         scene, prep = prepare(ye, cfg, log)
         sb.atomic_npz(out / "packing.npz", dict(state_arrays(ye, scene), preparation=np.array(json.dumps(prep))))
@@ -577,9 +758,11 @@ def finish(cfg: dict, out: Path, log, scene, rows: list[dict], prep: dict) -> di
     summary["preparation"] = prep
     summary["shear_steps"] = int(scene.step - prep["steps"])
     sb.atomic_json(out / "summary.json", summary)
-    log(f"steady state (strain >= {cfg['steady_strain']:g}): mu = {summary['mu']['mean']:.4f} +- "
+    log(
+        f"steady state (strain >= {cfg['steady_strain']:g}): mu = {summary['mu']['mean']:.4f} +- "
         f"{summary['mu']['stderr']:.4f}, mu_yy = {summary['mu_yy']['mean']:.4f} +- {summary['mu_yy']['stderr']:.4f}, "
-        f"phi = {summary['phi']['mean']:.4f} +- {summary['phi']['stderr']:.4f}, I = {summary['inertial_number']:.3g}")
+        f"phi = {summary['phi']['mean']:.4f} +- {summary['phi']['stderr']:.4f}, I = {summary['inertial_number']:.3g}"
+    )
     return summary
 
 
@@ -587,8 +770,10 @@ def resume(ye, run_dir: Path, quiet: bool, threads) -> dict:
     """Continue a run from checkpoint/state.npz: bitwise the same as an uninterrupted run."""
     cfg_path, ck = run_dir / "config.json", run_dir / "checkpoint" / "state.npz"
     if not cfg_path.is_file():
-        raise ConfigError(f"--resume {run_dir}: no config.json there (not a run directory: a run writes it "
-                          "before its first step, so none was started here)")
+        raise ConfigError(
+            f"--resume {run_dir}: no config.json there (not a run directory: a run writes it "
+            "before its first step, so none was started here)"
+        )
     if not ck.is_file():
         # Stopped before its first checkpoint (in the preparation or early in the shear): the run
         # starts again from the beginning, which gives the bits of an uninterrupted run (the
@@ -609,13 +794,17 @@ def resume(ye, run_dir: Path, quiet: bool, threads) -> dict:
         log(f"--resume {run_dir}: no checkpoint yet; starting the run again from the beginning")
         return run(ye, cfg, run_dir, quiet, command)
     if (run_dir / "summary.json").is_file():
-        make_logger(run_dir / "log.txt", quiet)(f"--resume {run_dir}: the run is finished (summary.json); nothing to do")
+        make_logger(run_dir / "log.txt", quiet)(
+            f"--resume {run_dir}: the run is finished (summary.json); nothing to do"
+        )
         return json.loads((run_dir / "summary.json").read_text())
     try:
         cfg = dict(json.loads(cfg_path.read_text())["parameters"])
         prep = json.loads((run_dir / "preparation.json").read_text())
     except (OSError, ValueError, KeyError, TypeError) as e:
-        raise ConfigError(f"--resume {run_dir}: config.json or preparation.json is unreadable ({type(e).__name__}: {e})")
+        raise ConfigError(
+            f"--resume {run_dir}: config.json or preparation.json is unreadable ({type(e).__name__}: {e})"
+        )
     if threads is not None:
         cfg["threads"] = threads
     validate(cfg)
@@ -625,15 +814,18 @@ def resume(ye, run_dir: Path, quiet: bool, threads) -> dict:
     except Exception as e:  # noqa: BLE001 - corrupted or foreign file
         raise ConfigError(f"--resume {run_dir}: checkpoint/state.npz is unreadable ({e})")
     if version != CHECKPOINT_VERSION:
-        raise ConfigError(f"checkpoint version {version} in {ck} is not supported: this build reads version "
-                          f"{CHECKPOINT_VERSION}")
+        raise ConfigError(
+            f"checkpoint version {version} in {ck} is not supported: this build reads version " f"{CHECKPOINT_VERSION}"
+        )
     log = make_logger(run_dir / "log.txt", quiet)
     scene = scene_from_state(ye, cfg, st, cfg["kc_ratio"])
     deform = setup_shear(ye, scene, cfg)
     scene.periodic_box.shear_strain = float(st["box_shear_strain"])
     n_rows = len(st["row__strain"])
-    rows = [{k: (int(st["row__" + k][q]) if k == "samples" else float(st["row__" + k][q])) for k in COLUMNS}
-            for q in range(n_rows)]
+    rows = [
+        {k: (int(st["row__" + k][q]) if k == "samples" else float(st["row__" + k][q])) for k in COLUMNS}
+        for q in range(n_rows)
+    ]
     log(f"resumed at strain {scene.periodic_box.shear_strain:.4f} (step {scene.step}, {n_rows} samples)")
     rows = shear_loop(ye, scene, deform, cfg, run_dir, log, rows)
     return finish(cfg, run_dir, log, scene, rows, prep)
@@ -649,11 +841,16 @@ def main(argv=None) -> int:
     try:
         preset, over = preset_and_overrides(ns, argv)
         if ns.resume:
-            given = [k for k in over if k != "threads"] + [f for f in ("--preset", "--out", "--config", "--packing")
-                                                           if any(a == f or a.startswith(f + "=") for a in argv)]
+            given = [k for k in over if k != "threads"] + [
+                f
+                for f in ("--preset", "--out", "--config", "--packing")
+                if any(a == f or a.startswith(f + "=") for a in argv)
+            ]
             if given:
-                raise ConfigError("with --resume only --threads (and --quiet) may be given; the run's parameters come "
-                                  f"from its config.json (got {', '.join(given)})")
+                raise ConfigError(
+                    "with --resume only --threads (and --quiet) may be given; the run's parameters come "
+                    f"from its config.json (got {', '.join(given)})"
+                )
             resume(sb.import_engine(), Path(ns.resume), ns.quiet, over.get("threads"))
             return 0
         cfg = resolve(preset, over)

@@ -47,24 +47,82 @@ for _p in (ROOT, ROOT / "scenarios"):
 
 # The scenario's names, for the scripts and tests that use them as split_bottom.<name>.
 from analysis.rundir import KIND_MOBILE, KIND_ROTATING_WALL, KIND_STATIC_WALL  # noqa: E402,F401
-from splitbottom.cell import (build_scene, make_material, mean_particle_volume, n_from_height,  # noqa: E402,F401
-                              omega_drive, shear_floor_height, sim_dt, standard_engines, surface_height,
-                              wedge_area)
+from splitbottom.cell import (
+    build_scene,
+    make_material,
+    mean_particle_volume,
+    n_from_height,  # noqa: E402,F401
+    omega_drive,
+    shear_floor_height,
+    sim_dt,
+    standard_engines,
+    surface_height,
+    wedge_area,
+)
 from splitbottom.cli import build_parser, drop_preliminary_config, main, stop_on_sigint_and_sigterm  # noqa: E402,F401
-from splitbottom.files import (atomic_json, atomic_npz, atomic_write_bytes, load_npz,  # noqa: E402,F401
-                               remove_stale_temporaries)
-from splitbottom.packing import (PACKING_FORMAT, PROGRESS_SECONDS, insert_particles, packing_for,  # noqa: E402,F401
-                                 prepare_packing, subset_state, unpack_state)
-from splitbottom.parameters import (INF, PAPER, PARAM, PARAMETERS, PRESETS, ConfigError, _describe,  # noqa: E402,F401
-                                    check_table, critical_dt_estimate, linear_model_errors, parse_overrides,
-                                    parse_ratios, preset_and_overrides, read_config_file, resolve, validate)
-from splitbottom.shear_run import (CHECKPOINT_VERSION, ENERGY_FILE, ENERGY_HEADER, Run,  # noqa: E402,F401
-                                   averaging_meta, floor_contact_stats, make_averager, run_config_json,
-                                   sensitivity_variants)
-from splitbottom.start_resume import (SWEEP_FILE, clear_previous_run, import_engine, make_logger,  # noqa: E402,F401
-                                      resume_run, run_is_finished, split_checkpoint_state, start_run,
-                                      write_preliminary_config)
-from splitbottom.sweep import read_sweep_json, resume_sweep, sweep_ratios, sweep_run_dir, write_sweep_json  # noqa: E402,F401
+from splitbottom.files import (
+    atomic_json,
+    atomic_npz,
+    atomic_write_bytes,
+    load_npz,  # noqa: E402,F401
+    remove_stale_temporaries,
+)
+from splitbottom.packing import (
+    PACKING_FORMAT,
+    PROGRESS_SECONDS,
+    insert_particles,
+    packing_for,  # noqa: E402,F401
+    prepare_packing,
+    subset_state,
+    unpack_state,
+)
+from splitbottom.parameters import (
+    INF,
+    PAPER,
+    PARAM,
+    PARAMETERS,
+    PRESETS,
+    ConfigError,
+    _describe,  # noqa: E402,F401
+    check_table,
+    critical_dt_estimate,
+    linear_model_errors,
+    parse_overrides,
+    parse_ratios,
+    preset_and_overrides,
+    read_config_file,
+    resolve,
+    validate,
+)
+from splitbottom.shear_run import (
+    CHECKPOINT_VERSION,
+    ENERGY_FILE,
+    ENERGY_HEADER,
+    Run,  # noqa: E402,F401
+    averaging_meta,
+    floor_contact_stats,
+    make_averager,
+    run_config_json,
+    sensitivity_variants,
+)
+from splitbottom.start_resume import (
+    SWEEP_FILE,
+    clear_previous_run,
+    import_engine,
+    make_logger,  # noqa: E402,F401
+    resume_run,
+    run_is_finished,
+    split_checkpoint_state,
+    start_run,
+    write_preliminary_config,
+)
+from splitbottom.sweep import (
+    read_sweep_json,
+    resume_sweep,
+    sweep_ratios,
+    sweep_run_dir,
+    write_sweep_json,
+)  # noqa: E402,F401
 from splitbottom.walls import cut_rough_walls, split_zone_drop, split_zone_high  # noqa: E402,F401
 
 if __name__ == "__main__":

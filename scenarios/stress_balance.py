@@ -74,22 +74,27 @@ def wall_forces(contacts: dict, kinds: np.ndarray) -> tuple[np.ndarray, np.ndarr
     kind_i = kinds[id_i]
     kind_j = np.where(id_j >= 0, kinds[np.clip(id_j, 0, None)], 255)  # 255: analytic wall
     i_free, j_free = kind_i == FREE, kind_j == FREE
-    on_i = i_free & ~j_free   # i mobile, j a wall: F on the mobile particle is `force`
-    on_j = ~i_free & j_free   # i a wall particle, j mobile: the mobile particle gets −force
+    on_i = i_free & ~j_free  # i mobile, j a wall: F on the mobile particle is `force`
+    on_j = ~i_free & j_free  # i a wall particle, j mobile: the mobile particle gets −force
     pts = np.concatenate([point[on_i], point[on_j]])
     fs = np.concatenate([force[on_i], -force[on_j]])
     return pts, fs
 
 
-def wall_sample(points: np.ndarray, forces: np.ndarray, radii: np.ndarray, heights: np.ndarray,
-                width: float, wedge: float = 2 * math.pi) -> dict:
+def wall_sample(
+    points: np.ndarray,
+    forces: np.ndarray,
+    radii: np.ndarray,
+    heights: np.ndarray,
+    width: float,
+    wedge: float = 2 * math.pi,
+) -> dict:
     """One snapshot of the wall side of the three balances."""
     rc = np.hypot(points[:, 0], points[:, 1])
     tz = points[:, 0] * forces[:, 1] - points[:, 1] * forces[:, 0]  # (c × F)_z
     inside = [smooth_below(rc, R, width) for R in radii]
     torque = np.array([np.sum(tz * s) for s in inside])
-    fz_above = np.array([np.sum(forces[:, 2] * (1.0 - smooth_below(points[:, 2], z0, width)))
-                         for z0 in heights])
+    fz_above = np.array([np.sum(forces[:, 2] * (1.0 - smooth_below(points[:, 2], z0, width))) for z0 in heights])
     # Force along the bisector x̂ of the wedge [0, Θ): the contact is rotated into the wedge.
     phi = np.arctan2(points[:, 1], points[:, 0])
     f_r = (points[:, 0] * forces[:, 0] + points[:, 1] * forces[:, 1]) / np.maximum(rc, 1e-300)
@@ -100,24 +105,33 @@ def wall_sample(points: np.ndarray, forces: np.ndarray, radii: np.ndarray, heigh
     return dict(torque=torque, fz_above=fz_above, f_bisector=f_bisector, torque_total=float(np.sum(tz)))
 
 
-def momentum_sample(pos: np.ndarray, vel: np.ndarray, angvel: np.ndarray, mass: np.ndarray,
-                    radius: np.ndarray, radii: np.ndarray, heights: np.ndarray, width: float,
-                    wedge: float = 2 * math.pi) -> dict:
+def momentum_sample(
+    pos: np.ndarray,
+    vel: np.ndarray,
+    angvel: np.ndarray,
+    mass: np.ndarray,
+    radius: np.ndarray,
+    radii: np.ndarray,
+    heights: np.ndarray,
+    width: float,
+    wedge: float = 2 * math.pi,
+) -> dict:
     """Momenta of the mobile particles in the three control volumes, weighted as the contacts are:
     angular momentum about the axis inside r < R (orbital + spin, spheres I = 2/5 m a²), vertical
     momentum above z0, momentum along the bisector inside r < R. Their change over the window is
     the part of the wall forces that the stress does not carry (zero in a steady state)."""
     r = np.hypot(pos[:, 0], pos[:, 1])
-    lz = mass * (pos[:, 0] * vel[:, 1] - pos[:, 1] * vel[:, 0]) + 0.4 * mass * radius ** 2 * angvel[:, 2]
+    lz = mass * (pos[:, 0] * vel[:, 1] - pos[:, 1] * vel[:, 0]) + 0.4 * mass * radius**2 * angvel[:, 2]
     psi = np.mod(np.arctan2(pos[:, 1], pos[:, 0]), wedge) - 0.5 * wedge
     v_r = (pos[:, 0] * vel[:, 0] + pos[:, 1] * vel[:, 1]) / np.maximum(r, 1e-300)
     v_phi = (pos[:, 0] * vel[:, 1] - pos[:, 1] * vel[:, 0]) / np.maximum(r, 1e-300)
     p_bis = mass * (v_r * np.cos(psi) - v_phi * np.sin(psi))
     inside = [smooth_below(r, R, width) for R in radii]
-    return dict(torque=np.array([np.sum(lz * w) for w in inside]),
-                fz_above=np.array([np.sum(mass * vel[:, 2] * (1.0 - smooth_below(pos[:, 2], z0, width)))
-                                   for z0 in heights]),
-                f_bisector=np.array([np.sum(p_bis * w) for w in inside]))
+    return dict(
+        torque=np.array([np.sum(lz * w) for w in inside]),
+        fz_above=np.array([np.sum(mass * vel[:, 2] * (1.0 - smooth_below(pos[:, 2], z0, width))) for z0 in heights]),
+        f_bisector=np.array([np.sum(p_bis * w) for w in inside]),
+    )
 
 
 def momentum_rate(first: dict, last: dict, t_first: float, t_last: float) -> dict:
@@ -184,7 +198,7 @@ def field_radial(fields: dict, wedge: float, R_a: float, R_b: float) -> tuple[fl
     inner = R_a * float(np.trapz(_interp_r(srr, r, R_a), z))
     outer = R_b * float(np.trapz(_interp_r(srr, r, R_b), z))
     faces = inner - outer + area_integral(spp)
-    return k * faces, -k * area_integral(rho * vphi ** 2), k * 0.5 * (abs(inner) + abs(outer))
+    return k * faces, -k * area_integral(rho * vphi**2), k * 0.5 * (abs(inner) + abs(outer))
 
 
 def mean_and_error(samples: np.ndarray, n_blocks: int = 4) -> tuple[np.ndarray, np.ndarray]:
@@ -199,13 +213,13 @@ def mean_and_error(samples: np.ndarray, n_blocks: int = 4) -> tuple[np.ndarray, 
     return mean, blocks.std(axis=0, ddof=1) / math.sqrt(b)
 
 
-def balance_table(fields_full: dict, fields_paper: dict, wedge: float, radii, heights,
-                  wall: dict, rate: dict | None = None) -> dict:
+def balance_table(
+    fields_full: dict, fields_paper: dict, wedge: float, radii, heights, wall: dict, rate: dict | None = None
+) -> dict:
     """The three balances from the averaged fields, the per-snapshot wall samples and the rate of
     change of the momenta over the window (`momentum_rate`; None: a steady state)."""
     if rate is None:
-        rate = dict(torque=np.zeros(len(radii)), fz_above=np.zeros(len(heights)),
-                    f_bisector=np.zeros(len(radii)))
+        rate = dict(torque=np.zeros(len(radii)), fz_above=np.zeros(len(heights)), f_bisector=np.zeros(len(radii)))
     t_mean, t_err = mean_and_error(wall["torque"])
     f_mean, f_err = mean_and_error(wall["fz_above"])
     torque = []
@@ -215,10 +229,18 @@ def balance_table(fields_full: dict, fields_paper: dict, wedge: float, radii, he
         paper = field_torque(fields_paper, wedge, R)
         # walls − flux through the cylinder = dL/dt
         carried = t_mean[k] - rate["torque"][k]
-        torque.append(dict(R=float(R), wall=float(t_mean[k]), wall_err=float(t_err[k]), field=cg,
-                           field_symmetrised=cg_sym, field_normal_forces=paper,
-                           momentum_rate=float(rate["torque"][k]),
-                           ratio=cg / carried if carried != 0 else float("nan")))
+        torque.append(
+            dict(
+                R=float(R),
+                wall=float(t_mean[k]),
+                wall_err=float(t_err[k]),
+                field=cg,
+                field_symmetrised=cg_sym,
+                field_normal_forces=paper,
+                momentum_rate=float(rate["torque"][k]),
+                ratio=cg / carried if carried != 0 else float("nan"),
+            )
+        )
     b_mean, b_err = mean_and_error(wall["f_bisector"])
     radial = []
     for k in range(1, len(radii)):
@@ -226,21 +248,38 @@ def balance_table(fields_full: dict, fields_paper: dict, wedge: float, radii, he
         stress_paper = field_radial(fields_paper, wedge, radii[0], radii[k])[0]
         walls = float(b_mean[k] - b_mean[0])
         dp = float(rate["f_bisector"][k] - rate["f_bisector"][0])
-        radial.append(dict(R_a=float(radii[0]), R_b=float(radii[k]), stress=stress,
-                           stress_normal_forces=stress_paper, walls=walls,
-                           walls_err=float(math.hypot(b_err[k], b_err[0])), centripetal=centripetal,
-                           momentum_rate=dp, face_force=scale,
-                           relative_residual=(stress + walls - centripetal - dp) / scale if scale else float("nan")))
+        radial.append(
+            dict(
+                R_a=float(radii[0]),
+                R_b=float(radii[k]),
+                stress=stress,
+                stress_normal_forces=stress_paper,
+                walls=walls,
+                walls_err=float(math.hypot(b_err[k], b_err[0])),
+                centripetal=centripetal,
+                momentum_rate=dp,
+                face_force=scale,
+                relative_residual=(stress + walls - centripetal - dp) / scale if scale else float("nan"),
+            )
+        )
     vertical = []
     for k, z0 in enumerate(heights):
         up, weight = field_vertical(fields_full, wedge, z0)
         up_paper, _ = field_vertical(fields_paper, wedge, z0)
         # stress from below + walls − weight = dP_z/dt
         needed = weight + rate["fz_above"][k]
-        vertical.append(dict(z0=float(z0), stress_below=up, stress_below_normal_forces=up_paper,
-                             walls=float(f_mean[k]), walls_err=float(f_err[k]), weight=weight,
-                             momentum_rate=float(rate["fz_above"][k]),
-                             ratio=(up + f_mean[k]) / needed if needed != 0 else float("nan")))
+        vertical.append(
+            dict(
+                z0=float(z0),
+                stress_below=up,
+                stress_below_normal_forces=up_paper,
+                walls=float(f_mean[k]),
+                walls_err=float(f_err[k]),
+                weight=weight,
+                momentum_rate=float(rate["fz_above"][k]),
+                ratio=(up + f_mean[k]) / needed if needed != 0 else float("nan"),
+            )
+        )
     return dict(torque=torque, vertical=vertical, radial=radial)
 
 
@@ -251,8 +290,9 @@ def parse_params(items: list[str]) -> dict:
     over = {}
     for it in items:
         if "=" not in it:
-            raise sb.ConfigError(f"--param {it!r} is invalid: must be NAME=VALUE with NAME one of "
-                                 + ", ".join(sb.PARAM))
+            raise sb.ConfigError(
+                f"--param {it!r} is invalid: must be NAME=VALUE with NAME one of " + ", ".join(sb.PARAM)
+            )
         name, value = it.split("=", 1)
         name = name.strip().replace("-", "_")
         if name not in sb.PARAM:
@@ -306,9 +346,11 @@ def run_balance(ye, cfg: dict, out: Path, radii, heights, log, quiet: bool) -> d
     masses = np.where(free, scene.masses, 0.0)  # the momenta of the mobile particles only
     radius = scene.radii
     n_end = int(round(cfg["t_end"] / scene.dt))
-    log(f"stress balance, preset {cfg['preset']}: {len(scene)} particles, {n_end} steps, snapshot every "
+    log(
+        f"stress balance, preset {cfg['preset']}: {len(scene)} particles, {n_end} steps, snapshot every "
         f"{every} steps, R = {', '.join(f'{x * 1e3:.1f}' for x in radii)} mm, "
-        f"z0 = {', '.join(f'{x * 1e3:.1f}' for x in heights)} mm")
+        f"z0 = {', '.join(f'{x * 1e3:.1f}' for x in heights)} mm"
+    )
     samples = dict(torque=[], fz_above=[], f_bisector=[], torque_total=[])
     momenta = []  # (time, momentum_sample) of the first and the latest snapshot
     t0 = time.time()
@@ -320,54 +362,92 @@ def run_balance(ye, cfg: dict, out: Path, radii, heights, log, quiet: bool) -> d
             s = wall_sample(pts, fs, radii, heights, w, math.radians(cfg["wedge"]))
             for k in samples:
                 samples[k].append(s[k])
-            m = momentum_sample(scene.positions, scene.velocities, scene.angular_velocities, masses,
-                                radius, radii, heights, w, math.radians(cfg["wedge"]))
+            m = momentum_sample(
+                scene.positions,
+                scene.velocities,
+                scene.angular_velocities,
+                masses,
+                radius,
+                radii,
+                heights,
+                w,
+                math.radians(cfg["wedge"]),
+            )
             momenta = [momenta[0] if momenta else (scene.time, m), (scene.time, m)]
     if full.n_snapshots != len(samples["torque"]):
         raise RuntimeError(f"{full.n_snapshots} averager snapshots but {len(samples['torque'])} wall samples")
     wall = {k: np.asarray(v) for k, v in samples.items()}
     (t_first, m_first), (t_last, m_last) = momenta
     rate = momentum_rate(m_first, m_last, t_first, t_last)
-    table = balance_table(full.fields(), run.averager.fields(), math.radians(cfg["wedge"]), radii,
-                          heights, wall, rate)
-    table.update(preset=cfg["preset"], parameters={k: cfg[k] for k in sb.PARAM}, n_snapshots=len(wall["torque"]),
-                 coarse_graining_width=w, fill_height=fill, wall_time_s=time.time() - t0,
-                 wall_torque_total=float(np.mean(wall["torque_total"])))
+    table = balance_table(full.fields(), run.averager.fields(), math.radians(cfg["wedge"]), radii, heights, wall, rate)
+    table.update(
+        preset=cfg["preset"],
+        parameters={k: cfg[k] for k in sb.PARAM},
+        n_snapshots=len(wall["torque"]),
+        coarse_graining_width=w,
+        fill_height=fill,
+        wall_time_s=time.time() - t0,
+        wall_torque_total=float(np.mean(wall["torque_total"])),
+    )
     sb.atomic_json(out / "stress_balance.json", table)
     return table
 
 
 def format_table(t: dict) -> str:
-    lines = ["torque about the axis inside r < R [N m]:",
-             "  R [mm]   walls (± SE)             dL/dt        Θ R² ∫σ_φr dz   ratio   symmetrised   normal forces only"]
+    lines = [
+        "torque about the axis inside r < R [N m]:",
+        "  R [mm]   walls (± SE)             dL/dt        Θ R² ∫σ_φr dz   ratio   symmetrised   normal forces only",
+    ]
     for e in t["torque"]:
-        lines.append(f"  {e['R'] * 1e3:6.1f}   {e['wall']:+.4e} ± {e['wall_err']:.1e}   {e.get('momentum_rate', 0):+.2e}   {e['field']:+.4e}    "
-                     f"{e['ratio']:.4f}  {e['field_symmetrised']:.4e}    {e['field_normal_forces']:.4e}")
-    lines += ["weight above z0 [N]:",
-              "  z0 [mm]  Θ∫σ_zz r dr   walls (± SE)            g M_above     ratio   (σ_zz from normal forces only)"]
+        lines.append(
+            f"  {e['R'] * 1e3:6.1f}   {e['wall']:+.4e} ± {e['wall_err']:.1e}   "
+            f"{e.get('momentum_rate', 0):+.2e}   {e['field']:+.4e}    "
+            f"{e['ratio']:.4f}  {e['field_symmetrised']:.4e}    {e['field_normal_forces']:.4e}"
+        )
+    lines += [
+        "weight above z0 [N]:",
+        "  z0 [mm]  Θ∫σ_zz r dr   walls (± SE)            g M_above     ratio   (σ_zz from normal forces only)",
+    ]
     for e in t["vertical"]:
-        lines.append(f"  {e['z0'] * 1e3:6.1f}   {e['stress_below']:.4e}   {e['walls']:.4e} ± {e['walls_err']:.1e}   "
-                     f"{e['weight']:.4e}   {e['ratio']:.4f}  ({e['stress_below_normal_forces']:.4e})")
-    lines += ["radial (bisector) force on R_a < r < R_b [N]: faces + walls = centripetal",
-              "  R_a-R_b [mm]   faces (σ_rr, σ_φφ)   walls (± SE)             centripetal   residual/face force"]
+        lines.append(
+            f"  {e['z0'] * 1e3:6.1f}   {e['stress_below']:.4e}   {e['walls']:.4e} ± {e['walls_err']:.1e}   "
+            f"{e['weight']:.4e}   {e['ratio']:.4f}  ({e['stress_below_normal_forces']:.4e})"
+        )
+    lines += [
+        "radial (bisector) force on R_a < r < R_b [N]: faces + walls = centripetal",
+        "  R_a-R_b [mm]   faces (σ_rr, σ_φφ)   walls (± SE)             centripetal   residual/face force",
+    ]
     for e in t.get("radial", []):
-        lines.append(f"  {e['R_a'] * 1e3:5.1f}-{e['R_b'] * 1e3:5.1f}   {e['stress']:+.4e}        "
-                     f"{e['walls']:+.4e} ± {e['walls_err']:.1e}   {e['centripetal']:+.2e}     "
-                     f"{e['relative_residual']:+.4f}")
+        lines.append(
+            f"  {e['R_a'] * 1e3:5.1f}-{e['R_b'] * 1e3:5.1f}   {e['stress']:+.4e}        "
+            f"{e['walls']:+.4e} ± {e['walls_err']:.1e}   {e['centripetal']:+.2e}     "
+            f"{e['relative_residual']:+.4f}"
+        )
     return "\n".join(lines)
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="stress_balance.py", description=__doc__.split("\n\n")[0],
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(
+        prog="stress_balance.py",
+        description=__doc__.split("\n\n")[0],
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     ap.add_argument("--preset", default="quick", help="smoke | quick | reduced | paper (default quick)")
     ap.add_argument("--out", required=True, help="run directory")
     ap.add_argument("--threads", default="1", help="OpenMP threads (0 = chosen at run time; default 1)")
-    ap.add_argument("--radii", default=None, help="cylinder radii R in mm, comma-separated (default: six "
-                                                   "between the rough walls)")
+    ap.add_argument(
+        "--radii",
+        default=None,
+        help="cylinder radii R in mm, comma-separated (default: six " "between the rough walls)",
+    )
     ap.add_argument("--heights", default=None, help="plane heights z0 in mm (default 0.25, 0.5, 0.75 H)")
-    ap.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
-                    help="any split_bottom.py parameter, e.g. --param friction=0 (repeatable)")
+    ap.add_argument(
+        "--param",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="any split_bottom.py parameter, e.g. --param friction=0 (repeatable)",
+    )
     ap.add_argument("--quiet", action="store_true")
     ns = ap.parse_args(argv)
     try:
@@ -377,8 +457,10 @@ def main(argv=None) -> int:
         radii = parse_mm_list(ns.radii, "--radii")
         heights = parse_mm_list(ns.heights, "--heights")
         if radii is not None and np.any((radii <= cfg["r_inner"]) | (radii >= cfg["r_outer"])):
-            raise sb.ConfigError(f"--radii = {ns.radii!r} is invalid: every R must lie in "
-                                 f"({cfg['r_inner'] * 1e3:g}, {cfg['r_outer'] * 1e3:g}) mm")
+            raise sb.ConfigError(
+                f"--radii = {ns.radii!r} is invalid: every R must lie in "
+                f"({cfg['r_inner'] * 1e3:g}, {cfg['r_outer'] * 1e3:g}) mm"
+            )
         out = Path(ns.out)
         if out.exists() and not out.is_dir():
             raise sb.ConfigError(f"--out {out} is invalid: exists and is not a directory")

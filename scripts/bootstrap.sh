@@ -30,6 +30,7 @@ TEST_PACKAGES=(
   libbenchmark-dev                   # microbenchmarks
   yade                               # the independent reference (law cross-check, YADE host)
   liggghts openmpi-bin               # LIGGGHTS 3.8.0 and mpirun: the second independent engine and host
+  black flake8 clang-format          # the code's format and lint (tests/python/test_style.py)
 )
 ((tests)) && PACKAGES+=("${TEST_PACKAGES[@]}")
 missing=()

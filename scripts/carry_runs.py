@@ -38,8 +38,9 @@ class CarryError(Exception):
 
 
 def is_run_dir(d: Path) -> bool:
-    return (d / "config.json").is_file() and ((d / "checkpoint" / "state.npz").is_file()
-                                              or (d / "run_stats.json").is_file())
+    return (d / "config.json").is_file() and (
+        (d / "checkpoint" / "state.npz").is_file() or (d / "run_stats.json").is_file()
+    )
 
 
 def files_to_carry(src: Path) -> list[Path]:
@@ -48,9 +49,11 @@ def files_to_carry(src: Path) -> list[Path]:
     runs = [src] if is_run_dir(src) else sorted(d for d in src.iterdir() if d.is_dir() and is_run_dir(d))
     settled = (src / "sweep.json").is_file() and (src / "packing.npz").is_file()
     if not runs and not settled:
-        raise CarryError(f"{src} holds no run to carry (a run has config.json and checkpoint/state.npz "
-                         "or run_stats.json; a sweep not yet at its first checkpoint has sweep.json and "
-                         "packing.npz)")
+        raise CarryError(
+            f"{src} holds no run to carry (a run has config.json and checkpoint/state.npz "
+            "or run_stats.json; a sweep not yet at its first checkpoint has sweep.json and "
+            "packing.npz)"
+        )
     # A sweep stopped before its first checkpoint: its settled packing is what --resume starts from.
     for d in runs:
         rel = d.relative_to(src)
@@ -72,8 +75,7 @@ def _arrays(path: Path) -> dict:
 def same_arrays(a: dict, b: dict) -> bool:
     if a.keys() != b.keys():
         return False
-    return all(x.dtype == b[k].dtype and x.shape == b[k].shape and x.tobytes() == b[k].tobytes()
-               for k, x in a.items())
+    return all(x.dtype == b[k].dtype and x.shape == b[k].shape and x.tobytes() == b[k].tobytes() for k, x in a.items())
 
 
 def copy_one(src: Path, dst: Path, compress: bool) -> None:

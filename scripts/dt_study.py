@@ -53,8 +53,10 @@ def _floats(text, flag, positive):
     except ValueError:
         vals = []
     if not vals or not all(math.isfinite(v) and (v > 0 if positive else v >= 0) for v in vals):
-        raise SystemExit(f"dt_study: error: {flag} = {text!r} is invalid: must be a comma-separated list "
-                         f"of numbers {'> 0' if positive else '>= 0'}")
+        raise SystemExit(
+            f"dt_study: error: {flag} = {text!r} is invalid: must be a comma-separated list "
+            f"of numbers {'> 0' if positive else '>= 0'}"
+        )
     return vals
 
 
@@ -98,8 +100,15 @@ def run_all(out, preset, kcs, dts, overrides=None):
         while jobs and len(running) < 2:
             k, t = jobs.pop(0)
             log = open(out / f"{run_name(k, t)}.out", "a")
-            running.append((subprocess.Popen([PY, __file__, "one", str(out), f"{k!r}", f"{t!r}"],
-                                             stdout=log, stderr=subprocess.STDOUT), log, run_name(k, t)))
+            running.append(
+                (
+                    subprocess.Popen(
+                        [PY, __file__, "one", str(out), f"{k!r}", f"{t!r}"], stdout=log, stderr=subprocess.STDOUT
+                    ),
+                    log,
+                    run_name(k, t),
+                )
+            )
         p, log, name = running.pop(0)
         if p.wait() != 0:
             raise SystemExit(f"dt_study: the run {name} failed (exit {p.returncode}); see {log.name}")
@@ -130,16 +139,27 @@ def summarise(out):
             a = analyse(load_run(d), AnalysisOptions(figures=False))
             s = a.summary
             stats = json.loads((d / "run_stats.json").read_text())
-            row = {"kc_ratio": kc, "dt": dt, "finished": True,
-                   "mu_macro": s["mu_macro"], "mu_macro_err": s["mu_macro_err"],
-                   "linear_intercept": s["linear_intercept"], "linear_intercept_err": s["linear_intercept_err"],
-                   "R_c_surface": s["R_c_surface"], "R_c_surface_err": s["R_c_surface_err"],
-                   "W_surface": s["W_surface"], "W_surface_err": s["W_surface_err"],
-                   "fill_height": s["fill_height"], "n_particles": stats["n_particles"],
-                   "particle_steps_per_s": stats["particle_steps_per_s"], "steps": stats["steps"]}
+            row = {
+                "kc_ratio": kc,
+                "dt": dt,
+                "finished": True,
+                "mu_macro": s["mu_macro"],
+                "mu_macro_err": s["mu_macro_err"],
+                "linear_intercept": s["linear_intercept"],
+                "linear_intercept_err": s["linear_intercept_err"],
+                "R_c_surface": s["R_c_surface"],
+                "R_c_surface_err": s["R_c_surface_err"],
+                "W_surface": s["W_surface"],
+                "W_surface_err": s["W_surface_err"],
+                "fill_height": s["fill_height"],
+                "n_particles": stats["n_particles"],
+                "particle_steps_per_s": stats["particle_steps_per_s"],
+                "steps": stats["steps"],
+            }
             row["energy"] = energy_window(d, st["parameters"]["t_avg_start"])
-            row["contacts_per_particle"] = (row["energy"]["contacts"] / stats["n_particles"]
-                                            if row["energy"]["contacts"] is not None else None)
+            row["contacts_per_particle"] = (
+                row["energy"]["contacts"] / stats["n_particles"] if row["energy"]["contacts"] is not None else None
+            )
             rows.append(row)
             points.append((kc, dt, a.locus.used("p"), a.locus.used("tau")))
     edges = results.pressure_edges(max((float(np.max(p)) for _, _, p, _ in points if len(p)), default=0.0))
@@ -159,10 +179,15 @@ def summarise(out):
             if not all(r["agrees"].values()):
                 break
             largest = r["dt"]
-        verdict[f"{kc:g}"] = {"reference_dt": ref["dt"], "largest_agreeing_dt": largest,
-                              "realisation_spread": spread}
-    return {"preset": st["preset"], "parameters": st["parameters"], "rows": rows, "classes": classes,
-            "pressure_edges": edges, "verdict": verdict}
+        verdict[f"{kc:g}"] = {"reference_dt": ref["dt"], "largest_agreeing_dt": largest, "realisation_spread": spread}
+    return {
+        "preset": st["preset"],
+        "parameters": st["parameters"],
+        "rows": rows,
+        "classes": classes,
+        "pressure_edges": edges,
+        "verdict": verdict,
+    }
 
 
 QUANTITIES = ("mu_macro", "linear_intercept", "R_c_surface", "W_surface", "drive_power_W", "contacts")
@@ -246,45 +271,97 @@ def markdown(s):
             if x is None:
                 return "–"
             return num(scale * x, fmt) if err is None else pm(scale * x, scale * err, fmt)
-        main_rows.append([
-            f"{r['kc_ratio']:g}", f"{r['dt'] * 1e6:g}",
-            spm(r, "mu_macro", 1.0, ".4f") + mark("mu_macro"),
-            spm(r, "linear_intercept", 1.0, ".3g") + mark("linear_intercept"),
-            spm(r, "R_c_surface", 1e3, ".2f") + mark("R_c_surface"),
-            spm(r, "W_surface", 1e3, ".2f") + mark("W_surface"),
-            spm(e, "drive_power_W", 1e6, ".3g") + mark("drive_power_W"),
-            spm(e, "kinetic_J", 1e6, ".3g"),
-            spm(e, "elastic_J", 1e6, ".3g"),
-            num(r["contacts_per_particle"], ".4f") + mark("contacts"),
-        ])
+
+        main_rows.append(
+            [
+                f"{r['kc_ratio']:g}",
+                f"{r['dt'] * 1e6:g}",
+                spm(r, "mu_macro", 1.0, ".4f") + mark("mu_macro"),
+                spm(r, "linear_intercept", 1.0, ".3g") + mark("linear_intercept"),
+                spm(r, "R_c_surface", 1e3, ".2f") + mark("R_c_surface"),
+                spm(r, "W_surface", 1e3, ".2f") + mark("W_surface"),
+                spm(e, "drive_power_W", 1e6, ".3g") + mark("drive_power_W"),
+                spm(e, "kinetic_J", 1e6, ".3g"),
+                spm(e, "elastic_J", 1e6, ".3g"),
+                num(r["contacts_per_particle"], ".4f") + mark("contacts"),
+            ]
+        )
     for c in s["classes"]:
-        class_rows.append([f"{c['kc_ratio']:g}", f"{c['factor'] * 1e6:g}", f"{c['p_lo']:g}–{c['p_hi']:g}", c["n"],
-                           num(c["median_mu"], ".3f"), num(c["mean_tau"], ".1f")])
-    verdict = [[k, f"{v['reference_dt'] * 1e6:g}",
-                "none" if v["largest_agreeing_dt"] is None else f"{v['largest_agreeing_dt'] * 1e6:g}"]
-               for k, v in s["verdict"].items()]
+        class_rows.append(
+            [
+                f"{c['kc_ratio']:g}",
+                f"{c['factor'] * 1e6:g}",
+                f"{c['p_lo']:g}–{c['p_hi']:g}",
+                c["n"],
+                num(c["median_mu"], ".3f"),
+                num(c["mean_tau"], ".1f"),
+            ]
+        )
+    verdict = [
+        [
+            k,
+            f"{v['reference_dt'] * 1e6:g}",
+            "none" if v["largest_agreeing_dt"] is None else f"{v['largest_agreeing_dt'] * 1e6:g}",
+        ]
+        for k, v in s["verdict"].items()
+    ]
     scale = {"R_c_surface": 1e3, "W_surface": 1e3, "drive_power_W": 1e6}
-    spread_rows = [[k] + [num(None if v["realisation_spread"].get(q) is None
-                              else scale.get(q, 1.0) * v["realisation_spread"][q], ".3g") for q in QUANTITIES]
-                   for k, v in s["verdict"].items()]
+    spread_rows = [
+        [k]
+        + [
+            num(
+                None if v["realisation_spread"].get(q) is None else scale.get(q, 1.0) * v["realisation_spread"][q],
+                ".3g",
+            )
+            for q in QUANTITIES
+        ]
+        for k, v in s["verdict"].items()
+    ]
     P = s["parameters"]
-    L = [f"# Time-step study, {s['preset']} preset", "",
-         "Written by `scripts/dt_study.py report`. One settled packing (settled with the preset's dt = "
-         f"{P['dt'] * 1e6:g} µs), sheared to t = {P['t_end']:g} s at each dt; analysis with the documented "
-         f"defaults; energy record and contacts averaged over the window t ≥ {P['t_avg_start']:g} s (one row per "
-         f"{CHECKPOINT_INTERVAL:g} s; error = standard error of the rows, which are correlated: a lower bound). "
-         "✗: differs from the smallest dt by more than 2σ (σ: the larger of the combined fit errors and √2 × the run-to-run spread below).", "",
-         "## Results against dt", "",
-         _table(["kc/kp", "dt [µs]", "μ_macro", "c [Pa]", "R_c [mm]", "W [mm]", "drive power [µW]",
-                 "E_kin [µJ]", "E_el [µJ]", "contacts / particle"], main_rows),
-         "", "## Run-to-run spread (replicas: dts within 1 % of each other)", "",
-         "Pooled standard deviation of single runs at the same dt (separate trajectories of one realisation); "
-         "where it is larger than the fit errors, the agreement test uses √2 × it.", "",
-         _table(["kc/kp", "μ_macro", "c [Pa]", "R_c [mm]", "W [mm]", "drive power [µW]", "contacts"], spread_rows),
-         "", "## Largest dt that agrees with the smallest in every quantity", "",
-         _table(["kc/kp", "reference dt [µs]", "largest agreeing dt [µs]"], verdict),
-         "", "## Locus by pressure class", "",
-         _table(["kc/kp", "dt [µs]", "p [Pa]", "bins", "median |τ|/p", "mean |τ| [Pa]"], class_rows), ""]
+    L = [
+        f"# Time-step study, {s['preset']} preset",
+        "",
+        "Written by `scripts/dt_study.py report`. One settled packing (settled with the preset's dt = "
+        f"{P['dt'] * 1e6:g} µs), sheared to t = {P['t_end']:g} s at each dt; analysis with the documented "
+        f"defaults; energy record and contacts averaged over the window t ≥ {P['t_avg_start']:g} s (one row per "
+        f"{CHECKPOINT_INTERVAL:g} s; error = standard error of the rows, which are correlated: a lower bound). "
+        "✗: differs from the smallest dt by more than 2σ (σ: the larger of the combined fit errors and √2 × "
+        "the run-to-run spread below).",
+        "",
+        "## Results against dt",
+        "",
+        _table(
+            [
+                "kc/kp",
+                "dt [µs]",
+                "μ_macro",
+                "c [Pa]",
+                "R_c [mm]",
+                "W [mm]",
+                "drive power [µW]",
+                "E_kin [µJ]",
+                "E_el [µJ]",
+                "contacts / particle",
+            ],
+            main_rows,
+        ),
+        "",
+        "## Run-to-run spread (replicas: dts within 1 % of each other)",
+        "",
+        "Pooled standard deviation of single runs at the same dt (separate trajectories of one realisation); "
+        "where it is larger than the fit errors, the agreement test uses √2 × it.",
+        "",
+        _table(["kc/kp", "μ_macro", "c [Pa]", "R_c [mm]", "W [mm]", "drive power [µW]", "contacts"], spread_rows),
+        "",
+        "## Largest dt that agrees with the smallest in every quantity",
+        "",
+        _table(["kc/kp", "reference dt [µs]", "largest agreeing dt [µs]"], verdict),
+        "",
+        "## Locus by pressure class",
+        "",
+        _table(["kc/kp", "dt [µs]", "p [Pa]", "bins", "median |τ|/p", "mean |τ| [Pa]"], class_rows),
+        "",
+    ]
     return "\n".join(L)
 
 
@@ -296,18 +373,26 @@ def main(argv=None):
     r.add_argument("--preset", default="quick", choices=sorted(sb.PRESETS))
     r.add_argument("--kc-ratios", default="0,0.4")
     r.add_argument("--dts", default="1e-6,2e-6,4e-6,6e-6")
-    r.add_argument("--config", default=None, metavar="FILE",
-                   help="JSON object of parameters that replace the preset's (as split_bottom.py --config)")
+    r.add_argument(
+        "--config",
+        default=None,
+        metavar="FILE",
+        help="JSON object of parameters that replace the preset's (as split_bottom.py --config)",
+    )
     o = sub.add_parser("one", help=argparse.SUPPRESS)
     o.add_argument("out")
     o.add_argument("kc", type=float)
     o.add_argument("dt", type=float)
     p = sub.add_parser("report", help="analyse the finished runs: OUT/dt_study.md and .json")
     p.add_argument("out")
-    p.add_argument("--publish", default=None, metavar="DIR",
-                   help="also copy the study (study.json, the report, per run config.json, run_stats.json, "
-                        "energy.csv, log.txt and fields.npz compressed) into DIR, itself a study directory "
-                        "that `report` reads")
+    p.add_argument(
+        "--publish",
+        default=None,
+        metavar="DIR",
+        help="also copy the study (study.json, the report, per run config.json, run_stats.json, "
+        "energy.csv, log.txt and fields.npz compressed) into DIR, itself a study directory "
+        "that `report` reads",
+    )
     a = ap.parse_args(argv)
     out = Path(a.out)
     try:

@@ -23,16 +23,39 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-TINY = ["--preset", "smoke", "--n-particles", "250", "--t-end", "0.24", "--t-avg-start", "0.08",
-        "--checkpoint-interval", "0.08", "--settle-max-time", "0.3", "--quiet"]
+TINY = [
+    "--preset",
+    "smoke",
+    "--n-particles",
+    "250",
+    "--t-end",
+    "0.24",
+    "--t-avg-start",
+    "0.08",
+    "--checkpoint-interval",
+    "0.08",
+    "--settle-max-time",
+    "0.3",
+    "--quiet",
+]
 
 
 def fingerprint(threads: int = 1) -> str:
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "run"
-        res = subprocess.run([sys.executable, str(ROOT / "scenarios" / "split_bottom.py"), *TINY,
-                              "--threads", str(threads), "--out", str(out)],
-                             capture_output=True, text=True)
+        res = subprocess.run(
+            [
+                sys.executable,
+                str(ROOT / "scenarios" / "split_bottom.py"),
+                *TINY,
+                "--threads",
+                str(threads),
+                "--out",
+                str(out),
+            ],
+            capture_output=True,
+            text=True,
+        )
         if res.returncode != 0:
             raise RuntimeError(f"the tiny run failed ({res.returncode}): {res.stderr.strip()}")
         with np.load(out / "particles.npz") as z:
@@ -45,8 +68,12 @@ def fingerprint(threads: int = 1) -> str:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="engine_fingerprint.py", description=__doc__.split("\n\n")[0])
     ap.add_argument("--expect", default=None, help="fingerprint to compare with (exit status 1 if different)")
-    ap.add_argument("--threads", type=int, default=1, help="OpenMP threads of the tiny run (default 1; "
-                                                           "the result must not depend on it)")
+    ap.add_argument(
+        "--threads",
+        type=int,
+        default=1,
+        help="OpenMP threads of the tiny run (default 1; " "the result must not depend on it)",
+    )
     ns = ap.parse_args(argv)
     if ns.threads < 0:
         print("engine_fingerprint.py: error: --threads must be >= 0", file=sys.stderr)
@@ -58,8 +85,11 @@ def main(argv=None) -> int:
         return 2
     print(fp)
     if ns.expect is not None and fp != ns.expect.strip():
-        print(f"engine_fingerprint.py: differs from the expected {ns.expect.strip()}: this build's trajectories "
-              "are not bit-identical to that build's", file=sys.stderr)
+        print(
+            f"engine_fingerprint.py: differs from the expected {ns.expect.strip()}: this build's trajectories "
+            "are not bit-identical to that build's",
+            file=sys.stderr,
+        )
         return 1
     return 0
 

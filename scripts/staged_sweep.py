@@ -98,18 +98,32 @@ def start(carried: Path, run_dir: Path, threads: int, other_bits: bool, say=prin
     fp = engine_fingerprint.fingerprint(threads=1)
     if fp != expected:
         if not other_bits:
-            raise StageError(f"this build's engine fingerprint {fp} differs from the sweep's {expected}: "
-                               "it would continue the runs with other bits (build the commit of the sweep, or "
-                               "pass --other-bits and say so in the results)")
+            raise StageError(
+                f"this build's engine fingerprint {fp} differs from the sweep's {expected}: "
+                "it would continue the runs with other bits (build the commit of the sweep, or "
+                "pass --other-bits and say so in the results)"
+            )
         say(f"warning: engine fingerprint {fp} differs from the sweep's {expected}; continuing with other bits")
     if run_dir.exists():
         say(f"{run_dir} exists: resuming it as it is (not restored from {carried})")
     else:
         carry_runs.carry(carried, run_dir, compress=False, prune=False, say=say)
     log = open(run_dir / "sweep.log", "ab")
-    proc = subprocess.Popen([sys.executable, str(ROOT / "scenarios" / "split_bottom.py"), "--resume", str(run_dir),
-                             "--threads", str(threads)], stdout=log, stderr=subprocess.STDOUT,
-                            stdin=subprocess.DEVNULL, start_new_session=True, cwd=ROOT)
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            str(ROOT / "scenarios" / "split_bottom.py"),
+            "--resume",
+            str(run_dir),
+            "--threads",
+            str(threads),
+        ],
+        stdout=log,
+        stderr=subprocess.STDOUT,
+        stdin=subprocess.DEVNULL,
+        start_new_session=True,
+        cwd=ROOT,
+    )
     (run_dir / "sweep.pid").write_text(f"{proc.pid}\n")
     team = f"{threads} thread(s)" if threads > 0 else "threads chosen at run time"
     say(f"resumed {run_dir} on {team}: pid {proc.pid}, output in {run_dir / 'sweep.log'}")

@@ -27,8 +27,9 @@ def _as_plain_arrays(fields):
     for key, value in fields.items():
         arr = np.asarray(value)
         if arr.dtype == object:
-            raise ValueError(f"fields[{key!r}] has dtype object; only numbers, bools and "
-                             f"strings can go into {FIELDS_NPZ}")
+            raise ValueError(
+                f"fields[{key!r}] has dtype object; only numbers, bools and " f"strings can go into {FIELDS_NPZ}"
+            )
         out[str(key)] = arr
     return out
 
@@ -47,8 +48,7 @@ def save_fields_npz(path, fields):
     path = os.fspath(path)
     arrays = _as_plain_arrays(fields)
     directory = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(prefix="." + os.path.basename(path) + ".", suffix=".tmp",
-                               dir=directory)
+    fd, tmp = tempfile.mkstemp(prefix="." + os.path.basename(path) + ".", suffix=".tmp", dir=directory)
     try:
         with os.fdopen(fd, "wb") as fh:
             np.savez(fh, **arrays)

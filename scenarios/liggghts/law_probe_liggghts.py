@@ -57,8 +57,7 @@ sys.path.insert(0, os.path.dirname(HERE))  # scenarios/: the shared path convent
 import contact_loop  # noqa: E402
 
 PROG = "law_probe_liggghts.py"
-COLUMNS = ("t", "overlap", "fn", "ft", "approach_rate", "x", "y", "z", "vx", "vy", "vz", "fx", "fy",
-           "fz")
+COLUMNS = ("t", "overlap", "fn", "ft", "approach_rate", "x", "y", "z", "vx", "vy", "vz", "fx", "fy", "fz")
 
 
 class ProbeError(Exception):
@@ -72,46 +71,71 @@ def parse(argv):
     p.add_argument("--kp", type=float, default=500.0, help="largest un/reloading stiffness [N/m]")
     p.add_argument("--k1", type=float, default=100.0, help="loading stiffness [N/m]")
     p.add_argument("--kc", type=float, default=0.0, help="adhesion stiffness [N/m]")
-    p.add_argument("--phi-f", dest="phi_f", type=float, default=0.05,
-                   help="plasticity depth [1]")
-    p.add_argument("--gamma-n", dest="gamma_n", type=float, default=0.0,
-                   help="normal viscosity [kg/s] (mapped onto a coefficient of restitution)")
-    p.add_argument("--gamma-t", dest="gamma_t", type=float, default=0.0,
-                   help="tangential viscosity [kg/s] (needs --gamma-n > 0 unless 0)")
+    p.add_argument("--phi-f", dest="phi_f", type=float, default=0.05, help="plasticity depth [1]")
+    p.add_argument(
+        "--gamma-n",
+        dest="gamma_n",
+        type=float,
+        default=0.0,
+        help="normal viscosity [kg/s] (mapped onto a coefficient of restitution)",
+    )
+    p.add_argument(
+        "--gamma-t",
+        dest="gamma_t",
+        type=float,
+        default=0.0,
+        help="tangential viscosity [kg/s] (needs --gamma-n > 0 unless 0)",
+    )
     p.add_argument("--kt", type=float, default=20.0, help="tangential stiffness [N/m]")
     p.add_argument("--mu", type=float, default=0.01, help="friction coefficient [1]")
     p.add_argument("--density", type=float, default=2000.0, help="[kg/m^3]")
-    p.add_argument("--radius", type=float, default=1e-3,
-                   help="radius of sphere 1 (and of sphere 2 unless --radius2) [m]; the unit of "
-                   "--path and --shear-path")
-    p.add_argument("--radius2", type=float, default=0.0,
-                   help="radius of the moved sphere 2 [m]; 0: --radius")
-    p.add_argument("--wall", action="store_true",
-                   help="one sphere (--radius) against the plane z = 0 (fix wall/gran) instead of "
-                   "sphere 1")
-    p.add_argument("--path", type=str, default="0,0.06,0.02,0,0.10,0.03,-0.01",
-                   help="overlaps in units of the radius (contact_loop.py convention)")
-    p.add_argument("--shear-path", dest="shear_path", type=str, default="",
-                   help="then x displacements of sphere 2 in units of the radius, from 0, at the "
-                   "last overlap of --path (e.g. 0,0.05,-0.05)")
+    p.add_argument(
+        "--radius",
+        type=float,
+        default=1e-3,
+        help="radius of sphere 1 (and of sphere 2 unless --radius2) [m]; the unit of " "--path and --shear-path",
+    )
+    p.add_argument("--radius2", type=float, default=0.0, help="radius of the moved sphere 2 [m]; 0: --radius")
+    p.add_argument(
+        "--wall",
+        action="store_true",
+        help="one sphere (--radius) against the plane z = 0 (fix wall/gran) instead of " "sphere 1",
+    )
+    p.add_argument(
+        "--path",
+        type=str,
+        default="0,0.06,0.02,0,0.10,0.03,-0.01",
+        help="overlaps in units of the radius (contact_loop.py convention)",
+    )
+    p.add_argument(
+        "--shear-path",
+        dest="shear_path",
+        type=str,
+        default="",
+        help="then x displacements of sphere 2 in units of the radius, from 0, at the "
+        "last overlap of --path (e.g. 0,0.05,-0.05)",
+    )
     p.add_argument("--speed", type=float, default=0.01, help="largest speed [m/s]")
     p.add_argument("--dt", type=float, default=1e-6, help="time step [s]")
-    p.add_argument("--limit-force", dest="limit_force", choices=("off", "on"), default="off",
-                   help="LIGGGHTS's limitForce setting: on floors the total normal force at 0 "
-                   "when kc = 0 (LIGGGHTS's default); off is docs/PHYSICS.md §2.2")
+    p.add_argument(
+        "--limit-force",
+        dest="limit_force",
+        choices=("off", "on"),
+        default="off",
+        help="LIGGGHTS's limitForce setting: on floors the total normal force at 0 "
+        "when kc = 0 (LIGGGHTS's default); off is docs/PHYSICS.md §2.2",
+    )
     p.add_argument("--np", dest="np", type=int, default=1, help="MPI ranks (mpirun -np N)")
     p.add_argument("--out", type=str, default="liggghts_loop.csv", help="CSV file")
     args = p.parse_args(argv)
     try:
         args.path_values = contact_loop.parse_path(args.path)
-        args.shear_values = ([float(v) for v in args.shear_path.split(",")]
-                             if args.shear_path else [])
+        args.shear_values = [float(v) for v in args.shear_path.split(",")] if args.shear_path else []
     except (contact_loop.InputError, ValueError) as e:
         p.error(str(e))
     sv = args.shear_values
     if sv and (len(sv) < 2 or sv[0] != 0 or not all(math.isfinite(v) and abs(v) <= 1 for v in sv)):
-        p.error("--shear-path must be at least 2 displacements in units of the radius, the first "
-                "0, each in [-1, 1]")
+        p.error("--shear-path must be at least 2 displacements in units of the radius, the first " "0, each in [-1, 1]")
     for name in ("radius", "speed", "dt", "k1", "density"):
         if not getattr(args, name) > 0:
             p.error(f"--{name} must be > 0")
@@ -132,8 +156,7 @@ def parse(argv):
 def reduced_mass(args):
     """m12 = m1 m2/(m1 + m2) of the two spheres, m = (4/3) pi a^3 rho (docs/PHYSICS.md §0.1);
     against a wall the sphere's own mass."""
-    m1, m2 = (4.0 / 3.0 * math.pi * r ** 3 * args.density
-              for r in (args.radius, getattr(args, "radius2", args.radius)))
+    m1, m2 = (4.0 / 3.0 * math.pi * r**3 * args.density for r in (args.radius, getattr(args, "radius2", args.radius)))
     return m1 if getattr(args, "wall", False) else m1 * m2 / (m1 + m2)
 
 
@@ -145,10 +168,12 @@ def restitution(gamma_n, k1, m12):
     """
     if gamma_n == 0:
         return 1.0
-    if gamma_n ** 2 >= 4 * m12 * k1:
-        raise ProbeError(f"--gamma-n = {gamma_n:g} kg/s is at or above critical damping "
-                         f"2 sqrt(m12 k1) = {2 * math.sqrt(m12 * k1):g} kg/s")
-    e = math.exp(-math.pi * gamma_n / math.sqrt(4 * m12 * k1 - gamma_n ** 2))
+    if gamma_n**2 >= 4 * m12 * k1:
+        raise ProbeError(
+            f"--gamma-n = {gamma_n:g} kg/s is at or above critical damping "
+            f"2 sqrt(m12 k1) = {2 * math.sqrt(m12 * k1):g} kg/s"
+        )
+    e = math.exp(-math.pi * gamma_n / math.sqrt(4 * m12 * k1 - gamma_n**2))
     if e <= 0.05:
         raise ProbeError(f"--gamma-n = {gamma_n:g} kg/s maps onto e = {e:g}; LIGGGHTS needs > 0.05")
     return e
@@ -186,8 +211,7 @@ def liggghts_input(args, dump):
     a, a2 = args.radius, args.radius2
     box = 10 * max(a, a2)
     z0 = (0 if args.wall else a2) + a - args.path_values[0] * a
-    settings = (("" if args.gamma_t > 0 else " tangential_damping off")
-                + f" limitForce {args.limit_force}")
+    settings = ("" if args.gamma_t > 0 else " tangential_damping off") + f" limitForce {args.limit_force}"
     lines = [
         "# written by scenarios/liggghts/law_probe_liggghts.py",
         "atom_style granular",
@@ -213,8 +237,7 @@ def liggghts_input(args, dump):
             f"create_atoms 1 single 0 0 {z0!r} units box",
             f"set atom 1 diameter {2 * a!r} density {args.density!r}",
             "group mover id 1",
-            "fix wall all wall/gran model luding tangential tan_luding primitive type 1 zplane 0"
-            + settings,
+            "fix wall all wall/gran model luding tangential tan_luding primitive type 1 zplane 0" + settings,
         ]
     else:
         lines += [
@@ -241,13 +264,17 @@ def liggghts_input(args, dump):
 def command(args, infile):
     """The LIGGGHTS command line (under mpirun for --np > 1); ProbeError if a program is missing."""
     if shutil.which("liggghts") is None:
-        raise ProbeError("the `liggghts` command is not on PATH: install the Debian package "
-                         "liggghts (scripts/bootstrap.sh --tests does)")
+        raise ProbeError(
+            "the `liggghts` command is not on PATH: install the Debian package "
+            "liggghts (scripts/bootstrap.sh --tests does)"
+        )
     cmd = ["liggghts", "-in", infile]
     if args.np > 1:
         if shutil.which("mpirun") is None:
-            raise ProbeError("the `mpirun` command is not on PATH: install the Debian package "
-                             "openmpi-bin (scripts/bootstrap.sh --tests does)")
+            raise ProbeError(
+                "the `mpirun` command is not on PATH: install the Debian package "
+                "openmpi-bin (scripts/bootstrap.sh --tests does)"
+            )
         # Open MPI counts slots by cores (not hardware threads) and refuses root without the flag
         flags = (["--allow-run-as-root"] if os.geteuid() == 0 else []) + ["--oversubscribe"]
         cmd = ["mpirun"] + flags + ["-np", str(args.np)] + cmd
@@ -261,7 +288,7 @@ def read_dump(path):
         if lines[i].startswith("ITEM: TIMESTEP"):
             step, n = int(lines[i + 1]), int(lines[i + 3])
             atoms = {}
-            for row in lines[i + 9:i + 9 + n]:
+            for row in lines[i + 9 : i + 9 + n]:
                 w = row.split()
                 atoms[int(w[0])] = [float(v) for v in w[1:]]
             steps.setdefault(step, atoms)  # a run's set-up repeats the last step: keep the first

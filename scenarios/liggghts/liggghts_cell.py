@@ -54,16 +54,30 @@ def ring_from_wedge(packing: dict, wedge_deg: float) -> dict:
     for k in range(copies):
         pos.append(np.column_stack([r * np.cos(phi + k * theta), r * np.sin(phi + k * theta), P[:, 2]]))
     n = len(P)
-    return dict(id=np.arange(1, copies * n + 1), type=np.tile(kind + 1, copies),
-                position=np.concatenate(pos), radius=np.tile(R, copies), copies=copies)
+    return dict(
+        id=np.arange(1, copies * n + 1),
+        type=np.tile(kind + 1, copies),
+        position=np.concatenate(pos),
+        radius=np.tile(R, copies),
+        copies=copies,
+    )
 
 
 def write_data(path: Path, ring: dict, density: float, box) -> None:
     """A LIGGGHTS data file for ``atom_style granular``: id type diameter density x y z."""
-    lines = ["split-bottom cell written by scenarios/liggghts/split_bottom_liggghts.py", "",
-             f"{len(ring['id'])} atoms", f"{N_TYPES} atom types", "",
-             f"{box[0]!r} {box[1]!r} xlo xhi", f"{box[0]!r} {box[1]!r} ylo yhi",
-             f"{box[2]!r} {box[3]!r} zlo zhi", "", "Atoms", ""]
+    lines = [
+        "split-bottom cell written by scenarios/liggghts/split_bottom_liggghts.py",
+        "",
+        f"{len(ring['id'])} atoms",
+        f"{N_TYPES} atom types",
+        "",
+        f"{box[0]!r} {box[1]!r} xlo xhi",
+        f"{box[0]!r} {box[1]!r} ylo yhi",
+        f"{box[2]!r} {box[3]!r} zlo zhi",
+        "",
+        "Atoms",
+        "",
+    ]
     for i, t, x, a in zip(ring["id"], ring["type"], ring["position"], ring["radius"]):
         lines.append(f"{i} {t} {2 * a!r} {density!r} {x[0]!r} {x[1]!r} {x[2]!r}")
     Path(path).write_text("\n".join(lines) + "\n")
@@ -75,10 +89,12 @@ def restitution(gamma_n: float, k1: float, m12: float) -> float:
     (scenarios/liggghts/law_probe_liggghts.py.restitution, here without its command-line errors)."""
     if gamma_n == 0:
         return 1.0
-    if gamma_n ** 2 >= 4 * m12 * k1:
-        raise ValueError(f"gamma_n = {gamma_n:g} kg/s is at or above critical damping 2 sqrt(m12 k1) = "
-                         f"{2 * math.sqrt(m12 * k1):g} kg/s of two mean particles")
-    return math.exp(-math.pi * gamma_n / math.sqrt(4 * m12 * k1 - gamma_n ** 2))
+    if gamma_n**2 >= 4 * m12 * k1:
+        raise ValueError(
+            f"gamma_n = {gamma_n:g} kg/s is at or above critical damping 2 sqrt(m12 k1) = "
+            f"{2 * math.sqrt(m12 * k1):g} kg/s of two mean particles"
+        )
+    return math.exp(-math.pi * gamma_n / math.sqrt(4 * m12 * k1 - gamma_n**2))
 
 
 def mapping(cfg: dict) -> dict:
@@ -93,15 +109,25 @@ def mapping(cfg: dict) -> dict:
         if not e > 0.05:
             raise ValueError(f"gamma_n = {cfg['gamma_n']:g} kg/s maps onto e = {e:g}; LIGGGHTS needs e > 0.05")
     props = dict(
-        LoadingStiffness=cfg["k1"], UnloadingStiffness=cfg["kp"] / cfg["k1"],
-        coefficientAdhesionStiffness=kc / cfg["k1"], coefficientPlasticityDepth=cfg["phi_f"],
-        pullOffForce=0.0, coefficientFriction=cfg["friction"], FluidViscosity=1.0,
+        LoadingStiffness=cfg["k1"],
+        UnloadingStiffness=cfg["kp"] / cfg["k1"],
+        coefficientAdhesionStiffness=kc / cfg["k1"],
+        coefficientPlasticityDepth=cfg["phi_f"],
+        pullOffForce=0.0,
+        coefficientFriction=cfg["friction"],
+        FluidViscosity=1.0,
         FrictionViscosity=cfg["gamma_t"] / cfg["gamma_n"] if cfg["gamma_t"] > 0 else 1.0,
-        coeffFrictionStiffness=cfg["kt"] / cfg["k1"])
+        coeffFrictionStiffness=cfg["kt"] / cfg["k1"],
+    )
     settings = ("" if cfg["gamma_t"] > 0 else "tangential_damping off ") + "limitForce off"
-    return dict(properties=props, coefficientRestitution=dict(pair=e_pair, smooth_wall=e_wall),
-                settings=settings, m12_pair=0.5 * m_mean, m12_wall=m_mean,
-                model="pair_style gran model luding tangential tan_luding " + settings)
+    return dict(
+        properties=props,
+        coefficientRestitution=dict(pair=e_pair, smooth_wall=e_wall),
+        settings=settings,
+        m12_pair=0.5 * m_mean,
+        m12_wall=m_mean,
+        model="pair_style gran model luding tangential tan_luding " + settings,
+    )
 
 
 def matrix(value_of) -> str:
@@ -117,20 +143,31 @@ def input_script(cfg: dict, mp: dict, steps: dict, floor_z: float) -> str:
     wall = f"wall/gran model luding tangential tan_luding primitive type {SMOOTH}"
     lines = [
         "# written by scenarios/liggghts/split_bottom_liggghts.py",
-        "atom_style granular", "atom_modify map array", "boundary f f f", "newton off",
-        "communicate single vel yes", "units si", "read_data cell.data",
+        "atom_style granular",
+        "atom_modify map array",
+        "boundary f f f",
+        "newton off",
+        "communicate single vel yes",
+        "units si",
+        "read_data cell.data",
         f"neighbor {0.2 * a!r} bin",
         # wall particles do not interact with each other (as ours)
         "neigh_modify delay 0 exclude type 2 2 exclude type 2 3 exclude type 3 3",
     ]
     for k, (name, value) in enumerate(mp["properties"].items()):
         lines.append(f"fix m{k} all property/global {name} peratomtypepair {N_TYPES} {matrix(lambda i, j: value)}")
-    lines.append(f"fix e all property/global coefficientRestitution peratomtypepair {N_TYPES} "
-                 + matrix(lambda i, j: e["smooth_wall"] if SMOOTH in (i, j) else e["pair"]))
+    lines.append(
+        f"fix e all property/global coefficientRestitution peratomtypepair {N_TYPES} "
+        + matrix(lambda i, j: e["smooth_wall"] if SMOOTH in (i, j) else e["pair"])
+    )
     period = 1.0 / cfg["f_rotation"]  # Omega = 2 pi f_rotation about +z (docs/PHYSICS.md §3.1)
     lines += [
-        mp["model"], "pair_coeff * *", f"timestep {steps['dt']!r}",
-        f"group mobile type {MOBILE}", f"group static type {STATIC}", f"group rotating type {ROTATING}",
+        mp["model"],
+        "pair_coeff * *",
+        f"timestep {steps['dt']!r}",
+        f"group mobile type {MOBILE}",
+        f"group static type {STATIC}",
+        f"group rotating type {ROTATING}",
         "fix frz static freeze",
         f"fix rot rotating move rotate 0 0 0 0 0 1 {period!r}",
         f"fix floor mobile {wall} zplane {floor_z!r} {mp['settings']}",
@@ -152,8 +189,9 @@ def input_script(cfg: dict, mp: dict, steps: dict, floor_z: float) -> str:
         f"dump dp all local {every} dump/pairs.*.txt " + " ".join(f"c_pg[{k}]" for k in range(1, N_PAIR_COLUMNS + 1)),
         'dump_modify dp format "' + " ".join(["%.17g"] * N_PAIR_COLUMNS) + '"',
         f"run {steps['n_end'] - steps['n_avg_start']}",
-        "undump da", "undump dp",
-        f"write_dump all custom final.txt {ATOM_COLUMNS} modify sort id format \"%d %d" + " %.17g" * 14 + '"',
+        "undump da",
+        "undump dp",
+        f'write_dump all custom final.txt {ATOM_COLUMNS} modify sort id format "%d %d' + " %.17g" * 14 + '"',
     ]
     return "\n".join(lines) + "\n"
 
@@ -204,13 +242,27 @@ def snapshot(atoms: np.ndarray, pairs: np.ndarray, cfg: dict, floor_z: float) ->
     np.add.at(fpair, row[id_j[both]], -fi[both])
     wall = smooth_wall_contacts(ids, kind, pos, rad, mass, ftot - fpair, cfg, floor_z)
     contacts = dict(
-        id_i=np.concatenate([id_i, wall["id_i"]]), id_j=np.concatenate([id_j, wall["id_j"]]),
-        position_i=np.concatenate([xi, wall["position_i"]]), position_j=np.concatenate([xj, wall["point"]]),
+        id_i=np.concatenate([id_i, wall["id_i"]]),
+        id_j=np.concatenate([id_j, wall["id_j"]]),
+        position_i=np.concatenate([xi, wall["position_i"]]),
+        position_j=np.concatenate([xj, wall["point"]]),
         point=np.concatenate([np.asarray(cp[keep]), wall["point"]]),
-        normal=np.concatenate([n, wall["normal"]]), force=np.concatenate([fi, wall["force"]]),
-        partner=np.concatenate([np.where(kj == 0, 0, 1), np.full(len(wall["id_i"]), 2)]).astype(np.int64))
-    return dict(position=pos, velocity=vel, radius=rad, mass=mass, kind=kind, ids=ids, angular_velocity=omg,
-                contacts=contacts, residual_free=wall["residual_free"], n_multi_wall=wall["n_multi"])
+        normal=np.concatenate([n, wall["normal"]]),
+        force=np.concatenate([fi, wall["force"]]),
+        partner=np.concatenate([np.where(kj == 0, 0, 1), np.full(len(wall["id_i"]), 2)]).astype(np.int64),
+    )
+    return dict(
+        position=pos,
+        velocity=vel,
+        radius=rad,
+        mass=mass,
+        kind=kind,
+        ids=ids,
+        angular_velocity=omg,
+        contacts=contacts,
+        residual_free=wall["residual_free"],
+        n_multi_wall=wall["n_multi"],
+    )
 
 
 def smooth_wall_contacts(ids, kind, pos, rad, mass, rest, cfg, floor_z) -> dict:
@@ -230,15 +282,23 @@ def smooth_wall_contacts(ids, kind, pos, rad, mass, rest, cfg, floor_z) -> dict:
     free = mob & ~touching
     which = np.argmax(depth, axis=1)[touching]
     p, er = pos[touching], e_r[touching]
-    normal = np.where((which == 0)[:, None], np.array([0.0, 0.0, 1.0]),
-                      np.where((which == 1)[:, None], er, -er))
+    normal = np.where((which == 0)[:, None], np.array([0.0, 0.0, 1.0]), np.where((which == 1)[:, None], er, -er))
     radius_w = np.where(which == 1, cfg["r_inner"], cfg["r_outer"])
-    point = np.where((which == 0)[:, None], np.column_stack([p[:, 0], p[:, 1], np.full(len(p), floor_z)]),
-                     np.column_stack([er[:, 0] * radius_w, er[:, 1] * radius_w, p[:, 2]]))
-    return dict(id_i=ids[touching], id_j=-1 - which.astype(np.int64), position_i=p, point=point, normal=normal,
-                force=resid[touching],
-                residual_free=float(np.abs(resid[free]).max()) if free.any() else 0.0,
-                n_multi=int(np.sum((depth[touching] > 0).sum(axis=1) > 1)))
+    point = np.where(
+        (which == 0)[:, None],
+        np.column_stack([p[:, 0], p[:, 1], np.full(len(p), floor_z)]),
+        np.column_stack([er[:, 0] * radius_w, er[:, 1] * radius_w, p[:, 2]]),
+    )
+    return dict(
+        id_i=ids[touching],
+        id_j=-1 - which.astype(np.int64),
+        position_i=p,
+        point=point,
+        normal=normal,
+        force=resid[touching],
+        residual_free=float(np.abs(resid[free]).max()) if free.any() else 0.0,
+        n_multi=int(np.sum((depth[touching] > 0).sum(axis=1) > 1)),
+    )
 
 
 def ring_turn(start: np.ndarray, end: np.ndarray, angle: float) -> float:

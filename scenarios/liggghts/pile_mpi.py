@@ -47,8 +47,9 @@ def parse(argv):
     if args.side < 2 or args.layers < 1 or args.steps < 1 or not args.dt > 0 or args.np < 2:
         p.error("need --side >= 2, --layers >= 1, --steps >= 1, --dt > 0, --np >= 2")
     # the law: docs/PHYSICS.md §0.2 with a strong normal viscosity (e = 0.3) so that it settles
-    law = argparse.Namespace(k1=100.0, kp=500.0, kc=0.0, phi_f=0.05, kt=20.0, mu=0.01,
-                             density=2000.0, radius=1e-3, gamma_t=0.0)
+    law = argparse.Namespace(
+        k1=100.0, kp=500.0, kc=0.0, phi_f=0.05, kt=20.0, mu=0.01, density=2000.0, radius=1e-3, gamma_t=0.0
+    )
     m12 = probe.reduced_mass(law)
     law.gamma_n = 2 * math.sqrt(m12 * law.k1) / math.sqrt(1 + (math.pi / math.log(0.3)) ** 2)
     args.law = law
@@ -75,14 +76,19 @@ def liggghts_input(args):
     ]
     for i, (name, value) in enumerate(probe.mapping(law).items()):
         lines.append(f"fix m{i} all property/global {name} peratomtypepair 1 {value!r}")
-    lines += ["pair_style gran model luding tangential tan_luding tangential_damping off "
-              "limitForce off", "pair_coeff * *", f"timestep {args.dt!r}"]
+    lines += [
+        "pair_style gran model luding tangential tan_luding tangential_damping off " "limitForce off",
+        "pair_coeff * *",
+        f"timestep {args.dt!r}",
+    ]
     for layer in range(args.layers + 1):
         shift = 0.5 * d * (layer % 2)
         for i in range(args.side):
             for j in range(args.side):
-                lines.append(f"create_atoms 1 single {shift + (i + 0.25) * d!r} "
-                             f"{shift + (j + 0.25) * d!r} {a + layer * h!r} units box")
+                lines.append(
+                    f"create_atoms 1 single {shift + (i + 0.25) * d!r} "
+                    f"{shift + (j + 0.25) * d!r} {a + layer * h!r} units box"
+                )
     lines += [
         f"set group all diameter {2 * a!r} density {law.density!r}",
         f"region floor block INF INF INF INF INF {1.5 * a!r} units box",
@@ -97,8 +103,7 @@ def liggghts_input(args):
         "thermo_modify format float %.17g",
         f"thermo {args.steps}",
         f"run {args.steps}",
-        "write_dump all custom final_${np}.dump id x y z modify sort id format "
-        '"%d %.17g %.17g %.17g"',
+        "write_dump all custom final_${np}.dump id x y z modify sort id format " '"%d %.17g %.17g %.17g"',
     ]
     return "\n".join(lines) + "\n"
 
@@ -118,8 +123,7 @@ def run_once(args, out, np_):
     if final is None:
         raise probe.ProbeError(f"no thermo row of step {args.steps} in np{np_}.log")
     pos = {}
-    for line in open(os.path.join(out, f"final_{np_}.dump")).read().split("ITEM: ATOMS")[1] \
-            .splitlines()[1:]:
+    for line in open(os.path.join(out, f"final_{np_}.dump")).read().split("ITEM: ATOMS")[1].splitlines()[1:]:
         w = line.split()
         pos[int(w[0])] = [float(v) for v in w[1:4]]
     return final[0], final[1], pos
@@ -139,16 +143,26 @@ def main(argv=None):
         sys.stderr.write(f"{PROG}: error: {e}\n")
         return 1
     law = args.law
-    mass = 4.0 / 3.0 * math.pi * law.radius ** 3 * law.density
-    weight = args.side ** 2 * args.layers * mass * G
+    mass = 4.0 / 3.0 * math.pi * law.radius**3 * law.density
+    weight = args.side**2 * args.layers * mass * G
     dx = max(abs(p1[i][q] - pn[i][q]) for i in p1 for q in range(3))
-    result = {"force_np1": f1, f"force_np{args.np}": fn, "max_speed_np1": v1,
-              f"max_speed_np{args.np}": vn, "weight": weight, "max_position_difference": dx,
-              "n_free": args.side ** 2 * args.layers, "steps": args.steps, "dt": args.dt}
+    result = {
+        "force_np1": f1,
+        f"force_np{args.np}": fn,
+        "max_speed_np1": v1,
+        f"max_speed_np{args.np}": vn,
+        "weight": weight,
+        "max_position_difference": dx,
+        "n_free": args.side**2 * args.layers,
+        "steps": args.steps,
+        "dt": args.dt,
+    }
     with open(os.path.join(out, "result.json"), "w") as fh:
         json.dump(result, fh, indent=1)
-    print(f"{PROG}: force on the frozen layer {f1!r} N (1 rank), {fn!r} N ({args.np} ranks); "
-          f"weight {weight!r} N; largest position difference {dx!r} m")
+    print(
+        f"{PROG}: force on the frozen layer {f1!r} N (1 rank), {fn!r} N ({args.np} ranks); "
+        f"weight {weight!r} N; largest position difference {dx!r} m"
+    )
     return 0
 
 

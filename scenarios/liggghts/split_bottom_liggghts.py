@@ -70,23 +70,37 @@ class ConfigError(ValueError):
 
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog=PROG, description=__doc__.splitlines()[0])
-    ap.add_argument("--preset", default="quick", help="smoke | quick | reduced | paper (split_bottom.py's; "
-                    "simulated as the full ring)")
+    ap.add_argument(
+        "--preset",
+        default="quick",
+        help="smoke | quick | reduced | paper (split_bottom.py's; " "simulated as the full ring)",
+    )
     ap.add_argument("--out", default=None, help="run directory (default results/liggghts_<preset>_kc<ratio>)")
-    ap.add_argument("--packing", default=None, metavar="FILE",
-                    help="packing.npz of an existing run or sweep of split_bottom.py (made with the same "
-                         "parameters); default: settle one here with our engine")
+    ap.add_argument(
+        "--packing",
+        default=None,
+        metavar="FILE",
+        help="packing.npz of an existing run or sweep of split_bottom.py (made with the same "
+        "parameters); default: settle one here with our engine",
+    )
     ap.add_argument("--np", dest="np", default="1", help="MPI ranks (1 = no mpirun), in [1, 1024]")
-    ap.add_argument("--hostfile", default=None, metavar="FILE",
-                    help="Open MPI hostfile passed to mpirun (a cluster: the hosts and their slots); needs --np > 1")
+    ap.add_argument(
+        "--hostfile",
+        default=None,
+        metavar="FILE",
+        help="Open MPI hostfile passed to mpirun (a cluster: the hosts and their slots); needs --np > 1",
+    )
     ap.add_argument("--quiet", action="store_true", help="no progress lines on the terminal")
     for name, unit, typ, rng, doc in sb.PARAMETERS:
         if name in NOT_HERE:
             continue
         default_txt = ", ".join(f"{k}: {sb.PRESETS[k][name]}" for k in sb.PRESETS)
-        ap.add_argument("--" + name.replace("_", "-"), dest=name, default=None,
-                        help=f"{doc} [{unit or '-'}], {sb._describe(sb.PARAM[name])}; presets: {default_txt}"
-                        .replace("%", "%%"))
+        ap.add_argument(
+            "--" + name.replace("_", "-"),
+            dest=name,
+            default=None,
+            help=f"{doc} [{unit or '-'}], {sb._describe(sb.PARAM[name])}; presets: {default_txt}".replace("%", "%%"),
+        )
     ap.set_defaults(**{k: None for k in NOT_HERE})
     return ap
 
@@ -100,20 +114,26 @@ def resolve(ns) -> tuple[dict, dict, int]:
     if not 1 <= n_ranks <= 1024 or str(n_ranks) != str(ns.np).strip():
         raise ConfigError(f"np (--np) = {ns.np!r} is invalid: must be an integer in [1, 1024]")
     if ns.hostfile is not None and (n_ranks < 2 or not Path(ns.hostfile).is_file()):
-        raise ConfigError(f"hostfile (--hostfile) = {ns.hostfile!r} is invalid: must be a readable file, "
-                          "with --np >= 2")
+        raise ConfigError(
+            f"hostfile (--hostfile) = {ns.hostfile!r} is invalid: must be a readable file, " "with --np >= 2"
+        )
     cfg = sb.resolve(ns.preset, sb.parse_overrides(ns))
     cfg.update(threads=1, sensitivity=0)
     copies = 360.0 / cfg["wedge"]
     if abs(copies - round(copies)) > 1e-9:
-        raise ConfigError(f"wedge = {cfg['wedge']} deg is invalid for LIGGGHTS: 360/wedge must be an integer "
-                          "(the ring is made of copies of the settled periodic wedge)")
+        raise ConfigError(
+            f"wedge = {cfg['wedge']} deg is invalid for LIGGGHTS: 360/wedge must be an integer "
+            "(the ring is made of copies of the settled periodic wedge)"
+        )
     if not cfg["k1"] < cfg["kp"]:
-        raise ConfigError(f"k1 = {cfg['k1']} is invalid for LIGGGHTS: must be < kp = {cfg['kp']} "
-                          "(LIGGGHTS divides by kp - k1)")
+        raise ConfigError(
+            f"k1 = {cfg['k1']} is invalid for LIGGGHTS: must be < kp = {cfg['kp']} " "(LIGGGHTS divides by kp - k1)"
+        )
     if cfg["gamma_t"] > 0 and cfg["gamma_n"] <= 0:
-        raise ConfigError(f"gamma_t = {cfg['gamma_t']} is invalid for LIGGGHTS: must be 0 when gamma_n = 0 "
-                          "(LIGGGHTS's tangential viscosity is a multiple of gamma_n)")
+        raise ConfigError(
+            f"gamma_t = {cfg['gamma_t']} is invalid for LIGGGHTS: must be 0 when gamma_n = 0 "
+            "(LIGGGHTS's tangential viscosity is a multiple of gamma_n)"
+        )
     try:
         lc.mapping(cfg)
     except ValueError as e:
@@ -125,13 +145,17 @@ def resolve(ns) -> tuple[dict, dict, int]:
 def command(n_ranks: int, hostfile: str | None = None) -> list[str]:
     """liggghts (under mpirun for n_ranks > 1); ConfigError naming the Debian package if missing."""
     if shutil.which("liggghts") is None:
-        raise ConfigError("the `liggghts` command is not on PATH: install the Debian package liggghts "
-                          "(scripts/bootstrap.sh --tests does)")
+        raise ConfigError(
+            "the `liggghts` command is not on PATH: install the Debian package liggghts "
+            "(scripts/bootstrap.sh --tests does)"
+        )
     cmd = ["liggghts", "-in", "in.split_bottom", "-log", "liggghts.log", "-echo", "none", "-screen", "none"]
     if n_ranks > 1:
         if shutil.which("mpirun") is None:
-            raise ConfigError("the `mpirun` command is not on PATH: install the Debian package openmpi-bin "
-                              "(scripts/bootstrap.sh --tests does)")
+            raise ConfigError(
+                "the `mpirun` command is not on PATH: install the Debian package openmpi-bin "
+                "(scripts/bootstrap.sh --tests does)"
+            )
         flags = (["--allow-run-as-root"] if os.geteuid() == 0 else []) + ["--oversubscribe"]
         if hostfile:
             flags += ["--hostfile", str(Path(hostfile).resolve())]
@@ -160,8 +184,11 @@ def load_packing(path: str, cfg: dict) -> dict:
         raise ConfigError(f"packing (--packing) = {path!r} is invalid: no packing_key ({e})")
     differ = sorted(k for k in made if k != "packing_format" and made[k] != cfg.get(k))
     if differ:
-        raise ConfigError(f"packing (--packing) = {path!r} is invalid: made with other " + ", ".join(
-            f"{k} ({made[k]!r}, here {cfg.get(k)!r})" for k in differ) + "; give the flags of the run that made it")
+        raise ConfigError(
+            f"packing (--packing) = {path!r} is invalid: made with other "
+            + ", ".join(f"{k} ({made[k]!r}, here {cfg.get(k)!r})" for k in differ)
+            + "; give the flags of the run that made it"
+        )
     return sb.unpack_state(st)
 
 
@@ -178,20 +205,27 @@ def prepare(cfg, ring_cfg, out: Path, packing: dict, log) -> dict:
     P, R = ring["position"], ring["radius"]
     a_max = float(R.max())
     half = cfg["r_outer"] + 4 * a_max
-    box = (-half, half, float((P[:, 2] - R).min()) - 4 * a_max, max(3 * float(packing["fill_height"]),
-                                                                     float((P[:, 2] + R).max())) + 10 * a_max)
+    box = (
+        -half,
+        half,
+        float((P[:, 2] - R).min()) - 4 * a_max,
+        max(3 * float(packing["fill_height"]), float((P[:, 2] + R).max())) + 10 * a_max,
+    )
     lc.write_data(work / "cell.data", ring, cfg["density"], (box[0], box[1], box[2], box[3]))
     dt = cfg["dt"] if cfg["dt"] > 0 else sb.critical_dt_estimate(cfg) / 50
     every = max(1, int(round(cfg["avg_interval"] / dt)))
     n_end = int(round(cfg["t_end"] / dt))
-    steps = dict(dt=dt, every=every, n_end=n_end, n_avg_start=int(round(cfg["t_avg_start"] / dt)),
-                 thermo=max(1, n_end // 20))
+    steps = dict(
+        dt=dt, every=every, n_end=n_end, n_avg_start=int(round(cfg["t_avg_start"] / dt)), thermo=max(1, n_end // 20)
+    )
     mp = lc.mapping(cfg)
     (work / "in.split_bottom").write_text(lc.input_script(cfg, mp, steps, sb.shear_floor_height(cfg)))
-    log(f"LIGGGHTS has no periodic wedge: the full ring, {ring['copies']} copies of the settled "
+    log(
+        f"LIGGGHTS has no periodic wedge: the full ring, {ring['copies']} copies of the settled "
         f"{cfg['wedge']:g} deg wedge, {int(np.sum(ring['type'] == lc.MOBILE))} mobile "
         f"(= {n_wedge} x 360/{cfg['wedge']:g}), {int(np.sum(ring['type'] == lc.STATIC))} static and "
-        f"{int(np.sum(ring['type'] == lc.ROTATING))} rotating wall particles")
+        f"{int(np.sum(ring['type'] == lc.ROTATING))} rotating wall particles"
+    )
     return dict(steps, ring=ring, mapping=mp, work=work)
 
 
@@ -223,9 +257,17 @@ class Feeder:
                 continue
             snap = lc.snapshot(atoms, pairs, self.cfg, sb.shear_floor_height(self.cfg))
             t = s * self.run["dt"]
-            self.av.accumulate_arrays(snap["position"], snap["velocity"], snap["radius"], snap["mass"], t,
-                                      kind=snap["kind"], ids=snap["ids"], angular_velocity=snap["angular_velocity"],
-                                      contacts=snap["contacts"])
+            self.av.accumulate_arrays(
+                snap["position"],
+                snap["velocity"],
+                snap["radius"],
+                snap["mass"],
+                t,
+                kind=snap["kind"],
+                ids=snap["ids"],
+                angular_velocity=snap["angular_velocity"],
+                contacts=snap["contacts"],
+            )
             self.track(snap, t)
             self.seconds += time.time() - t0
 
@@ -273,14 +315,17 @@ def run_liggghts(cmd, run, feeder, log, quiet) -> float:
             for step, _ in rows[seen:]:
                 el = time.time() - t0
                 eta = f"{el * (run['n_end'] - step) / step:.0f} s" if step else "unknown"
-                log(f"shear: t = {step * run['dt']:.4g} s (step {step}/{run['n_end']}, "
+                log(
+                    f"shear: t = {step * run['dt']:.4g} s (step {step}/{run['n_end']}, "
                     f"{100 * step / run['n_end']:.1f} %), wall {el:.1f} s, ETA {eta}, "
-                    f"snapshots {feeder.av.n_snapshots}")
+                    f"snapshots {feeder.av.n_snapshots}"
+                )
             seen = len(rows)
     wall = time.time() - t0
     if proc.returncode != 0:
-        text = "".join((work / f).read_text(errors="replace") for f in ("liggghts.out", "liggghts.log")
-                       if (work / f).is_file())
+        text = "".join(
+            (work / f).read_text(errors="replace") for f in ("liggghts.out", "liggghts.log") if (work / f).is_file()
+        )
         tail = [line for line in text.strip().splitlines() if line.strip()][-3:]
         raise RuntimeError(f"LIGGGHTS failed (status {proc.returncode}): {' | '.join(tail)}")
     feeder.feed(final=True)
@@ -290,7 +335,7 @@ def run_liggghts(cmd, run, feeder, log, quiet) -> float:
 def liggghts_version(work: Path) -> str:
     for line in (work / "liggghts.log").read_text(errors="replace").splitlines()[:5]:
         if line.startswith("LIGGGHTS (Version "):  # the name and number, not the build stamp
-            return line[len("LIGGGHTS (Version "):].split(",")[0].strip()
+            return line[len("LIGGGHTS (Version ") :].split(",")[0].strip()
     return "unknown"
 
 
@@ -304,37 +349,62 @@ def processor_grid(work: Path) -> str:
 # ------------------------------------------------------------------------------------------------
 def run(cfg, ring_cfg, n_ranks, out: Path, packing: dict, log, quiet, hostfile=None) -> dict:
     import yade_ext as ye
+
     cmd = command(n_ranks, hostfile)
     prep = prepare(cfg, ring_cfg, out, packing, log)
     H = float(packing["fill_height"])
     omega = sb.omega_drive(cfg)
     averager = sb.make_averager(ye, ring_cfg, prep["every"], H)
     mp = prep["mapping"]
-    cfg_json = sb.run_config_json(ring_cfg, cfg["kc_ratio"], dict(
-        host="liggghts", averaging=sb.averaging_meta(ring_cfg, averager), fill_height_settled=H,
-        wall_layer_thickness=float(packing["wall_layer_thickness"]),
-        bottom_layer_height=float(packing["bottom_layer_height"])))
+    cfg_json = sb.run_config_json(
+        ring_cfg,
+        cfg["kc_ratio"],
+        dict(
+            host="liggghts",
+            averaging=sb.averaging_meta(ring_cfg, averager),
+            fill_height_settled=H,
+            wall_layer_thickness=float(packing["wall_layer_thickness"]),
+            bottom_layer_height=float(packing["bottom_layer_height"]),
+        ),
+    )
     cfg_json["material"]["coulomb_reference"] = "shifted"
     cfg_json["liggghts_mapping"] = dict(
-        mp, types={"1": "mobile", "2": "static wall particle", "3": "rotating wall particle",
-                   "4": "smooth walls (fix wall/gran primitives)"},
-        walls=dict(floor=f"zplane {sb.shear_floor_height(cfg)!r}", inner=f"zcylinder {cfg['r_inner']!r}",
-                   outer=f"zcylinder {cfg['r_outer']!r} (static: ours turns with Omega)"),
+        mp,
+        types={
+            "1": "mobile",
+            "2": "static wall particle",
+            "3": "rotating wall particle",
+            "4": "smooth walls (fix wall/gran primitives)",
+        },
+        walls=dict(
+            floor=f"zplane {sb.shear_floor_height(cfg)!r}",
+            inner=f"zcylinder {cfg['r_inner']!r}",
+            outer=f"zcylinder {cfg['r_outer']!r} (static: ours turns with Omega)",
+        ),
         rotation=f"fix move rotate about +z, period 1/f_rotation = {1 / cfg['f_rotation']!r} s",
-        notes=["kc -> coefficientAdhesionStiffness = kc/k1, kp -> UnloadingStiffness = kp/k1, kt -> "
-               "coeffFrictionStiffness = kt/k1, gamma_t -> FrictionViscosity = gamma_t/gamma_n",
-               "gamma_n -> coefficientRestitution per type pair with m12 of two mean particles (m/2), "
-               "m for a smooth wall; LIGGGHTS's gamma_n then scales with sqrt(m12) of each pair",
-               "no contact history from the settling: every contact starts anew (delta_max = delta)"])
+        notes=[
+            "kc -> coefficientAdhesionStiffness = kc/k1, kp -> UnloadingStiffness = kp/k1, kt -> "
+            "coeffFrictionStiffness = kt/k1, gamma_t -> FrictionViscosity = gamma_t/gamma_n",
+            "gamma_n -> coefficientRestitution per type pair with m12 of two mean particles (m/2), "
+            "m for a smooth wall; LIGGGHTS's gamma_n then scales with sqrt(m12) of each pair",
+            "no contact history from the settling: every contact starts anew (delta_max = delta)",
+        ],
+    )
     cfg_json["geometry"].update(
-        periodic=False, side_walls="none: the full ring", ring_copies=int(prep["ring"]["copies"]),
-        requested_wedge_deg=cfg["wedge"], requested_n_particles=ring_cfg["n_particles"] // prep["ring"]["copies"])
+        periodic=False,
+        side_walls="none: the full ring",
+        ring_copies=int(prep["ring"]["copies"]),
+        requested_wedge_deg=cfg["wedge"],
+        requested_n_particles=ring_cfg["n_particles"] // prep["ring"]["copies"],
+    )
     cfg_json["n_ranks"] = n_ranks
     cfg_json["dt"] = prep["dt"]
     sb.atomic_json(out / "config.json", cfg_json)
-    log(f"shear run kc/kp = {cfg['kc_ratio']} into {out}: {len(prep['ring']['id'])} particles on {n_ranks} "
+    log(
+        f"shear run kc/kp = {cfg['kc_ratio']} into {out}: {len(prep['ring']['id'])} particles on {n_ranks} "
         f"MPI rank(s), dt = {prep['dt']:g} s, {prep['n_end']} steps, a dump every {prep['every']} steps from "
-        f"step {prep['n_avg_start']}; " + " ".join(cmd).replace(str(ROOT) + os.sep, ""))
+        f"step {prep['n_avg_start']}; " + " ".join(cmd).replace(str(ROOT) + os.sep, "")
+    )
     feeder = Feeder(ring_cfg, prep, averager, omega, log)
     wall = run_liggghts(cmd, prep, feeder, log, quiet)
     return finish(cfg, ring_cfg, n_ranks, out, prep, feeder, wall, H, omega, log)
@@ -354,37 +424,60 @@ def finish(cfg, ring_cfg, n_ranks, out, prep, feeder, wall, H, omega, log) -> di
         where = {int(i): q for q, i in enumerate(ids)}
         rows = np.array([where[int(i)] for i in feeder.ids_mobile])
         disp[rows] = r[rows] * feeder.phi_turned / (feeder.t_last - feeder.t_first)
-    sb.atomic_npz(out / "particles.npz", dict(id=ids, position=P, velocity=final[:, 5:8],
-                                              angular_velocity=final[:, 8:11], radius=final[:, 11],
-                                              mass=final[:, 12], kind=kind, displacement_per_second=disp))
+    sb.atomic_npz(
+        out / "particles.npz",
+        dict(
+            id=ids,
+            position=P,
+            velocity=final[:, 5:8],
+            angular_velocity=final[:, 8:11],
+            radius=final[:, 11],
+            mass=final[:, 12],
+            kind=kind,
+            displacement_per_second=disp,
+        ),
+    )
     mob = kind == KIND_MOBILE
     start = prep["ring"]
     rot0 = start["position"][start["type"] == lc.ROTATING]
     turned = lc.ring_turn(rot0, P[kind == KIND_ROTATING_WALL], prep["n_end"] * prep["dt"] * omega)
     stats = dict(
-        host="liggghts", liggghts_version=liggghts_version(prep["work"]), n_ranks=n_ranks,
-        processor_grid=processor_grid(prep["work"]), threads=1,
-        n_particles=int(mob.sum()), n_wall_particles=int((~mob).sum()),
+        host="liggghts",
+        liggghts_version=liggghts_version(prep["work"]),
+        n_ranks=n_ranks,
+        processor_grid=processor_grid(prep["work"]),
+        threads=1,
+        n_particles=int(mob.sum()),
+        n_wall_particles=int((~mob).sum()),
         # Mobile particles touching the smooth floor at the end (geometric: z - a < z_f); the force
         # they carry is not read back from LIGGGHTS.
         floor_contacts=int(np.sum(mob & (P[:, 2] - final[:, 11] < sb.shear_floor_height(cfg)))),
         floor_force_share=None,
-        steps=int(prep["n_end"]), dt=prep["dt"], t_end=prep["n_end"] * prep["dt"], wall_time_s=wall,
+        steps=int(prep["n_end"]),
+        dt=prep["dt"],
+        t_end=prep["n_end"] * prep["dt"],
+        wall_time_s=wall,
         engine_seconds=dict(liggghts_and_feeding=wall, averaging=feeder.seconds),
         particle_steps_per_s=len(ids) * prep["n_end"] / max(wall, 1e-9),
-        fill_height=sb.surface_height(P[mob], final[mob, 11], ring_cfg), fill_height_settled=H,
-        n_snapshots=int(av.n_snapshots), n_wall_contacts=int(feeder.n_wall_contacts),
+        fill_height=sb.surface_height(P[mob], final[mob, 11], ring_cfg),
+        fill_height_settled=H,
+        n_snapshots=int(av.n_snapshots),
+        n_wall_contacts=int(feeder.n_wall_contacts),
         n_smooth_wall_contacts=int(feeder.n_smooth_contacts),
         n_multi_wall_contacts=int(feeder.n_multi),
         largest_unexplained_force_N=feeder.residual_free,
         median_contact_force_N=float(np.median(feeder.force_scale)) if feeder.force_scale else None,
-        wall_force_over_weight=dict(mean=float(np.mean(feeder.weight_ratio)) if feeder.weight_ratio else None,
-                                    per_snapshot=feeder.weight_ratio),
-        rotating_wall_turn_error_m=turned)
+        wall_force_over_weight=dict(
+            mean=float(np.mean(feeder.weight_ratio)) if feeder.weight_ratio else None, per_snapshot=feeder.weight_ratio
+        ),
+        rotating_wall_turn_error_m=turned,
+    )
     sb.atomic_json(out / "run_stats.json", stats)
-    log(f"done: {stats['steps']} steps, {wall:.1f} s on {n_ranks} rank(s), "
+    log(
+        f"done: {stats['steps']} steps, {wall:.1f} s on {n_ranks} rank(s), "
         f"{stats['particle_steps_per_s']:.3g} particle-steps/s, H = {stats['fill_height'] * 1e3:.2f} mm, "
-        f"wall force / weight {stats['wall_force_over_weight']['mean']}")
+        f"wall force / weight {stats['wall_force_over_weight']['mean']}"
+    )
     return stats
 
 
@@ -400,20 +493,30 @@ def main(argv=None) -> int:
             raise ConfigError(f"out (--out) = {str(out)!r} is invalid: exists and is not a directory")
         host = other_host(out)
         if host:
-            raise ConfigError(f"out (--out) = {str(out)!r} is invalid: it holds a run of host {host!r}; "
-                              "choose another directory")
+            raise ConfigError(
+                f"out (--out) = {str(out)!r} is invalid: it holds a run of host {host!r}; " "choose another directory"
+            )
     except (ConfigError, sb.ConfigError) as e:
         print(f"{PROG}: error: {e}", file=sys.stderr)
         return 2
     out.mkdir(parents=True, exist_ok=True)
     # an earlier LIGGGHTS run here: its results go (its packing.npz stays, reused if it matches)
-    for old in ("run_stats.json", "fields.npz", "fields.vts", "particles.npz", "config.json", "summary.json",
-                "report.md", "yield_locus.csv"):
+    for old in (
+        "run_stats.json",
+        "fields.npz",
+        "fields.vts",
+        "particles.npz",
+        "config.json",
+        "summary.json",
+        "report.md",
+        "yield_locus.csv",
+    ):
         (out / old).unlink(missing_ok=True)
     log = sb.make_logger(out / "log.txt", ns.quiet, prefix="liggghts")
     try:
         if packing is None:
             import yade_ext as ye
+
             packing = sb.packing_for(ye, cfg, out, log)
         else:
             log(f"packing from {ns.packing}")

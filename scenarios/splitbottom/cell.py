@@ -16,16 +16,27 @@ def make_material(ye, cfg: dict, kc_ratio: float, damping_factor: float = 1.0):
         if errors:
             raise ConfigError("; ".join(errors))
         return ye.LinearSpringDashpotMat(
-            density=cfg["density"], normal_stiffness=cfg["kp"], normal_viscosity=damping_factor * cfg["gamma_n"],
-            tangential_stiffness=cfg["kt"], static_friction=cfg["friction"], dynamic_friction=cfg["friction"],
-            tangential_viscosity=damping_factor * cfg["gamma_t"])
+            density=cfg["density"],
+            normal_stiffness=cfg["kp"],
+            normal_viscosity=damping_factor * cfg["gamma_n"],
+            tangential_stiffness=cfg["kt"],
+            static_friction=cfg["friction"],
+            dynamic_friction=cfg["friction"],
+            tangential_viscosity=damping_factor * cfg["gamma_t"],
+        )
     return ye.HystereticAdhesiveMat(
-        density=cfg["density"], loading_stiffness=cfg["k1"], unloading_stiffness_max=cfg["kp"],
-        adhesion_stiffness=kc_ratio * cfg["kp"], plasticity_depth=cfg["phi_f"],
-        tangential_stiffness=cfg["kt"], static_friction=cfg["friction"],
-        dynamic_friction=cfg["friction"], normal_viscosity=damping_factor * cfg["gamma_n"],
+        density=cfg["density"],
+        loading_stiffness=cfg["k1"],
+        unloading_stiffness_max=cfg["kp"],
+        adhesion_stiffness=kc_ratio * cfg["kp"],
+        plasticity_depth=cfg["phi_f"],
+        tangential_stiffness=cfg["kt"],
+        static_friction=cfg["friction"],
+        dynamic_friction=cfg["friction"],
+        normal_viscosity=damping_factor * cfg["gamma_n"],
         tangential_viscosity=damping_factor * cfg["gamma_t"],
-        coulomb_reference=cfg["coulomb_reference"])
+        coulomb_reference=cfg["coulomb_reference"],
+    )
 
 
 def omega_drive(cfg: dict) -> float:
@@ -62,9 +73,14 @@ def shear_floor_height(cfg: dict) -> float:
 
 
 def standard_engines(ye, scene, cfg: dict, damping: float = 0.0):
-    return [ye.ForceResetter(), ye.VerletCollider(skin=0.2 * cfg["mean_radius"], sort_every=10),
-            ye.InteractionLoop(), ye.GravityEngine(), ye.NewtonIntegrator(damping=damping),
-            ye.KinematicMotion()]
+    return [
+        ye.ForceResetter(),
+        ye.VerletCollider(skin=0.2 * cfg["mean_radius"], sort_every=10),
+        ye.InteractionLoop(),
+        ye.GravityEngine(),
+        ye.NewtonIntegrator(damping=damping),
+        ye.KinematicMotion(),
+    ]
 
 
 def wedge_area(cfg: dict) -> float:
@@ -74,7 +90,7 @@ def wedge_area(cfg: dict) -> float:
 def mean_particle_volume(cfg: dict) -> float:
     a, p = cfg["mean_radius"], cfg["polydispersity"]
     lo, hi = (1 - p) * a, (1 + p) * a
-    a3 = a ** 3 if hi == lo else (hi ** 4 - lo ** 4) / (4 * (hi - lo))  # <a^3>, uniform radii
+    a3 = a**3 if hi == lo else (hi**4 - lo**4) / (4 * (hi - lo))  # <a^3>, uniform radii
     return 4.0 / 3.0 * math.pi * a3
 
 

@@ -9,10 +9,17 @@ import sys
 from pathlib import Path
 
 from . import packing as _packing
-from .parameters import (PARAM, PARAMETERS, PRESETS, ConfigError, _describe, parse_ratios,
-                         preset_and_overrides, resolve)
-from .start_resume import (SWEEP_FILE, clear_previous_run, import_engine, make_logger, resume_run,
-                           run_is_finished, start_run, write_preliminary_config)
+from .parameters import PARAM, PARAMETERS, PRESETS, ConfigError, _describe, parse_ratios, preset_and_overrides, resolve
+from .start_resume import (
+    SWEEP_FILE,
+    clear_previous_run,
+    import_engine,
+    make_logger,
+    resume_run,
+    run_is_finished,
+    start_run,
+    write_preliminary_config,
+)
 from .sweep import resume_sweep, sweep_ratios, sweep_run_dir, write_sweep_json
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -22,27 +29,38 @@ def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(
         prog="split_bottom.py",
         description="Split-bottom ring shear cell (Luding's adhesive hysteretic DEM), one run or a kc sweep. "
-                    "Every parameter defaults to the chosen preset's value.",
+        "Every parameter defaults to the chosen preset's value.",
         formatter_class=argparse.RawDescriptionHelpFormatter,
-        epilog="presets:\n" + "\n".join(
+        epilog="presets:\n"
+        + "\n".join(
             f"  {k:8s} N = {v['n_particles']}, wedge {v['wedge']:g} deg, f_o = {v['f_rotation']:g}/s, "
             f"t_end = {v['t_end']:g} s, window [{v['t_avg_start']:g}, {v['t_end']:g}] s, dt = {v['dt']:g} s"
-            for k, v in PRESETS.items()))
+            for k, v in PRESETS.items()
+        ),
+    )
     ap.add_argument("--preset", default="quick", help="smoke | quick | reduced | paper (default quick)")
     ap.add_argument("--out", default=None, help="run directory (default results/<preset>_kc<ratio>)")
     ap.add_argument("--resume", default=None, metavar="DIR", help="continue a stopped run from its last checkpoint")
-    ap.add_argument("--kc-ratios", default=None,
-                    help="comma-separated kc/kp values: a sweep from one settled packing, one run directory each")
-    ap.add_argument("--config", default=None, metavar="FILE",
-                    help="JSON file of parameters (names as in config.json 'parameters', e.g. "
-                         "{\"kc_ratio\": 0.4}); command-line flags override it")
+    ap.add_argument(
+        "--kc-ratios",
+        default=None,
+        help="comma-separated kc/kp values: a sweep from one settled packing, one run directory each",
+    )
+    ap.add_argument(
+        "--config",
+        default=None,
+        metavar="FILE",
+        help="JSON file of parameters (names as in config.json 'parameters', e.g. "
+        '{"kc_ratio": 0.4}); command-line flags override it',
+    )
     ap.add_argument("--quiet", action="store_true", help="no progress lines")
     for name, unit, typ, rng, doc in PARAMETERS:
         flag = "--" + name.replace("_", "-")
         default_txt = ", ".join(f"{k}: {PRESETS[k][name]}" for k in PRESETS)
         text = f"{doc} [{unit or '-'}], {_describe(PARAM[name])}; presets: {default_txt}"
-        ap.add_argument(flag, dest=name, type=str, default=None,
-                        help=text.replace("%", "%%"))  # argparse %-formats help strings
+        ap.add_argument(
+            flag, dest=name, type=str, default=None, help=text.replace("%", "%%")
+        )  # argparse %-formats help strings
     return ap
 
 
@@ -87,8 +105,10 @@ def main(argv=None) -> int:
                 if any(a == flag or a.startswith(flag + "=") for a in given):
                     extra.append(flag)
             if extra or ns.kc_ratios is not None or ns.config:
-                raise ConfigError("with --resume only --threads (and --quiet) may be given; the run's parameters "
-                                  f"come from its config.json (got {', '.join(extra) or '--kc-ratios/--config'})")
+                raise ConfigError(
+                    "with --resume only --threads (and --quiet) may be given; the run's parameters "
+                    f"come from its config.json (got {', '.join(extra) or '--kc-ratios/--config'})"
+                )
             target = Path(ns.resume)
             if (target / SWEEP_FILE).is_file() and not (target / "config.json").is_file():
                 resume_sweep(ye, target, ns.quiet, over)
@@ -98,16 +118,26 @@ def main(argv=None) -> int:
         ratios = parse_ratios(ns.kc_ratios) if ns.kc_ratios is not None else None
         cfg = resolve(preset, over)
         ratios = ratios or [cfg["kc_ratio"]]
-        out = Path(ns.out) if ns.out else ROOT / "results" / (
-            f"{preset}_sweep" if ns.kc_ratios is not None else f"{preset}_kc{cfg['kc_ratio']:g}")
+        out = (
+            Path(ns.out)
+            if ns.out
+            else ROOT
+            / "results"
+            / (f"{preset}_sweep" if ns.kc_ratios is not None else f"{preset}_kc{cfg['kc_ratio']:g}")
+        )
         if out.exists() and not out.is_dir():
             raise ConfigError(f"--out {out} is invalid: exists and is not a directory")
         if ns.kc_ratios is not None:  # a sweep never overwrites a run: it is continued with --resume
-            started = [d for d in (sweep_run_dir(out, kc) for kc in ratios)
-                       if (d / "checkpoint").exists() or run_is_finished(d)]
+            started = [
+                d
+                for d in (sweep_run_dir(out, kc) for kc in ratios)
+                if (d / "checkpoint").exists() or run_is_finished(d)
+            ]
             if started:
-                raise ConfigError(f"--out {out}: {started[0].name} is already started or finished; continue the "
-                                  f"sweep with --resume {out}, or choose another --out")
+                raise ConfigError(
+                    f"--out {out}: {started[0].name} is already started or finished; continue the "
+                    f"sweep with --resume {out}, or choose another --out"
+                )
             all_ratios = sweep_ratios(out, cfg, ratios)
         out.mkdir(parents=True, exist_ok=True)
         log = make_logger(out / "log.txt", ns.quiet)

@@ -47,8 +47,9 @@ def insert_particles(cfg: dict, n: int, rng) -> tuple[np.ndarray, np.ndarray]:
     if len(per_layer) == 0:
         raise ConfigError("the wedge is too small to insert any particle")
     layers = int(math.ceil(n / len(per_layer)))
-    sites = np.concatenate([np.column_stack([per_layer, np.full(len(per_layer), a_max * 1.05 + k * h)])
-                            for k in range(layers)])
+    sites = np.concatenate(
+        [np.column_stack([per_layer, np.full(len(per_layer), a_max * 1.05 + k * h)]) for k in range(layers)]
+    )
     sites = sites[rng.permutation(len(sites))[:n]]
     sites = sites[np.argsort(sites[:, 2], kind="stable")]
     radii = a * (1 + p * (2 * rng.random(n) - 1))
@@ -100,7 +101,8 @@ def prepare_packing(ye, cfg: dict, out: Path, log) -> dict:
             getattr(log, "progress", log)(
                 f"settling: t = {scene.time:.3g} s of at most {cfg['settle_max_time']:g} s, E_kin/E_el = "
                 f"{ratio:.3g} (done below {cfg['settle_ratio']:g}), wall {now - t0:.0f} s, {rate:.0f} steps/s | "
-                f"ETA settling <= {settle_left:.0f} s, run ~ {settle_left + shear_left:.0f} s")
+                f"ETA settling <= {settle_left:.0f} s, run ~ {settle_left + shear_left:.0f} s"
+            )
     log(f"settled: t = {scene.time:.3f} s, E_kin/E_el = {ratio:.3g}, wall {time.time() - t0:.1f} s")
 
     state = scene.get_state()
@@ -121,15 +123,20 @@ def prepare_packing(ye, cfg: dict, out: Path, log) -> dict:
     state["step"] = 0
     mob = kinds == KIND_MOBILE
     H = surface_height(state["position"][mob], state["radius"][mob], cfg)
-    counts = dict(mobile=int(mob.sum()), static_wall=int((kinds == KIND_STATIC_WALL).sum()),
-                  rotating_wall=int((kinds == KIND_ROTATING_WALL).sum()))
+    counts = dict(
+        mobile=int(mob.sum()),
+        static_wall=int((kinds == KIND_STATIC_WALL).sum()),
+        rotating_wall=int((kinds == KIND_ROTATING_WALL).sum()),
+    )
     log(f"packing: {counts}, fill height H = {H * 1e3:.2f} mm")
     state["fill_height"] = H
     # Thickness of the rough layers (for the analysis: bins inside them are not bulk material).
     state["bottom_layer_height"] = cut["bottom_layer_height"]
     state["wall_layer_thickness"] = cut["wall_layer_thickness"]
-    log(f"rough layers: bottom up to z = {state['bottom_layer_height'] * 1e3:.2f} mm, cylinders "
-        f"{state['wall_layer_thickness'] * 1e3:.2f} mm thick")
+    log(
+        f"rough layers: bottom up to z = {state['bottom_layer_height'] * 1e3:.2f} mm, cylinders "
+        f"{state['wall_layer_thickness'] * 1e3:.2f} mm thick"
+    )
     return state
 
 
@@ -137,8 +144,17 @@ def subset_state(state: dict, keep: np.ndarray) -> dict:
     """The state restricted to particles `keep`, ids renumbered (monotone), history filtered."""
     new_id = np.cumsum(keep) - 1
     out = dict(state)
-    for k in ("position", "velocity", "angular_velocity", "kin_origin", "radius", "material", "kind",
-              "kin_omega", "wrap"):
+    for k in (
+        "position",
+        "velocity",
+        "angular_velocity",
+        "kin_origin",
+        "radius",
+        "material",
+        "kind",
+        "kin_omega",
+        "wrap",
+    ):
         out[k] = state[k][keep]
     hi, hj = state["history_id_i"], state["history_id_j"]
     ok = keep[hi] & np.where(hj >= 0, keep[np.maximum(hj, 0)], True)
@@ -153,10 +169,33 @@ def subset_state(state: dict, keep: np.ndarray) -> dict:
 def packing_for(ye, cfg: dict, out: Path, log) -> dict:
     """The settled packing of this configuration: reused from out/packing.npz if it matches."""
     path = out / "packing.npz"
-    key = {k: cfg[k] for k in ("kp", "k1", "kt", "phi_f", "friction", "gamma_n", "gamma_t", "density",
-                               "n_particles", "fill_height", "mean_radius", "polydispersity", "wedge",
-                               "r_inner", "r_split", "r_outer", "f_rotation", "seed", "settle_ratio",
-                               "settle_max_time", "coulomb_reference", "dt")}
+    key = {
+        k: cfg[k]
+        for k in (
+            "kp",
+            "k1",
+            "kt",
+            "phi_f",
+            "friction",
+            "gamma_n",
+            "gamma_t",
+            "density",
+            "n_particles",
+            "fill_height",
+            "mean_radius",
+            "polydispersity",
+            "wedge",
+            "r_inner",
+            "r_split",
+            "r_outer",
+            "f_rotation",
+            "seed",
+            "settle_ratio",
+            "settle_max_time",
+            "coulomb_reference",
+            "dt",
+        )
+    }
     if cfg.get("normal_model", "hysteretic") != "hysteretic":  # (the key of earlier packings unchanged)
         key["normal_model"] = cfg["normal_model"]
     key["packing_format"] = PACKING_FORMAT

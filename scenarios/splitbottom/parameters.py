@@ -22,11 +22,15 @@ PARAMETERS = [
     ("gamma_t", "kg/s", float, (0, INF, False, False), "tangential viscosity"),
     ("density", "kg/m^3", float, (0, INF, True, False), "particle density"),
     ("n_particles", "1", int, (1, 10_000_000, False, False), "number of mobile particles N"),
-    ("fill_height", "m", float, (0, INF, False, False),
-     "filling height H (0 = use n_particles; else N is estimated from H)"),
+    (
+        "fill_height",
+        "m",
+        float,
+        (0, INF, False, False),
+        "filling height H (0 = use n_particles; else N is estimated from H)",
+    ),
     ("mean_radius", "m", float, (0, INF, True, False), "mean particle radius <a>"),
-    ("polydispersity", "1", float, (0, 1, False, True),
-     "radii uniform in [1-p, 1+p] <a> (0.5 gives [0.5, 1.5] <a>)"),
+    ("polydispersity", "1", float, (0, 1, False, True), "radii uniform in [1-p, 1+p] <a> (0.5 gives [0.5, 1.5] <a>)"),
     ("wedge", "deg", float, (0, 360, True, False), "opening angle Theta of the periodic wedge"),
     ("r_inner", "m", float, (0, INF, True, False), "inner cylinder radius R_i"),
     ("r_split", "m", float, (0, INF, True, False), "split radius R_s"),
@@ -38,46 +42,128 @@ PARAMETERS = [
     ("avg_interval", "s", float, (0, INF, True, False), "time between averaging snapshots"),
     ("cg_width", "m", float, (0, INF, False, False), "coarse-graining width w (0 = <a>)"),
     ("cg_kernel", "", str, ("gauss", "lucy", "bin"), "coarse-graining kernel"),
-    ("sensitivity", "1", int, (0, 1, False, False),
-     "1 = also average with w/2 and 2w and over each half of the window (sensitivity/<name>/); "
-     "costs < 1 %"),
+    (
+        "sensitivity",
+        "1",
+        int,
+        (0, 1, False, False),
+        "1 = also average with w/2 and 2w and over each half of the window (sensitivity/<name>/); " "costs < 1 %",
+    ),
     ("checkpoint_interval", "s", float, (0, INF, True, False), "simulated time between checkpoints"),
     ("vtk_interval", "s", float, (0, INF, False, False), "simulated time between VTK files (0 = none)"),
     ("settle_ratio", "1", float, (0, INF, True, False), "settling ends when E_kin/E_el < this"),
     ("settle_max_time", "s", float, (0, INF, True, False), "longest settling time"),
-    ("coulomb_reference", "", str, ("shifted", "absolute"),
-     "Coulomb limit mu*max(0, f_n + kc delta) (shifted, Luding 2008) or mu*|f_n| (absolute, YADE)"),
-    ("normal_model", "", str, ("hysteretic", "linear"),
-     "normal contact model: hysteretic (Luding 2008: k1, kp, kc, phi_f) or linear spring-dashpot "
-     "f_n = kp delta + gamma_n delta_dot (no adhesion or plasticity: kc_ratio 0, coulomb_reference shifted)"),
+    (
+        "coulomb_reference",
+        "",
+        str,
+        ("shifted", "absolute"),
+        "Coulomb limit mu*max(0, f_n + kc delta) (shifted, Luding 2008) or mu*|f_n| (absolute, YADE)",
+    ),
+    (
+        "normal_model",
+        "",
+        str,
+        ("hysteretic", "linear"),
+        "normal contact model: hysteretic (Luding 2008: k1, kp, kc, phi_f) or linear spring-dashpot "
+        "f_n = kp delta + gamma_n delta_dot (no adhesion or plasticity: kc_ratio 0, coulomb_reference shifted)",
+    ),
     ("seed", "1", int, (0, 2**63 - 1, False, False), "random seed"),
-    ("threads", "1", int, (0, 1024, False, False), "OpenMP threads (0 = chosen at run time from the measured step rate, 1 to all cores; results are the same bits)"),
+    (
+        "threads",
+        "1",
+        int,
+        (0, 1024, False, False),
+        "OpenMP threads (0 = chosen at run time from the measured step rate, 1 to all cores; "
+        "results are the same bits)",
+    ),
 ]
 PARAM = {p[0]: p for p in PARAMETERS}
 
 # Paper defaults (docs/PHYSICS.md §0.2).
 PAPER = dict(
-    kc_ratio=0.0, kp=500.0, k1=100.0, kt=20.0, phi_f=0.05, friction=0.01, gamma_n=2e-3,
-    gamma_t=5e-4, density=2000.0, n_particles=34518, fill_height=0.0, mean_radius=1.1e-3,
-    polydispersity=0.5, wedge=90.0, r_inner=0.01466667, r_split=0.085, r_outer=0.110,
-    f_rotation=0.01, dt=2e-6, t_end=60.0, t_avg_start=20.0, avg_interval=0.1, cg_width=0.0,
-    cg_kernel="gauss", sensitivity=0, checkpoint_interval=2.0, vtk_interval=0.0, settle_ratio=1e-4,
-    settle_max_time=3.0, coulomb_reference="shifted", normal_model="hysteretic", seed=1, threads=0,
+    kc_ratio=0.0,
+    kp=500.0,
+    k1=100.0,
+    kt=20.0,
+    phi_f=0.05,
+    friction=0.01,
+    gamma_n=2e-3,
+    gamma_t=5e-4,
+    density=2000.0,
+    n_particles=34518,
+    fill_height=0.0,
+    mean_radius=1.1e-3,
+    polydispersity=0.5,
+    wedge=90.0,
+    r_inner=0.01466667,
+    r_split=0.085,
+    r_outer=0.110,
+    f_rotation=0.01,
+    dt=2e-6,
+    t_end=60.0,
+    t_avg_start=20.0,
+    avg_interval=0.1,
+    cg_width=0.0,
+    cg_kernel="gauss",
+    sensitivity=0,
+    checkpoint_interval=2.0,
+    vtk_interval=0.0,
+    settle_ratio=1e-4,
+    settle_max_time=3.0,
+    coulomb_reference="shifted",
+    normal_model="hysteretic",
+    seed=1,
+    threads=0,
 )
 PRESETS = {
     # CI: pipeline check only (small cell, fast drive, a few seconds).
-    "smoke": dict(PAPER, n_particles=500, wedge=20.0, r_inner=0.02, r_split=0.045, r_outer=0.06,
-                  f_rotation=0.1, dt=5e-6, t_end=0.6, t_avg_start=0.2, avg_interval=0.02,
-                  checkpoint_interval=0.2, settle_max_time=0.6, settle_ratio=1e-3),
+    "smoke": dict(
+        PAPER,
+        n_particles=500,
+        wedge=20.0,
+        r_inner=0.02,
+        r_split=0.045,
+        r_outer=0.06,
+        f_rotation=0.1,
+        dt=5e-6,
+        t_end=0.6,
+        t_avg_start=0.2,
+        avg_interval=0.02,
+        checkpoint_interval=0.2,
+        settle_max_time=0.6,
+        settle_ratio=1e-3,
+    ),
     # ./run.sh default: a smaller ring (R_i, R_s, R_o = 30, 60, 80 mm), 15° wedge, H ≈ 20 mm,
     # 5× drive (I < 1e-2 in the band); a recognisable yield locus in a few minutes.
-    "quick": dict(PAPER, n_particles=1300, wedge=15.0, r_inner=0.03, r_split=0.06, r_outer=0.08,
-                  f_rotation=0.05, dt=4e-6, t_end=8.0, t_avg_start=3.0, avg_interval=0.05,
-                  checkpoint_interval=1.0, settle_max_time=1.0),
+    "quick": dict(
+        PAPER,
+        n_particles=1300,
+        wedge=15.0,
+        r_inner=0.03,
+        r_split=0.06,
+        r_outer=0.08,
+        f_rotation=0.05,
+        dt=4e-6,
+        t_end=8.0,
+        t_avg_start=3.0,
+        avg_interval=0.05,
+        checkpoint_interval=1.0,
+        settle_max_time=1.0,
+    ),
     # docs/PHYSICS.md §3.6: 30° wedge, full height, 2× drive.
-    "reduced": dict(PAPER, n_particles=11506, wedge=30.0, f_rotation=0.02, dt=4e-6, t_end=30.0,
-                    t_avg_start=10.0, avg_interval=0.1, checkpoint_interval=1.0,
-                    sensitivity=1),
+    "reduced": dict(
+        PAPER,
+        n_particles=11506,
+        wedge=30.0,
+        f_rotation=0.02,
+        dt=4e-6,
+        t_end=30.0,
+        t_avg_start=10.0,
+        avg_interval=0.1,
+        checkpoint_interval=1.0,
+        sensitivity=1,
+    ),
     # The paper: 90° wedge, N = 34518, f_o = 0.01/s, 60 s; the averaging window [20, 60] s and, with
     # the sensitivity averagers, its halves [20, 40] and [40, 60] s (the paper's "typically 40-60 s"
     # read as the window t in [40, 60] s); a checkpoint (and a row of energy.csv) every 0.5 s.
@@ -139,27 +225,37 @@ def validate(cfg: dict) -> None:
             errors.append(f"k1 = {cfg['k1']} is invalid: must be <= kp = {cfg['kp']}")
         errors += linear_model_errors(cfg, cfg["kc_ratio"])
         if not (cfg["r_inner"] < cfg["r_split"] < cfg["r_outer"]):
-            errors.append(f"geometry r_inner = {cfg['r_inner']}, r_split = {cfg['r_split']}, "
-                          f"r_outer = {cfg['r_outer']} is invalid: must satisfy r_inner < r_split < r_outer")
+            errors.append(
+                f"geometry r_inner = {cfg['r_inner']}, r_split = {cfg['r_split']}, "
+                f"r_outer = {cfg['r_outer']} is invalid: must satisfy r_inner < r_split < r_outer"
+            )
         a_max = cfg["mean_radius"] * (1 + cfg["polydispersity"])
         if cfg["r_outer"] - cfg["r_inner"] < 12 * a_max:
-            errors.append(f"r_outer - r_inner = {cfg['r_outer'] - cfg['r_inner']:g} m is invalid: must be "
-                          f">= 12 largest radii = {12 * a_max:g} m")
+            errors.append(
+                f"r_outer - r_inner = {cfg['r_outer'] - cfg['r_inner']:g} m is invalid: must be "
+                f">= 12 largest radii = {12 * a_max:g} m"
+            )
         if cfg["t_avg_start"] >= cfg["t_end"]:
             errors.append(f"t_avg_start = {cfg['t_avg_start']} is invalid: must be < t_end = {cfg['t_end']}")
         elif cfg["sensitivity"] and cfg["t_end"] - cfg["t_avg_start"] <= cfg["avg_interval"]:
             # sensitivity_variants: each half of the window must hold a snapshot
-            errors.append(f"t_end - t_avg_start = {cfg['t_end'] - cfg['t_avg_start']:g} s is invalid with sensitivity = 1: "
-                          f"must be > avg_interval = {cfg['avg_interval']:g} s (each half of the window needs a snapshot)")
+            errors.append(
+                f"t_end - t_avg_start = {cfg['t_end'] - cfg['t_avg_start']:g} s is invalid with sensitivity = 1: "
+                f"must be > avg_interval = {cfg['avg_interval']:g} s (each half of the window needs a snapshot)"
+            )
         arc = math.radians(cfg["wedge"]) * cfg["r_inner"]
         if cfg["wedge"] < 360 and arc < 4 * a_max:
-            errors.append(f"wedge = {cfg['wedge']} deg is invalid: the arc at r_inner ({arc:g} m) must be "
-                          f">= 4 largest radii ({4 * a_max:g} m)")
+            errors.append(
+                f"wedge = {cfg['wedge']} deg is invalid: the arc at r_inner ({arc:g} m) must be "
+                f">= 4 largest radii ({4 * a_max:g} m)"
+            )
         if cfg["dt"] > 0:
             limit = critical_dt_estimate(cfg) / 5
             if cfg["dt"] > limit:
-                errors.append(f"dt = {cfg['dt']:g} s is invalid: must be <= {limit:.3g} s, the stability limit "
-                              f"t_c/5 of the lightest pair (default t_c/50 = {limit / 10:.3g} s)")
+                errors.append(
+                    f"dt = {cfg['dt']:g} s is invalid: must be <= {limit:.3g} s, the stability limit "
+                    f"t_c/5 of the lightest pair (default t_c/50 = {limit / 10:.3g} s)"
+                )
     if errors:
         raise ConfigError("; ".join(errors))
 
@@ -167,7 +263,7 @@ def validate(cfg: dict) -> None:
 def critical_dt_estimate(cfg: dict) -> float:
     """Contact duration t_c = pi / sqrt(kp / m12) of the two smallest particles (docs/PHYSICS.md §3.4)."""
     a_min = cfg["mean_radius"] * (1 - cfg["polydispersity"])
-    m12 = 0.5 * cfg["density"] * 4.0 / 3.0 * math.pi * a_min ** 3
+    m12 = 0.5 * cfg["density"] * 4.0 / 3.0 * math.pi * a_min**3
     return math.pi / math.sqrt(cfg["kp"] / m12)
 
 
@@ -189,8 +285,10 @@ def linear_model_errors(cfg: dict, kc_ratio: float) -> list[str]:
     if kc_ratio != 0:
         errors.append(f"kc_ratio = {kc_ratio!r} is invalid with normal_model = 'linear': must be 0 (no adhesion)")
     if cfg["coulomb_reference"] != "shifted":
-        errors.append(f"coulomb_reference = {cfg['coulomb_reference']!r} is invalid with normal_model = 'linear': "
-                      "must be 'shifted' (mu*max(0, f_n))")
+        errors.append(
+            f"coulomb_reference = {cfg['coulomb_reference']!r} is invalid with normal_model = 'linear': "
+            "must be 'shifted' (mu*max(0, f_n))"
+        )
     return errors
 
 
@@ -203,11 +301,15 @@ def parse_overrides(ns) -> dict:
         try:
             over[name] = typ(v) if typ is not int else int(float(v)) if float(v).is_integer() else float("nan")
         except ValueError:
-            raise ConfigError(f"{name} (--{name.replace('_', '-')}) = {v!r} is invalid: must be "
-                              f"{'a number ' if typ is not str else ''}{_describe(PARAM[name])}")
+            raise ConfigError(
+                f"{name} (--{name.replace('_', '-')}) = {v!r} is invalid: must be "
+                f"{'a number ' if typ is not str else ''}{_describe(PARAM[name])}"
+            )
         if typ is int and isinstance(over[name], float):
-            raise ConfigError(f"{name} (--{name.replace('_', '-')}) = {v!r} is invalid: must be an integer "
-                              f"{_describe(PARAM[name])}")
+            raise ConfigError(
+                f"{name} (--{name.replace('_', '-')}) = {v!r} is invalid: must be an integer "
+                f"{_describe(PARAM[name])}"
+            )
     return over
 
 
@@ -228,19 +330,22 @@ def read_config_file(path: str, params: dict | None = None) -> dict:
     allowed = set(params) | {"preset"}
     unknown = sorted(k for k in data if k not in allowed)
     if unknown:
-        raise ConfigError(f"--config {path}: unknown parameter(s) {', '.join(map(repr, unknown))}; allowed: "
-                          + ", ".join(sorted(allowed)))
+        raise ConfigError(
+            f"--config {path}: unknown parameter(s) {', '.join(map(repr, unknown))}; allowed: "
+            + ", ".join(sorted(allowed))
+        )
     out = {}
     for k, v in data.items():
         if k == "preset":
             out[k] = v
             continue
         typ = params[k][2]
-        ok = (isinstance(v, str) if typ is str else
-              isinstance(v, (int, float)) and not isinstance(v, bool))
+        ok = isinstance(v, str) if typ is str else isinstance(v, (int, float)) and not isinstance(v, bool)
         if not ok:
-            raise ConfigError(f"--config {path}: {k} = {v!r} is invalid: must be "
-                              f"{'a string' if typ is str else 'a number'} {_describe(params[k])}")
+            raise ConfigError(
+                f"--config {path}: {k} = {v!r} is invalid: must be "
+                f"{'a string' if typ is str else 'a number'} {_describe(params[k])}"
+            )
         out[k] = v
     return out
 

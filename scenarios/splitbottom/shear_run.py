@@ -27,10 +27,21 @@ def make_averager(ye, cfg: dict, steps_per_snapshot: int, fill_height: float, st
     nr = max(3, int(round((r_max - r_min) / dr)) + 1)
     z_max = max(1.3 * fill_height, 10 * cfg["mean_radius"])
     nz = max(3, int(round(z_max / dr)) + 1)
-    return ye.ToroidalAverager(r_min=r_min, r_max=r_max, nr=nr, z_min=0.0, z_max=z_max, nz=nz, width=w,
-                               kernel=cfg["cg_kernel"], wedge=math.radians(cfg["wedge"]),
-                               t_start=cfg["t_avg_start"], t_end=cfg["t_end"] + 1e-9,
-                               every_steps=steps_per_snapshot, stress_forces=stress_forces)
+    return ye.ToroidalAverager(
+        r_min=r_min,
+        r_max=r_max,
+        nr=nr,
+        z_min=0.0,
+        z_max=z_max,
+        nz=nz,
+        width=w,
+        kernel=cfg["cg_kernel"],
+        wedge=math.radians(cfg["wedge"]),
+        t_start=cfg["t_avg_start"],
+        t_end=cfg["t_end"] + 1e-9,
+        every_steps=steps_per_snapshot,
+        stress_forces=stress_forces,
+    )
 
 
 def sensitivity_variants(cfg: dict) -> dict:
@@ -41,35 +52,76 @@ def sensitivity_variants(cfg: dict) -> dict:
     w = cfg["cg_width"] if cfg["cg_width"] > 0 else cfg["mean_radius"]
     # The halves split between two snapshots, so that every snapshot lands in exactly one half.
     mid = 0.5 * (cfg["t_avg_start"] + cfg["t_end"]) - 0.5 * cfg["avg_interval"]
-    return {"w0.5": dict(cg_width=0.5 * w), "w2": dict(cg_width=2.0 * w),
-            "first_half": dict(t_end=mid), "second_half": dict(t_avg_start=mid)}
+    return {
+        "w0.5": dict(cg_width=0.5 * w),
+        "w2": dict(cg_width=2.0 * w),
+        "first_half": dict(t_end=mid),
+        "second_half": dict(t_avg_start=mid),
+    }
 
 
 def averaging_meta(cfg, averager):
     w = cfg["cg_width"] if cfg["cg_width"] > 0 else cfg["mean_radius"]
-    return dict(kernel=cfg["cg_kernel"], width=w, dr=cfg["mean_radius"], dz=cfg["mean_radius"],
-                every_steps=int(averager.every_steps))
+    return dict(
+        kernel=cfg["cg_kernel"],
+        width=w,
+        dr=cfg["mean_radius"],
+        dz=cfg["mean_radius"],
+        every_steps=int(averager.every_steps),
+    )
 
 
 def run_config_json(cfg: dict, kc_ratio: float, extra: dict) -> dict:
     """config.json in the documented form (docs/RUN_DIRECTORY.md) plus the flat parameters."""
-    mat = dict(density=cfg["density"], loading_stiffness=cfg["k1"], unloading_stiffness_max=cfg["kp"],
-               adhesion_stiffness=kc_ratio * cfg["kp"], plasticity_depth=cfg["phi_f"],
-               tangential_stiffness=cfg["kt"], static_friction=cfg["friction"],
-               dynamic_friction=cfg["friction"], normal_viscosity=cfg["gamma_n"],
-               tangential_viscosity=cfg["gamma_t"], coulomb_reference=cfg["coulomb_reference"])
+    mat = dict(
+        density=cfg["density"],
+        loading_stiffness=cfg["k1"],
+        unloading_stiffness_max=cfg["kp"],
+        adhesion_stiffness=kc_ratio * cfg["kp"],
+        plasticity_depth=cfg["phi_f"],
+        tangential_stiffness=cfg["kt"],
+        static_friction=cfg["friction"],
+        dynamic_friction=cfg["friction"],
+        normal_viscosity=cfg["gamma_n"],
+        tangential_viscosity=cfg["gamma_t"],
+        coulomb_reference=cfg["coulomb_reference"],
+    )
     if cfg.get("normal_model", "hysteretic") == "linear":
-        mat = dict(model="linear", density=cfg["density"], normal_stiffness=cfg["kp"],
-                   normal_viscosity=cfg["gamma_n"], tangential_stiffness=cfg["kt"], static_friction=cfg["friction"],
-                   dynamic_friction=cfg["friction"], tangential_viscosity=cfg["gamma_t"])
-    geom = dict(r_inner=cfg["r_inner"], r_split=cfg["r_split"], r_outer=cfg["r_outer"], wedge_deg=cfg["wedge"],
-                wall_layer="one layer of fixed particles cut from the settled packing (centres within a_i + <a>/2 of a backing wall)",
-                wall_layer_thickness=float(extra.get("wall_layer_thickness", 0.0)),
-                bottom_layer_height=float(extra.get("bottom_layer_height", 0.0)),
-                floor_height=shear_floor_height(cfg))
-    out = dict(host="yade_ext", preset=cfg["preset"], kc_ratio=kc_ratio, material=mat, geometry=geom,
-               mean_radius=cfg["mean_radius"], f_rotation=cfg["f_rotation"], omega_drive=omega_drive(cfg),
-               dt=cfg["dt"], t_end=cfg["t_end"], t_avg_start=cfg["t_avg_start"], parameters=dict(cfg))
+        mat = dict(
+            model="linear",
+            density=cfg["density"],
+            normal_stiffness=cfg["kp"],
+            normal_viscosity=cfg["gamma_n"],
+            tangential_stiffness=cfg["kt"],
+            static_friction=cfg["friction"],
+            dynamic_friction=cfg["friction"],
+            tangential_viscosity=cfg["gamma_t"],
+        )
+    geom = dict(
+        r_inner=cfg["r_inner"],
+        r_split=cfg["r_split"],
+        r_outer=cfg["r_outer"],
+        wedge_deg=cfg["wedge"],
+        wall_layer="one layer of fixed particles cut from the settled packing "
+        "(centres within a_i + <a>/2 of a backing wall)",
+        wall_layer_thickness=float(extra.get("wall_layer_thickness", 0.0)),
+        bottom_layer_height=float(extra.get("bottom_layer_height", 0.0)),
+        floor_height=shear_floor_height(cfg),
+    )
+    out = dict(
+        host="yade_ext",
+        preset=cfg["preset"],
+        kc_ratio=kc_ratio,
+        material=mat,
+        geometry=geom,
+        mean_radius=cfg["mean_radius"],
+        f_rotation=cfg["f_rotation"],
+        omega_drive=omega_drive(cfg),
+        dt=cfg["dt"],
+        t_end=cfg["t_end"],
+        t_avg_start=cfg["t_avg_start"],
+        parameters=dict(cfg),
+    )
     out["parameters"]["kc_ratio"] = kc_ratio
     out.update(extra)
     return out
@@ -85,13 +137,11 @@ def floor_contact_stats(scene) -> dict:
     mob = scene.kinds == KIND_MOBILE
     weight = float(np.sum(scene.masses[mob])) * float(np.linalg.norm(scene.gravity))
     f_z = float(np.sum(c["force"][on_floor, 2])) if on_floor.any() else 0.0
-    return dict(floor_contacts=int(np.count_nonzero(on_floor)),
-                floor_force_share=f_z / weight if weight > 0 else 0.0)
+    return dict(floor_contacts=int(np.count_nonzero(on_floor)), floor_force_share=f_z / weight if weight > 0 else 0.0)
 
 
 ENERGY_FILE = "energy.csv"
-ENERGY_HEADER = ("time_s,kinetic_J,elastic_J,potential_J,drive_power_W,contacts,floor_contacts,"
-                 "floor_force_share")
+ENERGY_HEADER = "time_s,kinetic_J,elastic_J,potential_J,drive_power_W,contacts,floor_contacts," "floor_force_share"
 
 
 class Run:
@@ -100,8 +150,13 @@ class Run:
     def __init__(self, ye, cfg: dict, kc_ratio: float, out: Path, log, quiet: bool = False):
         self.ye, self.cfg, self.kc, self.out, self.log, self.quiet = ye, cfg, kc_ratio, Path(out), log, quiet
 
-    def setup(self, state: dict, averager_state: dict | None = None, resuming: bool = False,
-              sensitivity_state: dict | None = None):
+    def setup(
+        self,
+        state: dict,
+        averager_state: dict | None = None,
+        resuming: bool = False,
+        sensitivity_state: dict | None = None,
+    ):
         ye, cfg = self.ye, self.cfg
         scene = cell.build_scene(ye, cfg, self.kc, floor_z=shear_floor_height(cfg))
         scene.set_state(state)
@@ -118,7 +173,7 @@ class Run:
             av = make_averager(ye, vcfg, every, self.fill_height)
             key = f"sensitivity__{name}__"
             if averager_state is not None and sensitivity_state is not None:
-                av.set_state({k[len(key):]: v for k, v in sensitivity_state.items() if k.startswith(key)})
+                av.set_state({k[len(key) :]: v for k, v in sensitivity_state.items() if k.startswith(key)})
             self.variants[name] = (vcfg, av)
         engines = standard_engines(ye, scene, cfg) + [self.averager] + [av for _, av in self.variants.values()]
         if cfg["vtk_interval"] > 0:
@@ -161,19 +216,26 @@ class Run:
         t = float(scene.time)
         rows = []
         if path.is_file():
-            rows = [line for line in path.read_text().splitlines()[1:]
-                    if line and float(line.split(",")[0]) < t - 0.5 * scene.dt]
+            rows = [
+                line
+                for line in path.read_text().splitlines()[1:]
+                if line and float(line.split(",")[0]) < t - 0.5 * scene.dt
+            ]
         kinds, mass = scene.kinds, scene.masses
         mob = kinds == KIND_MOBILE
         g = float(np.linalg.norm(scene.gravity))
         e_pot = float(np.sum(mass[mob] * g * scene.positions[mob, 2]))
         moving = kinds == KIND_ROTATING_WALL
-        power = -float(np.sum(scene.forces[moving] * scene.velocities[moving])
-                       + np.sum(scene.torques[moving] * scene.angular_velocities[moving]))
+        power = -float(
+            np.sum(scene.forces[moving] * scene.velocities[moving])
+            + np.sum(scene.torques[moving] * scene.angular_velocities[moving])
+        )
         floor = floor_contact_stats(scene)
-        rows.append(f"{t:.9g},{scene.kinetic_energy():.9g},{scene.elastic_energy():.9g},{e_pot:.9g},"
-                    f"{power:.9g},{int(scene.contact_count())},{floor['floor_contacts']},"
-                    f"{floor['floor_force_share']:.9g}")
+        rows.append(
+            f"{t:.9g},{scene.kinetic_energy():.9g},{scene.elastic_energy():.9g},{e_pot:.9g},"
+            f"{power:.9g},{int(scene.contact_count())},{floor['floor_contacts']},"
+            f"{floor['floor_force_share']:.9g}"
+        )
         tmp = path.with_name(path.name + ".tmp")
         tmp.write_text(ENERGY_HEADER + "\n" + "\n".join(rows) + "\n")
         tmp.replace(path)
@@ -204,9 +266,13 @@ class Run:
             main_cfg = self.out / "config.json"
             if main_cfg.is_file() and not (d / "config.json").is_file():
                 c = json.loads(main_cfg.read_text())
-                c.update(t_end=vcfg["t_end"], t_avg_start=vcfg["t_avg_start"],
-                         averaging=averaging_meta(vcfg, av), sensitivity_of=str(self.out.name),
-                         sensitivity_variant=name)
+                c.update(
+                    t_end=vcfg["t_end"],
+                    t_avg_start=vcfg["t_avg_start"],
+                    averaging=averaging_meta(vcfg, av),
+                    sensitivity_of=str(self.out.name),
+                    sensitivity_variant=name,
+                )
                 files.atomic_json(d / "config.json", c)
             files.atomic_npz(d / "fields.npz", {k: np.asarray(v) for k, v in av.fields().items()})
 
@@ -258,28 +324,53 @@ class Run:
         span = max(scene.time - self.t_phi_start, 1e-30)
         r = np.hypot(pos[:, 0], pos[:, 1])
         disp = r * (phi - self.phi_start) / span
-        files.atomic_npz(self.out / "particles.npz", dict(
-            id=scene.ids, position=pos, velocity=scene.velocities, angular_velocity=scene.angular_velocities,
-            radius=scene.radii, mass=scene.masses, kind=kinds, displacement_per_second=disp))
+        files.atomic_npz(
+            self.out / "particles.npz",
+            dict(
+                id=scene.ids,
+                position=pos,
+                velocity=scene.velocities,
+                angular_velocity=scene.angular_velocities,
+                radius=scene.radii,
+                mass=scene.masses,
+                kind=kinds,
+                displacement_per_second=disp,
+            ),
+        )
         kill_point("finish")
         n_all = len(scene)
         mob = kinds == KIND_MOBILE
         H = surface_height(pos[mob], scene.radii[mob], cfg)
         floor = self.last_floor_stats()
         if floor["floor_contacts"]:
-            self.log(f"note: {floor['floor_contacts']} mobile particle(s) touch the smooth floor under the rough "
-                     f"bottom, carrying {100 * floor['floor_force_share']:.3g} % of the weight")
-        stats = dict(host="yade_ext", n_particles=int(mob.sum()), n_wall_particles=int((~mob).sum()),
-                     **floor,
-                     steps=int(scene.step), wall_time_s=self.wall_time,
-                     cpu_time_s=self.cpu_time, cpu_time_from_step=self.cpu_from_step,
-                     particle_steps_per_s=n_all * scene.step / max(self.wall_time, 1e-9),
-                     threads=int(cfg["threads"]), fill_height=H, fill_height_settled=self.fill_height,
-                     dt=scene.dt, t_end=scene.time, n_snapshots=int(self.averager.n_snapshots),
-                     engine_seconds=scene.engine_seconds(), n_rebuilds=int(scene.n_rebuilds))
+            self.log(
+                f"note: {floor['floor_contacts']} mobile particle(s) touch the smooth floor under the rough "
+                f"bottom, carrying {100 * floor['floor_force_share']:.3g} % of the weight"
+            )
+        stats = dict(
+            host="yade_ext",
+            n_particles=int(mob.sum()),
+            n_wall_particles=int((~mob).sum()),
+            **floor,
+            steps=int(scene.step),
+            wall_time_s=self.wall_time,
+            cpu_time_s=self.cpu_time,
+            cpu_time_from_step=self.cpu_from_step,
+            particle_steps_per_s=n_all * scene.step / max(self.wall_time, 1e-9),
+            threads=int(cfg["threads"]),
+            fill_height=H,
+            fill_height_settled=self.fill_height,
+            dt=scene.dt,
+            t_end=scene.time,
+            n_snapshots=int(self.averager.n_snapshots),
+            engine_seconds=scene.engine_seconds(),
+            n_rebuilds=int(scene.n_rebuilds),
+        )
         files.atomic_json(self.out / "run_stats.json", stats)
         for name in self.variants:  # the same run seen by the sensitivity averagers
             if (self.out / "sensitivity" / name).is_dir():
                 files.atomic_json(self.out / "sensitivity" / name / "run_stats.json", stats)
-        self.log(f"done: {stats['steps']} steps, {stats['wall_time_s']:.1f} s, "
-                 f"{stats['particle_steps_per_s']:.3g} particle-steps/s, H = {H * 1e3:.2f} mm")
+        self.log(
+            f"done: {stats['steps']} steps, {stats['wall_time_s']:.1f} s, "
+            f"{stats['particle_steps_per_s']:.3g} particle-steps/s, H = {H * 1e3:.2f} mm"
+        )

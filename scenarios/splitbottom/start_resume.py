@@ -34,6 +34,7 @@ def make_logger(path: Path | None, quiet: bool, prefix: str = "split_bottom"):
     def progress(msg):  # progress lines go to the terminal only, not to log.txt
         if not quiet:
             print(f"[{prefix}] {msg}", flush=True)
+
     log.progress = progress
     return log
 
@@ -65,12 +66,23 @@ def start_run(ye, cfg, kc, run_dir: Path, packing: dict, quiet: bool):
     log = make_logger(run_dir / "log.txt", quiet)
     r = Run(ye, cfg, kc, run_dir, log, quiet)
     r.setup(dict(packing))
-    atomic_json(run_dir / "config.json", run_config_json(cfg, kc, dict(
-        averaging=averaging_meta(cfg, r.averager), fill_height_settled=r.fill_height,
-        wall_layer_thickness=float(packing.get("wall_layer_thickness", 0.0)),
-        bottom_layer_height=float(packing.get("bottom_layer_height", 0.0)))))
-    log(f"shear run kc/kp = {kc} into {run_dir}: {len(r.scene)} particles, dt = {r.scene.dt:g} s, "
-        f"{int(round(cfg['t_end'] / r.scene.dt))} steps")
+    atomic_json(
+        run_dir / "config.json",
+        run_config_json(
+            cfg,
+            kc,
+            dict(
+                averaging=averaging_meta(cfg, r.averager),
+                fill_height_settled=r.fill_height,
+                wall_layer_thickness=float(packing.get("wall_layer_thickness", 0.0)),
+                bottom_layer_height=float(packing.get("bottom_layer_height", 0.0)),
+            ),
+        ),
+    )
+    log(
+        f"shear run kc/kp = {kc} into {run_dir}: {len(r.scene)} particles, dt = {r.scene.dt:g} s, "
+        f"{int(round(cfg['t_end'] / r.scene.dt))} steps"
+    )
     r.run()
     return run_dir
 
@@ -78,7 +90,7 @@ def start_run(ye, cfg, kc, run_dir: Path, packing: dict, quiet: bool):
 def split_checkpoint_state(st: dict) -> tuple[dict, dict, dict]:
     """A checkpoint's arrays → (scene state with its scalars converted, averager state, sensitivity
     averagers' state). KeyError/TypeError/ValueError where the checkpoint is incomplete."""
-    averager_state = {k[len("averager__"):]: v for k, v in st.items() if k.startswith("averager__")}
+    averager_state = {k[len("averager__") :]: v for k, v in st.items() if k.startswith("averager__")}
     sensitivity_state = {k: v for k, v in st.items() if k.startswith("sensitivity__")}
     scene_state = {k: v for k, v in st.items() if not k.startswith(("averager__", "sensitivity__"))}
     for k in ("time", "dt", "wedge"):
@@ -95,14 +107,22 @@ def resume_run(ye, run_dir: Path, quiet: bool, overrides: dict | None = None):
     run_dir = Path(run_dir)
     cfg_path, ck = run_dir / "config.json", run_dir / "checkpoint" / "state.npz"
     if not cfg_path.is_file():
-        raise ConfigError(f"--resume {run_dir}: no config.json there (not a run directory: a run writes it "
-                          "before its first step, so none was started here; start one with --out)")
+        raise ConfigError(
+            f"--resume {run_dir}: no config.json there (not a run directory: a run writes it "
+            "before its first step, so none was started here; start one with --out)"
+        )
     if (run_dir / "checkpoint").exists() and not (run_dir / "checkpoint").is_dir():
         raise ConfigError(f"--resume {run_dir}: checkpoint/state.npz is unreadable (checkpoint is not a directory)")
-    if (run_dir / "checkpoint").is_dir() and not ck.is_file() and any((run_dir / "checkpoint").iterdir()) \
-            and not all(p.name.endswith(".tmp") for p in (run_dir / "checkpoint").iterdir()):
-        raise ConfigError(f"--resume {run_dir}: checkpoint/ holds no checkpoint/state.npz but other files; "
-                          "move them away or start the run again with --out")
+    if (
+        (run_dir / "checkpoint").is_dir()
+        and not ck.is_file()
+        and any((run_dir / "checkpoint").iterdir())
+        and not all(p.name.endswith(".tmp") for p in (run_dir / "checkpoint").iterdir())
+    ):
+        raise ConfigError(
+            f"--resume {run_dir}: checkpoint/ holds no checkpoint/state.npz but other files; "
+            "move them away or start the run again with --out"
+        )
     try:
         saved = json.loads(cfg_path.read_text())
         cfg = dict(saved["parameters"])
@@ -112,8 +132,7 @@ def resume_run(ye, run_dir: Path, quiet: bool, overrides: dict | None = None):
             raise TypeError(f"kc_ratio = {kc!r} is not a number")
         kc = float(kc)
     except (ValueError, KeyError, TypeError, AttributeError, RecursionError) as e:
-        raise ConfigError(f"--resume {run_dir}: config.json is unreadable or incomplete "
-                          f"({type(e).__name__}: {e})")
+        raise ConfigError(f"--resume {run_dir}: config.json is unreadable or incomplete " f"({type(e).__name__}: {e})")
     if overrides:
         cfg.update({k: v for k, v in overrides.items() if v is not None and k == "threads"})
     validate(cfg)
@@ -124,8 +143,10 @@ def resume_run(ye, run_dir: Path, quiet: bool, overrides: dict | None = None):
     remove_stale_temporaries(run_dir)
     if not ck.is_file():
         sweep_dir = run_dir.parent if (run_dir.parent / SWEEP_FILE).is_file() else run_dir
-        log(f"--resume {run_dir}: no checkpoint yet (stopped before the first one); starting the run again "
-            "from the beginning")
+        log(
+            f"--resume {run_dir}: no checkpoint yet (stopped before the first one); starting the run again "
+            "from the beginning"
+        )
         packing = _packing.packing_for(ye, cfg, sweep_dir, log)
         start_run(ye, cfg, kc, run_dir, packing, quiet)
         return run_dir
@@ -138,8 +159,10 @@ def resume_run(ye, run_dir: Path, quiet: bool, overrides: dict | None = None):
     except (TypeError, ValueError) as e:
         raise ConfigError(f"{ck}: checkpoint_version is unreadable ({e})")
     if version != CHECKPOINT_VERSION:
-        raise ConfigError(f"checkpoint version {version} in {ck} is not supported: this build reads version "
-                          f"{CHECKPOINT_VERSION}; rerun from the start")
+        raise ConfigError(
+            f"checkpoint version {version} in {ck} is not supported: this build reads version "
+            f"{CHECKPOINT_VERSION}; rerun from the start"
+        )
     try:
         scene_state, averager_state, sensitivity_state = split_checkpoint_state(st)
         phi_start, t_phi_start = st["phi_start"], float(st["t_phi_start"])
@@ -154,8 +177,13 @@ def resume_run(ye, run_dir: Path, quiet: bool, overrides: dict | None = None):
     r.setup(scene_state, averager_state, resuming=True, sensitivity_state=sensitivity_state)
     r.scene.dt = float(scene_state["dt"])
     log(f"resumed at t = {r.scene.time:.4g} s (step {r.scene.step})")
-    r.run(phi_start=phi_start, t_phi_start=t_phi_start, wall_time=wall_time, cpu_time=cpu_time,
-          cpu_from_step=cpu_from_step)
+    r.run(
+        phi_start=phi_start,
+        t_phi_start=t_phi_start,
+        wall_time=wall_time,
+        cpu_time=cpu_time,
+        cpu_from_step=cpu_from_step,
+    )
     return run_dir
 
 

@@ -34,11 +34,13 @@ def sweep_ratios(out: Path, cfg: dict, ratios: list) -> list:
     if not (out / SWEEP_FILE).is_file():
         return [float(k) for k in ratios]
     old_cfg, old = read_sweep_json(out, "--out")
-    differ = sorted(k for k in set(old_cfg) | set(cfg)
-                    if k not in ("threads", "kc_ratio") and old_cfg.get(k) != cfg.get(k))
+    differ = sorted(
+        k for k in set(old_cfg) | set(cfg) if k not in ("threads", "kc_ratio") and old_cfg.get(k) != cfg.get(k)
+    )
     if differ:
-        raise ConfigError(f"--out {out} holds a sweep with other parameters ({', '.join(differ)}); "
-                          "choose another --out")
+        raise ConfigError(
+            f"--out {out} holds a sweep with other parameters ({', '.join(differ)}); " "choose another --out"
+        )
     return old + [float(k) for k in ratios if float(k) not in old]
 
 

@@ -69,8 +69,10 @@ def cut_rough_walls(P: np.ndarray, R: np.ndarray, cfg: dict, n_mobile: int, side
         clash |= np.linalg.norm(P - x, axis=1) < rad + R
     mobile_idx = np.flatnonzero(~wall & ~clash)
     if len(mobile_idx) < n_mobile:
-        raise RuntimeError(f"settling left only {len(mobile_idx)} mobile particles, {n_mobile} wanted; "
-                           "increase the insertion surplus")
+        raise RuntimeError(
+            f"settling left only {len(mobile_idx)} mobile particles, {n_mobile} wanted; "
+            "increase the insertion surplus"
+        )
     # Keep the N lowest mobile particles (surplus removed from the top).
     mobile_sorted = mobile_idx[np.argsort(P[mobile_idx, 2], kind="stable")]
     keep = wall.copy()
@@ -83,5 +85,13 @@ def cut_rough_walls(P: np.ndarray, R: np.ndarray, cfg: dict, n_mobile: int, side
     inn, out = cyl & (r < R_s), cyl & (r > R_s)
     t_in = float((r[inn] + R[inn] - cfg["r_inner"]).max()) if inn.any() else 0.0
     t_out = float((cfg["r_outer"] - (r[out] - R[out])).max()) if out.any() else 0.0
-    return dict(wall=wall, rotating=rotating, straddle=straddle, clash=clash, keep=keep, cylinder=inner | outer,
-                bottom_layer_height=bottom_height, wall_layer_thickness=max(t_in, t_out))
+    return dict(
+        wall=wall,
+        rotating=rotating,
+        straddle=straddle,
+        clash=clash,
+        keep=keep,
+        cylinder=inner | outer,
+        bottom_layer_height=bottom_height,
+        wall_layer_thickness=max(t_in, t_out),
+    )

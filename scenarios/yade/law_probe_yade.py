@@ -67,14 +67,23 @@ def parse(argv):
     p.add_argument("--k1", type=float, default=100.0, help="LudingMat.k1 [N/m] (< kp in YADE)")
     p.add_argument("--kc", type=float, default=0.0, help="LudingMat.kc [N/m]")
     p.add_argument("--phi-f", dest="phi_f", type=float, default=0.05, help="LudingMat.PhiF [1]")
-    p.add_argument("--gamma-n", dest="gamma_n", type=float, default=0.0,
-                   help="LudingMat.G0 [kg/s] (YADE uses it for normal AND tangential damping)")
+    p.add_argument(
+        "--gamma-n",
+        dest="gamma_n",
+        type=float,
+        default=0.0,
+        help="LudingMat.G0 [kg/s] (YADE uses it for normal AND tangential damping)",
+    )
     p.add_argument("--kt", type=float, default=20.0, help="LudingMat.ks [N/m]")
     p.add_argument("--mu", type=float, default=0.01, help="tan(LudingMat.frictionAngle) [1]")
     p.add_argument("--density", type=float, default=2000.0, help="[kg/m^3]")
     p.add_argument("--radius", type=float, default=1e-3, help="radius of both spheres [m]")
-    p.add_argument("--path", type=str, default="0,0.06,0.02,0,0.10,0.03,-0.01",
-                   help="overlaps in units of the radius (contact_loop.py convention)")
+    p.add_argument(
+        "--path",
+        type=str,
+        default="0,0.06,0.02,0,0.10,0.03,-0.01",
+        help="overlaps in units of the radius (contact_loop.py convention)",
+    )
     p.add_argument("--speed", type=float, default=0.01, help="largest speed [m/s]")
     p.add_argument("--dt", type=float, default=1e-6, help="time step [s]")
     p.add_argument("--settle", action="store_true", help="remove YADE's one-step lag (see doc)")
@@ -92,18 +101,27 @@ def parse(argv):
 
 def build_scene(args):
     O.reset()
-    mat = O.materials.append(LudingMat(
-        k1=args.k1, kp=args.kp, kc=args.kc, PhiF=args.phi_f, G0=args.gamma_n, ks=args.kt,
-        frictionAngle=math.atan(args.mu), density=args.density))
+    mat = O.materials.append(
+        LudingMat(
+            k1=args.k1,
+            kp=args.kp,
+            kc=args.kc,
+            PhiF=args.phi_f,
+            G0=args.gamma_n,
+            ks=args.kt,
+            frictionAngle=math.atan(args.mu),
+            density=args.density,
+        )
+    )
     a = args.radius
     O.bodies.append(utils.sphere((0, 0, 0), a, material=mat, fixed=True))
-    O.bodies.append(utils.sphere((0, 0, 2 * a - args.path_values[0] * a), a, material=mat,
-                                 fixed=True))
+    O.bodies.append(utils.sphere((0, 0, 2 * a - args.path_values[0] * a), a, material=mat, fixed=True))
     O.engines = [
         ForceResetter(),
         InsertionSortCollider([Bo1_Sphere_Aabb()]),
-        InteractionLoop([Ig2_Sphere_Sphere_ScGeom()], [Ip2_LudingMat_LudingMat_LudingPhys()],
-                        [Law2_ScGeom_LudingPhys_Basic()]),
+        InteractionLoop(
+            [Ig2_Sphere_Sphere_ScGeom()], [Ip2_LudingMat_LudingMat_LudingPhys()], [Law2_ScGeom_LudingPhys_Basic()]
+        ),
         NewtonIntegrator(damping=0.0, gravity=(0, 0, 0)),
     ]
     O.dt = args.dt
@@ -154,8 +172,7 @@ def run(args):
                 near = target * (1 - SETTLE_FRACTION)
                 rec.step(near, (target - near) / args.dt, True)
         dmax = rec.step(target, (nxt - target) / args.dt, False)
-        if (args.settle and 0 < target and prev > target and nxt > target
-                and math.isfinite(dmax) and dmax != last_dmax):
+        if args.settle and 0 < target and prev > target and nxt > target and math.isfinite(dmax) and dmax != last_dmax:
             # A local minimum reached on the adhesive (kc = 0: force-free) branch, where YADE
             # has just reduced DeltMax = dm but kept the force-free overlap of the previous k2.
             # One more opening step exactly onto the meeting point of the consistent line
@@ -179,12 +196,20 @@ def write(args, rec):
         fh.write("step,t,overlap,fn,approach_rate,inserted\n")
         for r in rows:
             fh.write(f"{int(r[0])},{r[1]!r},{r[2]!r},{r[3]!r},{r[4]!r},{int(r[5])}\n")
-    np.savez(os.path.splitext(out)[0] + ".npz", step=rows[:, 0], t=rows[:, 1], overlap=rows[:, 2],
-             fn=rows[:, 3], approach_rate=rows[:, 4], inserted=rows[:, 5], DeltMax=extra[:, 0],
-             DeltNull=extra[:, 1], k2=extra[:, 2],
-             parameters=np.array([args.kp, args.k1, args.kc, args.phi_f, args.gamma_n,
-                                  args.radius, args.dt]),
-             parameter_names=np.array(["kp", "k1", "kc", "phi_f", "gamma_n", "radius", "dt"]))
+    np.savez(
+        os.path.splitext(out)[0] + ".npz",
+        step=rows[:, 0],
+        t=rows[:, 1],
+        overlap=rows[:, 2],
+        fn=rows[:, 3],
+        approach_rate=rows[:, 4],
+        inserted=rows[:, 5],
+        DeltMax=extra[:, 0],
+        DeltNull=extra[:, 1],
+        k2=extra[:, 2],
+        parameters=np.array([args.kp, args.k1, args.kc, args.phi_f, args.gamma_n, args.radius, args.dt]),
+        parameter_names=np.array(["kp", "k1", "kc", "phi_f", "gamma_n", "radius", "dt"]),
+    )
     print(f"law_probe_yade.py: wrote {args.out} ({len(rows)} steps)")
 
 

@@ -104,24 +104,40 @@ def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(
         prog=PROG,
         description="Simple shear of a periodic box (element test) in real YADE (LudingMat), the flags, presets "
-                    "and run directory of scenarios/simple_shear.py. Run as "
-                    "'yade -x -n scenarios/yade/simple_shear_yade.py ARGS'.")
+        "and run directory of scenarios/simple_shear.py. Run as "
+        "'yade -x -n scenarios/yade/simple_shear_yade.py ARGS'.",
+    )
     ap.add_argument("--preset", default="smoke", help="smoke | standard (default smoke)")
     ap.add_argument("--out", default=None, help="run directory (default results/yade_simple_shear_<preset>)")
-    ap.add_argument("--config", default=None, metavar="FILE",
-                    help="JSON object of parameters (names as in config.json 'parameters'); flags override it")
-    ap.add_argument("--packing", default=None, metavar="FILE",
-                    help="shear this packing.npz of scenarios/simple_shear.py (its n_particles expected); without "
-                         "it our preparation (simple_shear.py's, same seed) makes one")
+    ap.add_argument(
+        "--config",
+        default=None,
+        metavar="FILE",
+        help="JSON object of parameters (names as in config.json 'parameters'); flags override it",
+    )
+    ap.add_argument(
+        "--packing",
+        default=None,
+        metavar="FILE",
+        help="shear this packing.npz of scenarios/simple_shear.py (its n_particles expected); without "
+        "it our preparation (simple_shear.py's, same seed) makes one",
+    )
     ap.add_argument("--quiet", action="store_true", help="no progress lines")
-    ap.add_argument("--check", action="store_true",
-                    help="only run the deterministic checks of the shear cell (simple_shear_yade_check.py; prints "
-                         "JSON, exit 0 if all pass)")
+    ap.add_argument(
+        "--check",
+        action="store_true",
+        help="only run the deterministic checks of the shear cell (simple_shear_yade_check.py; prints "
+        "JSON, exit 0 if all pass)",
+    )
     for name, unit, typ, rng, doc in PARAMETERS:
         default_txt = ", ".join(f"{k}: {ss.PRESETS[k][name]}" for k in ss.PRESETS)
-        ap.add_argument("--" + name.replace("_", "-"), dest=name, type=str, default=None,
-                        help=f"{doc} [{unit or '-'}], {sb._describe(ss.PARAM[name])}; presets: {default_txt}"
-                        .replace("%", "%%"))
+        ap.add_argument(
+            "--" + name.replace("_", "-"),
+            dest=name,
+            type=str,
+            default=None,
+            help=f"{doc} [{unit or '-'}], {sb._describe(ss.PARAM[name])}; presets: {default_txt}".replace("%", "%%"),
+        )
     ap.set_defaults(**{k: None for k in NOT_HERE})
     return ap
 
@@ -138,6 +154,7 @@ def resolve(ns, argv) -> dict:
 def maybe_reexec(cfg, argv) -> None:
     """YADE fixes its OpenMP threads at start (-j): start again with the wanted number."""
     from yade import O
+
     want, why = sby.threads_wanted(cfg)
     os.environ[sby.THREADS_ENV] = f"{want} {why}"
     if O.numThreads == want or os.environ.get(REEXEC_ENV):
@@ -156,9 +173,17 @@ def yade_mapping(cfg) -> dict:
     """Our parameters -> YADE's LudingMat (identical materials: the Ip2 harmonic mean of two equal
     values is the value itself)."""
     return dict(
-        material="LudingMat", ip2="Ip2_LudingMat_LudingMat_LudingPhys", law2="Law2_ScGeom_LudingPhys_Basic",
-        k1=cfg["k1"], kp=cfg["kp"], kc=cfg["kc_ratio"] * cfg["kp"], ks=cfg["kt"], PhiF=cfg["phi_f"],
-        G0=cfg["gamma_n"], frictionAngle=math.atan(cfg["friction"]), density=cfg["density"],
+        material="LudingMat",
+        ip2="Ip2_LudingMat_LudingMat_LudingPhys",
+        law2="Law2_ScGeom_LudingPhys_Basic",
+        k1=cfg["k1"],
+        kp=cfg["kp"],
+        kc=cfg["kc_ratio"] * cfg["kp"],
+        ks=cfg["kt"],
+        PhiF=cfg["phi_f"],
+        G0=cfg["gamma_n"],
+        frictionAngle=math.atan(cfg["friction"]),
+        density=cfg["density"],
         notes=[
             "k1 = loading_stiffness, kp = unloading_stiffness_max, kc = kc_ratio*kp, ks = kt, PhiF = phi_f",
             f"G0 = gamma_n damps the normal AND the tangential relative velocity (ours: gamma_t = {cfg['gamma_t']} "
@@ -167,14 +192,25 @@ def yade_mapping(cfg) -> dict:
             "YADE evaluates k2 with DeltMax of the previous step (one-step lag, see law_probe_yade.py)",
             "contact history of the packing: our max overlap -> DeltMax, DeltNull = min((1 - k1/k2) DeltMax, "
             "DeltPNull); tangential springs start at zero",
-        ])
+        ],
+    )
 
 
 def make_material(cfg):
     from yade.wrapper import LudingMat
+
     mp = yade_mapping(cfg)
-    return LudingMat(k1=mp["k1"], kp=mp["kp"], kc=mp["kc"], PhiF=mp["PhiF"], G0=mp["G0"], ks=mp["ks"],
-                     frictionAngle=mp["frictionAngle"], density=mp["density"], label="luding")
+    return LudingMat(
+        k1=mp["k1"],
+        kp=mp["kp"],
+        kc=mp["kc"],
+        PhiF=mp["PhiF"],
+        G0=mp["G0"],
+        ks=mp["ks"],
+        frictionAngle=mp["frictionAngle"],
+        density=mp["density"],
+        label="luding",
+    )
 
 
 def build_scene(cfg, st: dict) -> dict:
@@ -182,9 +218,17 @@ def build_scene(cfg, st: dict) -> dict:
     by one step of a vanishing dt, then the packing's plastic history put into them. Returns facts."""
     from yade import O, utils
     from yade.minieigenHP import Matrix3, Vector3
-    from yade.wrapper import (Bo1_Sphere_Aabb, ForceResetter, Ig2_Sphere_Sphere_ScGeom, InsertionSortCollider,
-                              InteractionLoop, Ip2_LudingMat_LudingMat_LudingPhys, Law2_ScGeom_LudingPhys_Basic,
-                              NewtonIntegrator)
+    from yade.wrapper import (
+        Bo1_Sphere_Aabb,
+        ForceResetter,
+        Ig2_Sphere_Sphere_ScGeom,
+        InsertionSortCollider,
+        InteractionLoop,
+        Ip2_LudingMat_LudingMat_LudingPhys,
+        Law2_ScGeom_LudingPhys_Basic,
+        NewtonIntegrator,
+    )
+
     O.reset()
     O.periodic = True
     size = [float(x) for x in st["box_size"]]
@@ -196,10 +240,14 @@ def build_scene(cfg, st: dict) -> dict:
     mat = O.materials.append(make_material(cfg))
     pos, rad = np.asarray(st["position"], float), np.asarray(st["radius"], float)
     ids = O.bodies.append([utils.sphere(tuple(map(float, p)), float(r), material=mat) for p, r in zip(pos, rad)])
-    O.engines = [ForceResetter(), InsertionSortCollider([Bo1_Sphere_Aabb()]),
-                 InteractionLoop([Ig2_Sphere_Sphere_ScGeom()], [Ip2_LudingMat_LudingMat_LudingPhys()],
-                                 [Law2_ScGeom_LudingPhys_Basic()]),
-                 NewtonIntegrator(damping=0.0, gravity=(0, 0, 0), label="newton")]
+    O.engines = [
+        ForceResetter(),
+        InsertionSortCollider([Bo1_Sphere_Aabb()]),
+        InteractionLoop(
+            [Ig2_Sphere_Sphere_ScGeom()], [Ip2_LudingMat_LudingMat_LudingPhys()], [Law2_ScGeom_LudingPhys_Basic()]
+        ),
+        NewtonIntegrator(damping=0.0, gravity=(0, 0, 0), label="newton"),
+    ]
     O.dt = 1e-300  # nothing moves: the collider and the law make the interactions of the packing
     O.step()
     history = {}
@@ -227,8 +275,9 @@ def build_scene(cfg, st: dict) -> dict:
         s.angVel = Vector3(*map(float, ang[q]))
     O.dt = float(cfg["dt"]) if cfg["dt"] > 0 else float(st["dt"])
     O.cell.flipFlippable = True
-    return dict(time=float(st["time"]), n_bodies=len(ids), n_contacts=int(O.interactions.countReal()),
-                n_history_set=n_set)
+    return dict(
+        time=float(st["time"]), n_bodies=len(ids), n_contacts=int(O.interactions.countReal()), n_history_set=n_set
+    )
 
 
 class Shear:
@@ -237,6 +286,7 @@ class Shear:
 
     def __init__(self, cfg, t_start: float, shear_every: int = 1):
         from yade import O
+
         self.O, self.cfg = O, cfg
         self.t_offset = t_start - O.time  # O.time cannot be set: the packing's clock continued
         self.gamma_dot = ss.shear_rate(cfg)
@@ -256,12 +306,14 @@ class Shear:
 
     def start(self):
         from yade.wrapper import PyRunner
+
         self.runner = PyRunner(command="shear.step()", iterPeriod=1, label="servo")
         self.O.engines = self.O.engines[:3] + [self.runner] + self.O.engines[3:]
         self.set_vel_grad()
 
     def set_vel_grad(self):
         from yade.minieigenHP import Matrix3
+
         self.O.cell.velGrad = Matrix3(0, self.gamma_dot, 0, 0, self.rate_yy, 0, 0, 0, 0)
 
     @staticmethod
@@ -270,6 +322,7 @@ class Shear:
         measured in YADE 2023.02a (simple_shear_yade_check.py): getStress is tension positive (as
         documented), getTotalDynamicStress compression positive (its docstring says the opposite)."""
         from yade import utils
+
         return mat3(utils.getTotalDynamicStress()) - mat3(utils.getStress())
 
     @staticmethod
@@ -279,6 +332,7 @@ class Shear:
         YADE's normalShearStressTensors does not give it (measured on a pressed pair: its
         normal part uses the radii instead of |l|, its shear part is not f_t (x) l)."""
         from yade import O
+
         H = mat3(O.cell.hSize)
         rows = [(tuple(it.phys.shearForce), it.id1, it.id2, tuple(it.cellDist)) for it in O.interactions.all(True)]
         if not rows:
@@ -320,6 +374,7 @@ def mat3(m) -> np.ndarray:
 def kinetic_energy() -> float:
     """1/2 sum m |v'|^2 + 1/2 sum I |w|^2, v' = v - velGrad x (as ours' box_kinetic_energy) [J]."""
     from yade import O
+
     G = mat3(O.cell.velGrad)
     e = 0.0
     for b in O.bodies:
@@ -335,6 +390,7 @@ def shift_velocity_error() -> np.ndarray:
     the wrong sign (check() measures it), so its normal viscous force is off by 2 G0 (n . shiftVel);
     sum of that force (x) l over those contacts / V (the tangential part is not included)."""
     from yade import O
+
     G, H = mat3(O.cell.velGrad), mat3(O.cell.hSize)
     out = np.zeros((3, 3))
     for it in O.interactions.all(True):  # the real ones only
@@ -350,17 +406,32 @@ def shift_velocity_error() -> np.ndarray:
 
 def sample_row(shear: Shear) -> dict:
     from yade import O
+
     S, Sn = shear.averages()
     sxy, sxy_n = 0.5 * (S[0, 1] + S[1, 0]), 0.5 * (Sn[0, 1] + Sn[1, 0])
     p, pn = np.trace(S) / 3, np.trace(Sn) / 3
     V = float(O.cell.volume)
-    vs = sum(4.0 / 3.0 * math.pi * b.shape.radius ** 3 for b in O.bodies)
-    row = dict(strain=shear.strain, time=O.time + shear.t_offset, sigma_xy=sxy, sigma_yy=S[1, 1], p=p, sigma_xx=S[0, 0],
-               sigma_zz=S[2, 2], sigma_xy_normal=sxy_n, sigma_yy_normal=Sn[1, 1], p_normal=pn,
-               mu=abs(sxy) / p if p > 0 else math.nan, mu_yy=abs(sxy) / S[1, 1] if S[1, 1] > 0 else math.nan,
-               phi=vs / V, coordination=2.0 * O.interactions.countReal() / len(O.bodies),
-               kinetic_energy=kinetic_energy(), elastic_energy=sby.YadeCell.elastic_energy(types.SimpleNamespace(O=O)),
-               box_height=float(O.cell.hSize[1, 1]), samples=int(shear.samples))
+    vs = sum(4.0 / 3.0 * math.pi * b.shape.radius**3 for b in O.bodies)
+    row = dict(
+        strain=shear.strain,
+        time=O.time + shear.t_offset,
+        sigma_xy=sxy,
+        sigma_yy=S[1, 1],
+        p=p,
+        sigma_xx=S[0, 0],
+        sigma_zz=S[2, 2],
+        sigma_xy_normal=sxy_n,
+        sigma_yy_normal=Sn[1, 1],
+        p_normal=pn,
+        mu=abs(sxy) / p if p > 0 else math.nan,
+        mu_yy=abs(sxy) / S[1, 1] if S[1, 1] > 0 else math.nan,
+        phi=vs / V,
+        coordination=2.0 * O.interactions.countReal() / len(O.bodies),
+        kinetic_energy=kinetic_energy(),
+        elastic_energy=sby.YadeCell.elastic_energy(types.SimpleNamespace(O=O)),
+        box_height=float(O.cell.hSize[1, 1]),
+        samples=int(shear.samples),
+    )
     shear.error_rows.append(shift_velocity_error())
     shear.reset_sums()
     return row
@@ -386,35 +457,57 @@ def prepared_state(cfg, packing: Path | None, out: Path, log) -> tuple[dict, dic
 
 def run(cfg, out: Path, log, quiet, argv, packing: Path | None) -> dict:
     from yade import O
+
     gamma_dot = ss.shear_rate(cfg)
     mp = yade_mapping(cfg)
-    sb.atomic_json(out / "config.json", dict(
-        host="yade", scenario="simple_shear", preset=cfg["preset"], parameters=dict(cfg),
-        command=["scenarios/yade/simple_shear_yade.py"] + list(argv), yade_version=sby.yade_version(),
-        yade_mapping=mp, threads=int(O.numThreads),
-        material=dict(normal_viscosity=mp["G0"], tangential_viscosity=mp["G0"], coulomb_reference="absolute"),
-        derived=dict(shear_rate=gamma_dot,
-                     inertial_number_target_pressure=ss.inertial_number(gamma_dot, cfg["pressure"], cfg),
-                     servo_gain=ss.servo_gain(cfg), mean_diameter=2 * cfg["mean_radius"]),
-        servo=("control = stress: O.cell.velGrad[1,1] = clamp(servo_gain (sigma_yy - pressure), -shear_rate, "
-               "shear_rate) every step, sigma_yy of that step (kinetic + contact); volume: 0"),
-        conventions=dict(axes="x flow, y gradient, z vorticity; YADE periodic cell sheared by velGrad[0,1] "
-                              "(flipped to its most compact equivalent shape)",
-                         stress="compression positive; sigma = (sum m v'v' + sum f l)/V; sigma_xy symmetrised; "
-                                "v' = v - velGrad x; YADE's viscous tangential force while sticking is not in f",
-                         inertial_number="I = gamma_dot d / sqrt(p/rho), d = 2 <a>")))
+    sb.atomic_json(
+        out / "config.json",
+        dict(
+            host="yade",
+            scenario="simple_shear",
+            preset=cfg["preset"],
+            parameters=dict(cfg),
+            command=["scenarios/yade/simple_shear_yade.py"] + list(argv),
+            yade_version=sby.yade_version(),
+            yade_mapping=mp,
+            threads=int(O.numThreads),
+            material=dict(normal_viscosity=mp["G0"], tangential_viscosity=mp["G0"], coulomb_reference="absolute"),
+            derived=dict(
+                shear_rate=gamma_dot,
+                inertial_number_target_pressure=ss.inertial_number(gamma_dot, cfg["pressure"], cfg),
+                servo_gain=ss.servo_gain(cfg),
+                mean_diameter=2 * cfg["mean_radius"],
+            ),
+            servo=(
+                "control = stress: O.cell.velGrad[1,1] = clamp(servo_gain (sigma_yy - pressure), -shear_rate, "
+                "shear_rate) every step, sigma_yy of that step (kinetic + contact); volume: 0"
+            ),
+            conventions=dict(
+                axes="x flow, y gradient, z vorticity; YADE periodic cell sheared by velGrad[0,1] "
+                "(flipped to its most compact equivalent shape)",
+                stress="compression positive; sigma = (sum m v'v' + sum f l)/V; sigma_xy symmetrised; "
+                "v' = v - velGrad x; YADE's viscous tangential force while sticking is not in f",
+                inertial_number="I = gamma_dot d / sqrt(p/rho), d = 2 <a>",
+            ),
+        ),
+    )
     st, prep = prepared_state(cfg, packing, out, log)
     sb.atomic_json(out / "preparation.json", prep)
     facts = build_scene(cfg, st)
-    log(f"YADE {O.numThreads} thread(s): N = {facts['n_bodies']}, {facts['n_contacts']} contacts, plastic "
-        f"history put into {facts['n_history_set']}; dt = {O.dt:.3g} s")
+    log(
+        f"YADE {O.numThreads} thread(s): N = {facts['n_bodies']}, {facts['n_contacts']} contacts, plastic "
+        f"history put into {facts['n_history_set']}; dt = {O.dt:.3g} s"
+    )
     steps_per_sample, n_samples, _ = ss.sampling(cfg, O.dt)
     shear = Shear(cfg, facts["time"], shear_every=max(1, steps_per_sample // SHEAR_PART_SAMPLES))
     import builtins
+
     builtins.shear = shear  # the PyRunner's command runs in YADE's __main__/builtins namespace
     shear.start()
-    log(f"shear: gamma_dot = {gamma_dot:.4g} 1/s, I(p0) = {ss.inertial_number(gamma_dot, cfg['pressure'], cfg):.3g}, "
-        f"control = {cfg['control']}, {n_samples} samples of {steps_per_sample} steps")
+    log(
+        f"shear: gamma_dot = {gamma_dot:.4g} 1/s, I(p0) = {ss.inertial_number(gamma_dot, cfg['pressure'], cfg):.3g}, "
+        f"control = {cfg['control']}, {n_samples} samples of {steps_per_sample} steps"
+    )
     rows = []
     t0 = time.time()
     step0 = O.iter
@@ -426,10 +519,12 @@ def run(cfg, out: Path, log, quiet, argv, packing: Path | None) -> dict:
         if (k + 1) % max(1, n_samples // 10) == 0 or k + 1 == n_samples:
             ss.write_csv(out / "timeseries.csv", rows)  # the series so far (no checkpoints here)
             r = rows[-1]
-            log(f"strain {r['strain']:.3f}: sigma_yy = {r['sigma_yy']:.4g} Pa, p = {r['p']:.4g} Pa, "
+            log(
+                f"strain {r['strain']:.3f}: sigma_yy = {r['sigma_yy']:.4g} Pa, p = {r['p']:.4g} Pa, "
                 f"mu = {r['mu']:.4f}, phi = {r['phi']:.4f}, Z = {r['coordination']:.2f}, "
                 f"wall {time.time() - t0:.1f} s, "
-                f"ETA shear {(time.time() - t0) * (n_samples - k - 1) / (k + 1):.0f} s (the end of the run)")
+                f"ETA shear {(time.time() - t0) * (n_samples - k - 1) / (k + 1):.0f} s (the end of the run)"
+            )
     wall = time.time() - t0
     ss.write_csv(out / "timeseries.csv", rows)
     summary = ss.summarise(rows, cfg, gamma_dot)
@@ -440,20 +535,25 @@ def run(cfg, out: Path, log, quiet, argv, packing: Path | None) -> dict:
     err = np.array(shear.error_rows)[keep].mean(axis=0)
     summary["yade_shift_velocity_error"] = dict(
         definition="mean over the steady window, at the samples, of the stress of the spurious normal viscous force "
-                   "2 G0 (n . velGrad hSize cellDist) of the contacts across the sheared faces (YADE's sign error); "
-                   "compression positive [Pa], included in YADE's sigma; "
-                   "mu_bias = mu - |sigma_xy - err_xy|/(p - err_p)",
-        sigma_xy=0.5 * float(err[0, 1] + err[1, 0]), sigma_yy=float(err[1, 1]), p=float(np.trace(err) / 3))
+        "2 G0 (n . velGrad hSize cellDist) of the contacts across the sheared faces (YADE's sign error); "
+        "compression positive [Pa], included in YADE's sigma; "
+        "mu_bias = mu - |sigma_xy - err_xy|/(p - err_p)",
+        sigma_xy=0.5 * float(err[0, 1] + err[1, 0]),
+        sigma_yy=float(err[1, 1]),
+        p=float(np.trace(err) / 3),
+    )
     sxy, p = summary["sigma_xy"]["mean"], summary["p"]["mean"]
     e = summary["yade_shift_velocity_error"]
     e["mu_bias"] = abs(sxy) / p - abs(sxy - e["sigma_xy"]) / (p - e["p"])
     summary["wall_time_shear_s"] = wall
     summary["particle_steps_per_s"] = facts["n_bodies"] * summary["shear_steps"] / max(wall, 1e-9)
     sb.atomic_json(out / "summary.json", summary)
-    log(f"steady state (strain >= {cfg['steady_strain']:g}): mu = {summary['mu']['mean']:.4f} +- "
+    log(
+        f"steady state (strain >= {cfg['steady_strain']:g}): mu = {summary['mu']['mean']:.4f} +- "
         f"{summary['mu']['stderr']:.4f}, mu_yy = {summary['mu_yy']['mean']:.4f} +- {summary['mu_yy']['stderr']:.4f}, "
         f"phi = {summary['phi']['mean']:.4f} +- {summary['phi']['stderr']:.4f}, I = {summary['inertial_number']:.3g}; "
-        f"shear wall {wall:.1f} s, {summary['particle_steps_per_s']:.3g} particle-steps/s")
+        f"shear wall {wall:.1f} s, {summary['particle_steps_per_s']:.3g} particle-steps/s"
+    )
     return summary
 
 
@@ -462,6 +562,7 @@ def main(argv) -> int:
     ns = ap.parse_args(argv)
     if ns.check:
         import simple_shear_yade_check
+
         res = simple_shear_yade_check.check()
         print(json.dumps(res, indent=2))
         return 0 if res["ok"] else 1

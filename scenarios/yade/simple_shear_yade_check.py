@@ -39,18 +39,32 @@ L = np.array([0.010, 0.012, 0.011])
 def _scene(mu=0.0, dt=1e-12):
     from yade import O
     from yade.minieigenHP import Matrix3
-    from yade.wrapper import (Bo1_Sphere_Aabb, ForceResetter, Ig2_Sphere_Sphere_ScGeom, InsertionSortCollider,
-                              InteractionLoop, Ip2_LudingMat_LudingMat_LudingPhys, Law2_ScGeom_LudingPhys_Basic,
-                              LudingMat, NewtonIntegrator)
+    from yade.wrapper import (
+        Bo1_Sphere_Aabb,
+        ForceResetter,
+        Ig2_Sphere_Sphere_ScGeom,
+        InsertionSortCollider,
+        InteractionLoop,
+        Ip2_LudingMat_LudingMat_LudingPhys,
+        Law2_ScGeom_LudingPhys_Basic,
+        LudingMat,
+        NewtonIntegrator,
+    )
+
     O.reset()
     O.periodic = True
     O.cell.setBox(*map(float, L))
-    mat = O.materials.append(LudingMat(k1=K1, kp=KP, kc=0.0, PhiF=0.05, G0=G0, ks=20.0, frictionAngle=math.atan(mu),
-                                       density=2000.0))
-    O.engines = [ForceResetter(), InsertionSortCollider([Bo1_Sphere_Aabb()]),
-                 InteractionLoop([Ig2_Sphere_Sphere_ScGeom()], [Ip2_LudingMat_LudingMat_LudingPhys()],
-                                 [Law2_ScGeom_LudingPhys_Basic()]),
-                 NewtonIntegrator(damping=0.0, gravity=(0, 0, 0))]
+    mat = O.materials.append(
+        LudingMat(k1=K1, kp=KP, kc=0.0, PhiF=0.05, G0=G0, ks=20.0, frictionAngle=math.atan(mu), density=2000.0)
+    )
+    O.engines = [
+        ForceResetter(),
+        InsertionSortCollider([Bo1_Sphere_Aabb()]),
+        InteractionLoop(
+            [Ig2_Sphere_Sphere_ScGeom()], [Ip2_LudingMat_LudingMat_LudingPhys()], [Law2_ScGeom_LudingPhys_Basic()]
+        ),
+        NewtonIntegrator(damping=0.0, gravity=(0, 0, 0)),
+    ]
     O.dt = dt
     O.cell.velGrad = Matrix3(0, GAMMA_DOT, 0, 0, 0, 0, 0, 0, 0)
     return O, mat
@@ -68,6 +82,7 @@ def _face_pair(mu=0.0, dt=1e-12, steps=2):
     """Spheres A (near y = L_y) and B (near y = 0) touching through the +y face, normal n from A to
     B's image; returns (O, A, B, n, d)."""
     from yade import utils
+
     O, mat = _scene(mu, dt)
     n = np.array([0.6, 0.8, 0.0])
     d = 2 * A - 2e-5
@@ -91,7 +106,7 @@ def case_face() -> dict:
     x_img = xb + H @ cd
     delta = float(it.geom.penetrationDepth)
     fn = float(_v(it.phys.normalForce) @ _v(it.geom.normal))
-    v_law = (fn - K1 * delta) / G0              # YADE's normal relative velocity (approach > 0)
+    v_law = (fn - K1 * delta) / G0  # YADE's normal relative velocity (approach > 0)
     v_true = float(n @ (va - (vb + shift_vel)))  # A relative to the partner's image
     v_yade_formula = float(n @ (va - vb + shift_vel))
     f_a = _v(O.forces.f(0))
@@ -104,26 +119,40 @@ def case_face() -> dict:
     err = ssy.shift_velocity_error()
     scale = np.abs(hand).max()
     res = dict(
-        cell_dist=cd.tolist(), image_velocity=shift_vel.tolist(), gamma_dot_L_y=GAMMA_DOT * L[1],
-        affine_velocity_A=va.tolist(), gamma_dot_y_A=GAMMA_DOT * xa[1],
-        law_normal_velocity=v_law, true_normal_velocity=v_true, yade_formula_normal_velocity=v_yade_formula,
-        stress_contact=total.tolist(), stress_hand=hand.tolist(), sigma_yy=float(total[1, 1]),
-        shift_error_estimate=err.tolist(), shift_error_hand=err_hand.tolist())
+        cell_dist=cd.tolist(),
+        image_velocity=shift_vel.tolist(),
+        gamma_dot_L_y=GAMMA_DOT * L[1],
+        affine_velocity_A=va.tolist(),
+        gamma_dot_y_A=GAMMA_DOT * xa[1],
+        law_normal_velocity=v_law,
+        true_normal_velocity=v_true,
+        yade_formula_normal_velocity=v_yade_formula,
+        stress_contact=total.tolist(),
+        stress_hand=hand.tolist(),
+        sigma_yy=float(total[1, 1]),
+        shift_error_estimate=err.tolist(),
+        shift_error_hand=err_hand.tolist(),
+    )
     res["ok"] = bool(
-        abs(abs(cd[1]) - 1) < 1e-12 and cd[0] == 0 and cd[2] == 0
+        abs(abs(cd[1]) - 1) < 1e-12
+        and cd[0] == 0
+        and cd[2] == 0
         and np.allclose(shift_vel, [GAMMA_DOT * L[1] * cd[1], 0, 0], rtol=1e-9, atol=1e-12)
         and abs(va[0] - GAMMA_DOT * xa[1]) < 1e-6 * GAMMA_DOT * L[1]
-        and np.allclose(total, hand, rtol=1e-9, atol=1e-9 * scale) and total[1, 1] > 0
+        and np.allclose(total, hand, rtol=1e-9, atol=1e-9 * scale)
+        and total[1, 1] > 0
         and np.allclose(normal, total, rtol=1e-9, atol=1e-9 * scale)
         and abs(v_law - v_yade_formula) < 1e-6 * GAMMA_DOT * L[1]
         and abs(v_law - v_true) > 0.5 * GAMMA_DOT * L[1]
-        and np.allclose(err, err_hand, rtol=1e-6, atol=1e-6 * np.abs(err_hand).max()))
+        and np.allclose(err, err_hand, rtol=1e-6, atol=1e-6 * np.abs(err_hand).max())
+    )
     return res
 
 
 def case_kinetic() -> dict:
     from yade import utils
     from yade.minieigenHP import Vector3
+
     O, mat = _scene(dt=1e-3)
     x = np.array([0.005, 0.007, 0.004])
     O.bodies.append(utils.sphere(tuple(x), A, material=mat))
@@ -137,8 +166,10 @@ def case_kinetic() -> dict:
     O.step()
     vp_after = _v(s.vel) - G @ _v(s.pos)
     res = dict(stress_kinetic=total.tolist(), stress_hand=hand.tolist(), fluctuation_after_step=vp_after.tolist())
-    res["ok"] = bool(np.allclose(total, hand, rtol=1e-9, atol=1e-12 * np.abs(hand).max())
-                     and np.allclose(vp_after, vp, rtol=1e-9, atol=1e-12))
+    res["ok"] = bool(
+        np.allclose(total, hand, rtol=1e-9, atol=1e-12 * np.abs(hand).max())
+        and np.allclose(vp_after, vp, rtol=1e-9, atol=1e-12)
+    )
     return res
 
 
@@ -160,17 +191,26 @@ def case_friction() -> dict:
     hand_total = kin + np.outer(-(fN + fS), l) / V
     hand_normal = kin + np.outer(-fN, l) / V
     shear_part = np.abs(hand_total - hand_normal).max()
-    res = dict(shear_force=fS.tolist(), stress_normal=normal.tolist(), stress_normal_hand=hand_normal.tolist(),
-               stress_total=total.tolist(), stress_total_hand=hand_total.tolist())
+    res = dict(
+        shear_force=fS.tolist(),
+        stress_normal=normal.tolist(),
+        stress_normal_hand=hand_normal.tolist(),
+        stress_total=total.tolist(),
+        stress_total_hand=hand_total.tolist(),
+    )
     scale = np.abs(hand_total).max()
-    res["ok"] = bool(np.linalg.norm(fS) > 0 and shear_part > 1e-3 * scale
-                     and np.allclose(total, hand_total, rtol=1e-9, atol=1e-9 * scale)
-                     and np.allclose(normal, hand_normal, rtol=1e-9, atol=1e-9 * scale))
+    res["ok"] = bool(
+        np.linalg.norm(fS) > 0
+        and shear_part > 1e-3 * scale
+        and np.allclose(total, hand_total, rtol=1e-9, atol=1e-9 * scale)
+        and np.allclose(normal, hand_normal, rtol=1e-9, atol=1e-9 * scale)
+    )
     return res
 
 
 def case_lattice() -> dict:
     from yade import utils
+
     O, mat = _scene(dt=2e-5)
     m = 4
     g = (np.arange(m) + 0.5) / m
@@ -180,6 +220,7 @@ def case_lattice() -> dict:
     shear = ssy.Shear(_cfg(), 0.0)
     from yade.wrapper import PyRunner
     import builtins
+
     builtins.shear = shear
     O.engines = O.engines[:3] + [PyRunner(command="shear.step()", iterPeriod=1)] + O.engines[3:]
     O.run(200, True)
@@ -187,11 +228,20 @@ def case_lattice() -> dict:
     G = ssy.mat3(O.cell.velGrad)
     vp = max(float(np.abs(_v(b.state.vel) - G @ _v(b.state.pos)).max()) for b in O.bodies)
     spin = np.array([_v(b.state.angVel) for b in O.bodies])
-    res = dict(strain=shear.strain, stress=S.tolist(), max_fluctuation_velocity=vp,
-               angular_velocity_first=spin[0].tolist(), contacts=int(O.interactions.countReal()))
-    res["ok"] = bool(abs(shear.strain - 200 * GAMMA_DOT * 2e-5) < 1e-12 and np.abs(S).max() < 1e-9
-                     and vp < 1e-12 * GAMMA_DOT * L[1] and res["contacts"] == 0
-                     and np.allclose(spin, [0.0, 0.0, -0.5 * GAMMA_DOT], rtol=0, atol=1e-12))
+    res = dict(
+        strain=shear.strain,
+        stress=S.tolist(),
+        max_fluctuation_velocity=vp,
+        angular_velocity_first=spin[0].tolist(),
+        contacts=int(O.interactions.countReal()),
+    )
+    res["ok"] = bool(
+        abs(shear.strain - 200 * GAMMA_DOT * 2e-5) < 1e-12
+        and np.abs(S).max() < 1e-9
+        and vp < 1e-12 * GAMMA_DOT * L[1]
+        and res["contacts"] == 0
+        and np.allclose(spin, [0.0, 0.0, -0.5 * GAMMA_DOT], rtol=0, atol=1e-12)
+    )
     return res
 
 

@@ -102,8 +102,21 @@ NOT_HERE = ("checkpoint_interval", "vtk_interval", "coulomb_reference")
 #: look; "smoke_ring" is split_bottom.py's smoke wedge as the full ring it stands for (N = 9000).
 #: quick, reduced and paper are split_bottom.py's, as full rings.
 YADE_PRESETS = {
-    "smoke": ("smoke", dict(wedge=360.0, r_inner=0.005, r_split=0.015, r_outer=0.025, n_particles=1000,
-                            settle_max_time=0.15, dt=2e-5, t_end=0.1, t_avg_start=0.04, avg_interval=0.01)),
+    "smoke": (
+        "smoke",
+        dict(
+            wedge=360.0,
+            r_inner=0.005,
+            r_split=0.015,
+            r_outer=0.025,
+            n_particles=1000,
+            settle_max_time=0.15,
+            dt=2e-5,
+            t_end=0.1,
+            t_avg_start=0.04,
+            avg_interval=0.01,
+        ),
+    ),
     "smoke_ring": ("smoke", {}),
     "quick": ("quick", {}),
     "reduced": ("reduced", {}),
@@ -122,27 +135,42 @@ def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(
         prog=PROG,
         description="Split-bottom ring shear cell in real YADE (LudingMat), same presets and "
-                    "run-directory format as scenarios/split_bottom.py. Run as "
-                    "'yade -x -n scenarios/yade/split_bottom_yade.py ARGS'.")
-    ap.add_argument("--preset", default="quick",
-                    help="smoke (a 1000-particle ring, < 1 min) | smoke_ring (split_bottom.py's smoke as the "
-                         "full ring, N = 9000) | quick | reduced | paper (full rings; default quick)")
+        "run-directory format as scenarios/split_bottom.py. Run as "
+        "'yade -x -n scenarios/yade/split_bottom_yade.py ARGS'.",
+    )
+    ap.add_argument(
+        "--preset",
+        default="quick",
+        help="smoke (a 1000-particle ring, < 1 min) | smoke_ring (split_bottom.py's smoke as the "
+        "full ring, N = 9000) | quick | reduced | paper (full rings; default quick)",
+    )
     ap.add_argument("--out", default=None, help="run directory (default results/yade_<preset>_kc<ratio>)")
     ap.add_argument("--quiet", action="store_true", help="no progress lines")
-    ap.add_argument("--phi-boundary", choices=("ring", "walls"), default="ring",
-                    help="ring (default): YADE has no periodic wedge, simulate the full ring with "
-                         "N x 360/wedge mobile particles (same filling height); walls: a sector closed "
-                         "by static rough side walls (blocks the azimuthal flow: not a split-bottom "
-                         "flow, see scenarios/yade/README.md)")
-    ap.add_argument("--sign-check", action="store_true",
-                    help="only run the 2-sphere stress sign test (prints JSON, exit 0 if p > 0)")
+    ap.add_argument(
+        "--phi-boundary",
+        choices=("ring", "walls"),
+        default="ring",
+        help="ring (default): YADE has no periodic wedge, simulate the full ring with "
+        "N x 360/wedge mobile particles (same filling height); walls: a sector closed "
+        "by static rough side walls (blocks the azimuthal flow: not a split-bottom "
+        "flow, see scenarios/yade/README.md)",
+    )
+    ap.add_argument(
+        "--sign-check",
+        action="store_true",
+        help="only run the 2-sphere stress sign test (prints JSON, exit 0 if p > 0)",
+    )
     for name, unit, typ, rng, doc in sb.PARAMETERS:
         if name in NOT_HERE:
             continue
         default_txt = ", ".join(f"{k}: {preset_values(k)[name]}" for k in YADE_PRESETS)
-        ap.add_argument("--" + name.replace("_", "-"), dest=name, type=str, default=None,
-                        help=f"{doc} [{unit or '-'}], {sb._describe(sb.PARAM[name])}; presets: {default_txt}"
-                        .replace("%", "%%"))  # argparse %-formats help strings
+        ap.add_argument(
+            "--" + name.replace("_", "-"),
+            dest=name,
+            type=str,
+            default=None,
+            help=f"{doc} [{unit or '-'}], {sb._describe(sb.PARAM[name])}; presets: {default_txt}".replace("%", "%%"),
+        )  # argparse %-formats help strings
     ap.set_defaults(**{k: None for k in NOT_HERE})
     return ap
 
@@ -172,9 +200,11 @@ def resolve(ns) -> dict:
     if cfg["wedge"] < 360:
         K, P, margin = ring_period(cfg)
         if P > 2 * math.pi + 1e-12:
-            raise ConfigError(f"wedge = {cfg['wedge']} deg is invalid for YADE: the rotating ring needs "
-                              f"{K + 1} x {cfg['wedge']} deg > 360 deg; use a wedge <= "
-                              f"{math.degrees(math.pi - margin):.0f} deg or 360")
+            raise ConfigError(
+                f"wedge = {cfg['wedge']} deg is invalid for YADE: the rotating ring needs "
+                f"{K + 1} x {cfg['wedge']} deg > 360 deg; use a wedge <= "
+                f"{math.degrees(math.pi - margin):.0f} deg or 360"
+            )
     return cfg
 
 
@@ -195,18 +225,22 @@ def threads_wanted(cfg) -> tuple[int, str]:
     cores = os.cpu_count() or 1
     busy = os.getloadavg()[0]
     want = max(1, min(cores, int(cores - busy + 0.5)))
-    return want, (f"threads = 0: {want} of {cores} cores (1-minute load average {busy:.2f} before the start; "
-                  "give --threads N to choose)")
+    return want, (
+        f"threads = 0: {want} of {cores} cores (1-minute load average {busy:.2f} before the start; "
+        "give --threads N to choose)"
+    )
 
 
 def O_num_threads() -> int:
     from yade import O
+
     return int(O.numThreads)
 
 
 def maybe_reexec(cfg, argv) -> None:
     """YADE fixes its OpenMP threads at start (-j): start again with the wanted number."""
     from yade import O
+
     want, why = threads_wanted(cfg)
     os.environ[THREADS_ENV] = f"{want} {why}"
     if O.numThreads == want or os.environ.get(REEXEC_ENV):
@@ -250,8 +284,10 @@ def facet_mesh_cylinder(R, phi0, phi1, z0, z1, edge, nz=None):
     tris = []
     for i in range(nphi):
         for k in range(nz):
-            p = [(R * math.cos(phis[i + di]), R * math.sin(phis[i + di]), zs[k + dk])
-                 for di, dk in ((0, 0), (1, 0), (1, 1), (0, 1))]
+            p = [
+                (R * math.cos(phis[i + di]), R * math.sin(phis[i + di]), zs[k + dk])
+                for di, dk in ((0, 0), (1, 0), (1, 1), (0, 1))
+            ]
             tris += [(p[0], p[1], p[2]), (p[0], p[2], p[3])]
     return tris
 
@@ -277,9 +313,17 @@ def yade_mapping(cfg, kc_ratio):
     """Our parameters -> YADE's LudingMat (identical materials: the Ip2 harmonic mean of two
     equal values is the value itself, so material values are the pair values)."""
     return dict(
-        material="LudingMat", ip2="Ip2_LudingMat_LudingMat_LudingPhys", law2="Law2_ScGeom_LudingPhys_Basic",
-        k1=cfg["k1"], kp=cfg["kp"], kc=kc_ratio * cfg["kp"], ks=cfg["kt"], PhiF=cfg["phi_f"],
-        G0=cfg["gamma_n"], frictionAngle=math.atan(cfg["friction"]), density=cfg["density"],
+        material="LudingMat",
+        ip2="Ip2_LudingMat_LudingMat_LudingPhys",
+        law2="Law2_ScGeom_LudingPhys_Basic",
+        k1=cfg["k1"],
+        kp=cfg["kp"],
+        kc=kc_ratio * cfg["kp"],
+        ks=cfg["kt"],
+        PhiF=cfg["phi_f"],
+        G0=cfg["gamma_n"],
+        frictionAngle=math.atan(cfg["friction"]),
+        density=cfg["density"],
         settling=dict(kc=0.0, G0=10 * cfg["gamma_n"], newton_damping=0.2),
         notes=[
             "k1 = loading_stiffness, kp = unloading_stiffness_max, kc = kc_ratio*kp, ks = kt, "
@@ -290,10 +334,10 @@ def yade_mapping(cfg, kc_ratio):
             "ours by default: mu*max(0, f_n + kc delta), 'shifted')",
             "frictionAngle = atan(mu); static = dynamic friction",
             "YADE evaluates k2 with DeltMax of the previous step (one-step lag, see law_probe_yade.py)",
-            "smooth walls (plane, facets): a2 = 0 gives DeltPMax = 0: no plasticity, no adhesion, "
-            "linear spring kp",
+            "smooth walls (plane, facets): a2 = 0 gives DeltPMax = 0: no plasticity, no adhesion, " "linear spring kp",
             "no rolling or torsion resistance (none in the paper either)",
-        ])
+        ],
+    )
 
 
 class YadeCell:
@@ -301,6 +345,7 @@ class YadeCell:
 
     def __init__(self, cfg, log):
         from yade import O
+
         self.O, self.cfg, self.log = O, cfg, log
         self.theta = math.radians(cfg["wedge"])
         self.sector = cfg["wedge"] < 360
@@ -313,16 +358,37 @@ class YadeCell:
     # -- building -------------------------------------------------------------------------------
     def material(self, kc, G0):
         from yade.wrapper import LudingMat
+
         cfg = self.cfg
-        return LudingMat(k1=cfg["k1"], kp=cfg["kp"], kc=kc, PhiF=cfg["phi_f"], G0=G0, ks=cfg["kt"],
-                         frictionAngle=math.atan(cfg["friction"]), density=cfg["density"], label="luding")
+        return LudingMat(
+            k1=cfg["k1"],
+            kp=cfg["kp"],
+            kc=kc,
+            PhiF=cfg["phi_f"],
+            G0=G0,
+            ks=cfg["kt"],
+            frictionAngle=math.atan(cfg["friction"]),
+            density=cfg["density"],
+            label="luding",
+        )
 
     def build_settling(self, pos, rad):
         from yade import utils
-        from yade.wrapper import (Bo1_Facet_Aabb, Bo1_Sphere_Aabb, Bo1_Wall_Aabb, ForceResetter,
-                                  Ig2_Facet_Sphere_ScGeom, Ig2_Sphere_Sphere_ScGeom, Ig2_Wall_Sphere_ScGeom,
-                                  InsertionSortCollider, InteractionLoop, Ip2_LudingMat_LudingMat_LudingPhys,
-                                  Law2_ScGeom_LudingPhys_Basic, NewtonIntegrator)
+        from yade.wrapper import (
+            Bo1_Facet_Aabb,
+            Bo1_Sphere_Aabb,
+            Bo1_Wall_Aabb,
+            ForceResetter,
+            Ig2_Facet_Sphere_ScGeom,
+            Ig2_Sphere_Sphere_ScGeom,
+            Ig2_Wall_Sphere_ScGeom,
+            InsertionSortCollider,
+            InteractionLoop,
+            Ip2_LudingMat_LudingMat_LudingPhys,
+            Law2_ScGeom_LudingPhys_Basic,
+            NewtonIntegrator,
+        )
+
         O, cfg = self.O, self.cfg
         O.reset()
         self.mat = O.materials.append(self.material(0.0, 10 * cfg["gamma_n"]))
@@ -348,16 +414,23 @@ class YadeCell:
                 if group == "outer":
                     self.outer_facet_ids.append(i)
         self.n_smooth = 1 + len(inner) + len(outer) + len(sides)
-        ids = O.bodies.append([utils.sphere(tuple(map(float, p)), float(r), material=self.mat, mask=MOBILE_MASK)
-                               for p, r in zip(pos, rad)])
+        ids = O.bodies.append(
+            [
+                utils.sphere(tuple(map(float, p)), float(r), material=self.mat, mask=MOBILE_MASK)
+                for p, r in zip(pos, rad)
+            ]
+        )
         for i in ids:
             self.kind[i] = MOBILE
-        self.collider = InsertionSortCollider([Bo1_Sphere_Aabb(), Bo1_Facet_Aabb(), Bo1_Wall_Aabb()],
-                                              avoidSelfInteractionMask=AVOID_MASK)
+        self.collider = InsertionSortCollider(
+            [Bo1_Sphere_Aabb(), Bo1_Facet_Aabb(), Bo1_Wall_Aabb()], avoidSelfInteractionMask=AVOID_MASK
+        )
         self.newton = NewtonIntegrator(damping=0.2, gravity=(0, 0, -GRAVITY))
         self.loop = InteractionLoop(
             [Ig2_Sphere_Sphere_ScGeom(), Ig2_Facet_Sphere_ScGeom(), Ig2_Wall_Sphere_ScGeom()],
-            [Ip2_LudingMat_LudingMat_LudingPhys()], [Law2_ScGeom_LudingPhys_Basic()])
+            [Ip2_LudingMat_LudingMat_LudingPhys()],
+            [Law2_ScGeom_LudingPhys_Basic()],
+        )
         O.engines = [ForceResetter(), self.collider, self.loop, self.newton]
         self.z_top = z_top
 
@@ -423,7 +496,8 @@ class YadeCell:
                 left = (cfg["settle_max_time"] - O.time) / max(O.time / (now - t0), 1e-30)
                 getattr(self.log, "progress", self.log)(
                     f"settling: t = {O.time:.3g} s of at most {cfg['settle_max_time']:g} s, E_kin/E_el = {ratio:.3g} "
-                    f"(done below {cfg['settle_ratio']:g}), wall {now - t0:.0f} s | ETA settling <= {left:.0f} s")
+                    f"(done below {cfg['settle_ratio']:g}), wall {now - t0:.0f} s | ETA settling <= {left:.0f} s"
+                )
         self.log(f"settled: t = {O.time:.3f} s, E_kin/E_el = {ratio:.3g}, wall {time.time() - t0:.1f} s")
         return ratio, time.time() - t0
 
@@ -469,8 +543,11 @@ class YadeCell:
             b.state.vel = (0, 0, 0)  # start the shear from rest
             b.state.angVel = (0, 0, 0)
         # wall-wall contacts carry no physics (and the collider makes no new ones)
-        gone = [(i.id1, i.id2) for i in O.interactions
-                if self.kind.get(i.id1, SMOOTH) != MOBILE and self.kind.get(i.id2, SMOOTH) != MOBILE]
+        gone = [
+            (i.id1, i.id2)
+            for i in O.interactions
+            if self.kind.get(i.id1, SMOOTH) != MOBILE and self.kind.get(i.id2, SMOOTH) != MOBILE
+        ]
         for i1, i2 in gone:
             O.interactions.erase(i1, i2)
         self.collider.doSort = True  # the moved straddlers: fresh bounds and a full sort next step
@@ -484,6 +561,7 @@ class YadeCell:
         """K copies of the sector's rotating wall spheres at -k Theta: the ring that feeds the
         sector while the outer parts turn."""
         from yade import utils
+
         O = self.O
         src = [i for i, k in self.kind.items() if k == ROTATING]
         if not self.sector or not src:
@@ -492,8 +570,12 @@ class YadeCell:
         n = 0
         for k in range(1, self.K + 1):
             Q = rotz(P, -k * self.theta)
-            new = O.bodies.append([utils.sphere(tuple(map(float, p)), float(r), material=self.mat, fixed=True,
-                                                mask=WALL_MASK) for p, r in zip(Q, R)])
+            new = O.bodies.append(
+                [
+                    utils.sphere(tuple(map(float, p)), float(r), material=self.mat, fixed=True, mask=WALL_MASK)
+                    for p, r in zip(Q, R)
+                ]
+            )
             for i in new:
                 self.kind[i] = ROTATING
             n += len(new)
@@ -503,6 +585,7 @@ class YadeCell:
         """Nominal law (kc on, G0 = gamma_n) for the material and every existing contact, the
         rotation engine, Newton without damping."""
         from yade.wrapper import RotationEngine
+
         O, cfg = self.O, self.cfg
         mat = O.materials[self.mat]
         mat.kc = kc
@@ -519,8 +602,14 @@ class YadeCell:
             s = O.bodies[i].state
             s.vel = (-omega * s.pos[1], omega * s.pos[0], 0.0)
             s.angVel = (0, 0, omega)
-        self.rotation = RotationEngine(ids=moving, angularVelocity=omega, rotationAxis=(0, 0, 1),
-                                       rotateAroundZero=True, zeroPoint=(0, 0, 0), label="outer_rotation")
+        self.rotation = RotationEngine(
+            ids=moving,
+            angularVelocity=omega,
+            rotationAxis=(0, 0, 1),
+            rotateAroundZero=True,
+            zeroPoint=(0, 0, 0),
+            label="outer_rotation",
+        )
         self.newton.damping = 0.0
         O.engines = O.engines[:3] + [self.rotation, self.newton]
         O.dt = dt
@@ -578,7 +667,7 @@ class YadeCell:
             if k1 != MOBILE and k2 != MOBILE:
                 continue
             f = I.phys.normalForce + I.phys.shearForce  # force on id2; id1 gets -f (Law2 addForce)
-            n12 = I.geom.normal                           # from id1 to id2
+            n12 = I.geom.normal  # from id1 to id2
             if k1 == MOBILE:
                 i, j, kj, fi, nji = i1, i2, k2, -f, -n12
             else:
@@ -593,11 +682,26 @@ class YadeCell:
             partner.append(0 if kj == MOBILE else 2 if kj == SMOOTH else 1)
         m = len(ci)
         v3 = lambda L: np.asarray(L, float).reshape(m, 3)  # noqa: E731
-        contacts = dict(id_i=np.asarray(ci, np.int64), id_j=np.asarray(cj, np.int64), position_i=v3(pi_),
-                        position_j=v3(pj), point=v3(pt), normal=v3(nn), force=v3(ff),
-                        partner=np.asarray(partner, np.int64))
-        return dict(position=pos, velocity=vel, radius=rad, mass=mass, kind=np.zeros(len(ids), np.int64),
-                    ids=np.asarray(ids, np.int64), angular_velocity=ang, contacts=contacts)
+        contacts = dict(
+            id_i=np.asarray(ci, np.int64),
+            id_j=np.asarray(cj, np.int64),
+            position_i=v3(pi_),
+            position_j=v3(pj),
+            point=v3(pt),
+            normal=v3(nn),
+            force=v3(ff),
+            partner=np.asarray(partner, np.int64),
+        )
+        return dict(
+            position=pos,
+            velocity=vel,
+            radius=rad,
+            mass=mass,
+            kind=np.zeros(len(ids), np.int64),
+            ids=np.asarray(ids, np.int64),
+            angular_velocity=ang,
+            contacts=contacts,
+        )
 
 
 # ------------------------------------------------------------------------------------------------
@@ -619,24 +723,31 @@ def insertion_count(cfg):
 def run(cfg, out: Path, log, quiet):
     import yade_ext as ye
     from yade import O
+
     kc = cfg["kc_ratio"] * cfg["kp"]
     cell = YadeCell(cfg, log)
     rng = np.random.default_rng(cfg["seed"])
     n_mobile, n_total = insertion_count(cfg)
     pos, rad = sb.insert_particles(cfg, n_total, rng)
     if cfg["phi_boundary"] == "ring" and cfg["requested_wedge"] < 360:
-        log(f"YADE has no periodic wedge: the full ring with N = {cfg['n_particles']} mobile particles "
-            f"(= {cfg['requested_n_particles']} x 360/{cfg['requested_wedge']:g}, the same filling height)")
+        log(
+            f"YADE has no periodic wedge: the full ring with N = {cfg['n_particles']} mobile particles "
+            f"(= {cfg['requested_n_particles']} x 360/{cfg['requested_wedge']:g}, the same filling height)"
+        )
     elif cell.sector:
-        log("WARNING: --phi-boundary walls: the side walls block the azimuthal flow; this is not a "
-            "split-bottom flow (scenarios/yade/README.md)")
+        log(
+            "WARNING: --phi-boundary walls: the side walls block the azimuthal flow; this is not a "
+            "split-bottom flow (scenarios/yade/README.md)"
+        )
     cell.build_settling(pos, rad)
     m_min = cfg["density"] * 4.0 / 3.0 * math.pi * float(rad.min()) ** 3
     t_c = math.pi / math.sqrt(cfg["kp"] / (0.5 * m_min))  # our critical_dt rule (lightest pair)
     dt = cfg["dt"] if cfg["dt"] > 0 else t_c / 50
     dt_settle = min(5 * dt, t_c / 10)
-    log(f"YADE {O.numThreads} thread(s); settling {n_total} particles (N = {n_mobile} mobile wanted), "
-        f"{cell.n_smooth} smooth wall bodies, dt = {dt_settle:.3g} s")
+    log(
+        f"YADE {O.numThreads} thread(s); settling {n_total} particles (N = {n_mobile} mobile wanted), "
+        f"{cell.n_smooth} smooth wall bodies, dt = {dt_settle:.3g} s"
+    )
     cell.settle(dt_settle)
     geo = cell.cut_mold(n_mobile)
     n_copies = cell.add_ring_copies()
@@ -645,45 +756,78 @@ def run(cfg, out: Path, log, quiet):
     kinds = np.array([cell.kind[i] for i in ids], np.uint8)
     mob = kinds == MOBILE
     H = sb.surface_height(P[mob], R[mob], cfg)
-    counts = dict(mobile=int(mob.sum()), static_wall=int((kinds == STATIC).sum()),
-                  rotating_wall=int((kinds == ROTATING).sum()), rotating_ring_copies=n_copies,
-                  side_wall=geo["n_side_wall"])
-    log(f"packing: {counts}, fill height H = {H * 1e3:.2f} mm; rough layers: bottom up to z = "
+    counts = dict(
+        mobile=int(mob.sum()),
+        static_wall=int((kinds == STATIC).sum()),
+        rotating_wall=int((kinds == ROTATING).sum()),
+        rotating_ring_copies=n_copies,
+        side_wall=geo["n_side_wall"],
+    )
+    log(
+        f"packing: {counts}, fill height H = {H * 1e3:.2f} mm; rough layers: bottom up to z = "
         f"{geo['bottom_layer_height'] * 1e3:.2f} mm, cylinders {geo['wall_layer_thickness'] * 1e3:.2f} mm; "
-        f"{geo['n_moved_straddle']} bottom particles moved off the split, {geo['n_dropped_clash']} mobile dropped")
-    sb.atomic_npz(out / "packing.npz", dict(id=np.asarray(ids), position=P, radius=R, kind=kinds,
-                                            fill_height=np.array(H), **{k: np.array(v) for k, v in geo.items()}))
+        f"{geo['n_moved_straddle']} bottom particles moved off the split, {geo['n_dropped_clash']} mobile dropped"
+    )
+    sb.atomic_npz(
+        out / "packing.npz",
+        dict(
+            id=np.asarray(ids),
+            position=P,
+            radius=R,
+            kind=kinds,
+            fill_height=np.array(H),
+            **{k: np.array(v) for k, v in geo.items()},
+        ),
+    )
 
     cell.start_shear(kc, dt)
     every = max(1, int(round(cfg["avg_interval"] / dt)))
     averager = sb.make_averager(ye, cfg, every, H)
     omega = sb.omega_drive(cfg)
-    wrap_every = max(1, int(cell.margin / (4 * omega * dt))) if cell.sector else 10 ** 12
+    wrap_every = max(1, int(cell.margin / (4 * omega * dt))) if cell.sector else 10**12
     n_end = int(round(cfg["t_end"] / dt))
     n_avg_start = int(round(cfg["t_avg_start"] / dt))
     report_every = max(every, int(round(max(cfg["t_end"] / 10, cfg["avg_interval"]) / dt)))
-    cfg_json = sb.run_config_json(cfg, cfg["kc_ratio"], dict(
-        host="yade", averaging=sb.averaging_meta(cfg, averager), fill_height_settled=H,
-        wall_layer_thickness=geo["wall_layer_thickness"], bottom_layer_height=geo["bottom_layer_height"]))
+    cfg_json = sb.run_config_json(
+        cfg,
+        cfg["kc_ratio"],
+        dict(
+            host="yade",
+            averaging=sb.averaging_meta(cfg, averager),
+            fill_height_settled=H,
+            wall_layer_thickness=geo["wall_layer_thickness"],
+            bottom_layer_height=geo["bottom_layer_height"],
+        ),
+    )
     mp = yade_mapping(cfg, cfg["kc_ratio"])
-    cfg_json["material"].update(normal_viscosity=mp["G0"], tangential_viscosity=mp["G0"],
-                                coulomb_reference="absolute")
+    cfg_json["material"].update(normal_viscosity=mp["G0"], tangential_viscosity=mp["G0"], coulomb_reference="absolute")
     cfg_json["yade_mapping"] = mp
     cfg_json["yade_version"] = yade_version()
     cfg_json["geometry"].update(
         periodic=False,
-        side_walls=("static rough side walls (fixed spheres within a_i + <a>/2 of the planes phi = 0 and "
-                    "phi = Theta, cut from the settled packing) + smooth facets; blocks the azimuthal flow"
-                    if cell.sector else "none: the full ring"),
-        ring_copies=int(cell.K), ring_period_deg=math.degrees(cell.P), ring_margin_deg=math.degrees(cell.margin),
-        smooth_outer_cylinder=("static (ours rotates with the outer parts)" if cell.sector
-                               else "rotates with the outer parts (as ours)"),
-        n_side_wall=geo["n_side_wall"], phi_boundary=cfg["phi_boundary"],
-        requested_wedge_deg=cfg["requested_wedge"], requested_n_particles=cfg["requested_n_particles"])
+        side_walls=(
+            "static rough side walls (fixed spheres within a_i + <a>/2 of the planes phi = 0 and "
+            "phi = Theta, cut from the settled packing) + smooth facets; blocks the azimuthal flow"
+            if cell.sector
+            else "none: the full ring"
+        ),
+        ring_copies=int(cell.K),
+        ring_period_deg=math.degrees(cell.P),
+        ring_margin_deg=math.degrees(cell.margin),
+        smooth_outer_cylinder=(
+            "static (ours rotates with the outer parts)" if cell.sector else "rotates with the outer parts (as ours)"
+        ),
+        n_side_wall=geo["n_side_wall"],
+        phi_boundary=cfg["phi_boundary"],
+        requested_wedge_deg=cfg["requested_wedge"],
+        requested_n_particles=cfg["requested_n_particles"],
+    )
     cfg_json["dt_settle"] = dt_settle
     sb.atomic_json(out / "config.json", cfg_json)
-    log(f"shear run kc/kp = {cfg['kc_ratio']} into {out}: {len(ids)} spheres, dt = {dt:g} s, {n_end} steps, "
-        f"snapshot every {every} steps, ring wrap check every {wrap_every} steps")
+    log(
+        f"shear run kc/kp = {cfg['kc_ratio']} into {out}: {len(ids)} spheres, dt = {dt:g} s, {n_end} steps, "
+        f"snapshot every {every} steps, ring wrap check every {wrap_every} steps"
+    )
 
     # Unwrapped phi of the mobile spheres over the averaging window (the full ring crosses the
     # atan2 cut at phi = pi): increments per chunk (< 1 rad) wrapped into [-pi, pi).
@@ -711,23 +855,34 @@ def run(cfg, out: Path, log, quiet):
                 phi_turned[i] += (now - last + math.pi) % (2 * math.pi) - math.pi
                 phi_last[i] = now
         if s == n_avg_start:
-            phi_last = {i: math.atan2(O.bodies[i].state.pos[1], O.bodies[i].state.pos[0])
-                        for i in cell.sphere_ids((MOBILE,))}
+            phi_last = {
+                i: math.atan2(O.bodies[i].state.pos[1], O.bodies[i].state.pos[0]) for i in cell.sphere_ids((MOBILE,))
+            }
             phi_turned = dict.fromkeys(phi_last, 0.0)
             t_phi_start = cell.time
         if s % every == 0 and n_avg_start <= s <= n_end:
             t2 = time.time()
             snap = cell.snapshot()
-            averager.accumulate_arrays(snap["position"], snap["velocity"], snap["radius"], snap["mass"],
-                                       s * dt, kind=snap["kind"], ids=snap["ids"],
-                                       angular_velocity=snap["angular_velocity"], contacts=snap["contacts"],
-                                       threads=O.numThreads)
+            averager.accumulate_arrays(
+                snap["position"],
+                snap["velocity"],
+                snap["radius"],
+                snap["mass"],
+                s * dt,
+                kind=snap["kind"],
+                ids=snap["ids"],
+                angular_velocity=snap["angular_velocity"],
+                contacts=snap["contacts"],
+                threads=O.numThreads,
+            )
             snap_s += time.time() - t2
         wall += time.time() - t0
         if not quiet and (s % report_every == 0 or s == n_end):
             eta = (n_end - s) * wall / max(s - step_first, 1)
-            log(f"shear: t = {cell.time:.4g} s (step {s}/{n_end}, {100 * s / n_end:.1f} %), wall {wall:.1f} s, "
-                f"ETA shear {eta:.0f} s, snapshots {averager.n_snapshots}")
+            log(
+                f"shear: t = {cell.time:.4g} s (step {s}/{n_end}, {100 * s / n_end:.1f} %), wall {wall:.1f} s, "
+                f"ETA shear {eta:.0f} s, snapshots {averager.n_snapshots}"
+            )
         if not math.isfinite(sum(O.bodies[i].state.pos[2] for i in cell.sphere_ids((MOBILE,))[:50])):
             raise RuntimeError(f"non-finite positions at t = {cell.time:.4g} s")
 
@@ -747,32 +902,57 @@ def run(cfg, out: Path, log, quiet):
         for q, i in enumerate(ids):
             if kinds[q] == MOBILE:
                 disp[q] = r[q] * phi_turned[i] / span
-    sb.atomic_npz(out / "particles.npz", dict(id=np.asarray(ids, np.int64), position=P, velocity=V,
-                                              angular_velocity=W, radius=R, mass=M, kind=kinds,
-                                              displacement_per_second=disp))
+    sb.atomic_npz(
+        out / "particles.npz",
+        dict(
+            id=np.asarray(ids, np.int64),
+            position=P,
+            velocity=V,
+            angular_velocity=W,
+            radius=R,
+            mass=M,
+            kind=kinds,
+            displacement_per_second=disp,
+        ),
+    )
     mob = kinds == MOBILE
     H_end = sb.surface_height(P[mob], R[mob], cfg)
     n_all = len(ids)
     in_sector = (phi >= -1e-12) & (phi <= cell.theta + 1e-12) if cell.sector else np.ones(n_all, bool)
-    stats = dict(host="yade", yade_version=yade_version(), n_particles=int(mob.sum()),
-                 n_wall_particles=int((~mob).sum()),
-                 n_wall_particles_in_sector=int((~mob & in_sector).sum()), n_smooth_bodies=cell.n_smooth,
-                 steps=int(cell.step), wall_time_s=wall, engine_seconds=dict(yade_run=engine, averaging=snap_s),
-                 particle_steps_per_s=n_all * cell.step / max(wall, 1e-9),
-                 mobile_particle_steps_per_s=int(mob.sum()) * cell.step / max(wall, 1e-9),
-                 threads=int(O.numThreads), fill_height=H_end, fill_height_settled=H, dt=dt, t_end=cell.time,
-                 n_snapshots=int(averager.n_snapshots), n_ring_wraps=int(n_wrapped),
-                 n_interactions=int(O.interactions.countReal()),
-                 outer_facet_radius_error=cell.facet_radius_error(cell.outer_facet_ids, cfg["r_outer"]))
+    stats = dict(
+        host="yade",
+        yade_version=yade_version(),
+        n_particles=int(mob.sum()),
+        n_wall_particles=int((~mob).sum()),
+        n_wall_particles_in_sector=int((~mob & in_sector).sum()),
+        n_smooth_bodies=cell.n_smooth,
+        steps=int(cell.step),
+        wall_time_s=wall,
+        engine_seconds=dict(yade_run=engine, averaging=snap_s),
+        particle_steps_per_s=n_all * cell.step / max(wall, 1e-9),
+        mobile_particle_steps_per_s=int(mob.sum()) * cell.step / max(wall, 1e-9),
+        threads=int(O.numThreads),
+        fill_height=H_end,
+        fill_height_settled=H,
+        dt=dt,
+        t_end=cell.time,
+        n_snapshots=int(averager.n_snapshots),
+        n_ring_wraps=int(n_wrapped),
+        n_interactions=int(O.interactions.countReal()),
+        outer_facet_radius_error=cell.facet_radius_error(cell.outer_facet_ids, cfg["r_outer"]),
+    )
     sb.atomic_json(out / "run_stats.json", stats)
-    log(f"done: {stats['steps']} steps, {wall:.1f} s, {stats['particle_steps_per_s']:.3g} particle-steps/s, "
-        f"H = {H_end * 1e3:.2f} mm")
+    log(
+        f"done: {stats['steps']} steps, {wall:.1f} s, {stats['particle_steps_per_s']:.3g} particle-steps/s, "
+        f"H = {H_end * 1e3:.2f} mm"
+    )
     return stats
 
 
 def yade_version():
     try:
         import yade.config
+
         return str(yade.config.version)
     except Exception:  # noqa: BLE001
         return "unknown"
@@ -788,27 +968,46 @@ def sign_check() -> dict:
     to YADE's O.forces.f(i), and the normal must point from the contact point towards i."""
     import yade_ext as ye
     from yade import O, utils
-    from yade.wrapper import (Bo1_Sphere_Aabb, ForceResetter, Ig2_Sphere_Sphere_ScGeom, InsertionSortCollider,
-                              InteractionLoop, Ip2_LudingMat_LudingMat_LudingPhys, Law2_ScGeom_LudingPhys_Basic,
-                              LudingMat, NewtonIntegrator)
+    from yade.wrapper import (
+        Bo1_Sphere_Aabb,
+        ForceResetter,
+        Ig2_Sphere_Sphere_ScGeom,
+        InsertionSortCollider,
+        InteractionLoop,
+        Ip2_LudingMat_LudingMat_LudingPhys,
+        Law2_ScGeom_LudingPhys_Basic,
+        LudingMat,
+        NewtonIntegrator,
+    )
+
     cfg = dict(sb.PRESETS["smoke"])
     a, delta = 1e-3, 2e-5
     res = {}
     # (label, kind of body 0, kind of body 1): the mobile sphere as YADE's id1 and as its id2
-    for label, k0, k1 in (("mobile_pair", MOBILE, MOBILE), ("wall_particle_second", MOBILE, STATIC),
-                          ("wall_particle_first", STATIC, MOBILE)):
+    for label, k0, k1 in (
+        ("mobile_pair", MOBILE, MOBILE),
+        ("wall_particle_second", MOBILE, STATIC),
+        ("wall_particle_first", STATIC, MOBILE),
+    ):
         O.reset()
-        mat = O.materials.append(LudingMat(k1=100.0, kp=500.0, kc=0.0, PhiF=0.05, G0=0.0, ks=20.0,
-                                           frictionAngle=math.atan(0.5), density=2000.0))
+        mat = O.materials.append(
+            LudingMat(
+                k1=100.0, kp=500.0, kc=0.0, PhiF=0.05, G0=0.0, ks=20.0, frictionAngle=math.atan(0.5), density=2000.0
+            )
+        )
         c = np.array([0.04, 0.005, 0.01])
         n = np.array([0.6, 0.0, 0.8])
         p1, p2 = c - (a - delta / 2) * n, c + (a - delta / 2) * n
         O.bodies.append(utils.sphere(tuple(p1), a, material=mat, fixed=k0 != MOBILE))
         O.bodies.append(utils.sphere(tuple(p2), a, material=mat, fixed=k1 != MOBILE))
-        O.engines = [ForceResetter(), InsertionSortCollider([Bo1_Sphere_Aabb()]),
-                     InteractionLoop([Ig2_Sphere_Sphere_ScGeom()], [Ip2_LudingMat_LudingMat_LudingPhys()],
-                                     [Law2_ScGeom_LudingPhys_Basic()]),
-                     NewtonIntegrator(damping=0.0, gravity=(0, 0, 0))]
+        O.engines = [
+            ForceResetter(),
+            InsertionSortCollider([Bo1_Sphere_Aabb()]),
+            InteractionLoop(
+                [Ig2_Sphere_Sphere_ScGeom()], [Ip2_LudingMat_LudingMat_LudingPhys()], [Law2_ScGeom_LudingPhys_Basic()]
+            ),
+            NewtonIntegrator(damping=0.0, gravity=(0, 0, 0)),
+        ]
         O.dt = 1e-12  # the spheres do not move
         O.step()
         O.step()
@@ -822,11 +1021,30 @@ def sign_check() -> dict:
         i_mobile = int(cs["id_i"][0])
         # YADE's own force on the mobile body must equal our "force on i"
         f_yade = np.array(tuple(O.forces.f(i_mobile)))
-        av = ye.ToroidalAverager(r_min=0.02, r_max=0.06, nr=41, z_min=0.0, z_max=0.02, nz=21, width=a,
-                                 kernel="gauss", wedge=math.radians(cfg["wedge"]), t_start=0.0, t_end=1.0,
-                                 every_steps=1)
-        av.accumulate_arrays(snap["position"], snap["velocity"], snap["radius"], snap["mass"], 0.0,
-                             kind=snap["kind"], ids=snap["ids"], contacts=cs)
+        av = ye.ToroidalAverager(
+            r_min=0.02,
+            r_max=0.06,
+            nr=41,
+            z_min=0.0,
+            z_max=0.02,
+            nz=21,
+            width=a,
+            kernel="gauss",
+            wedge=math.radians(cfg["wedge"]),
+            t_start=0.0,
+            t_end=1.0,
+            every_steps=1,
+        )
+        av.accumulate_arrays(
+            snap["position"],
+            snap["velocity"],
+            snap["radius"],
+            snap["mass"],
+            0.0,
+            kind=snap["kind"],
+            ids=snap["ids"],
+            contacts=cs,
+        )
         f = av.fields()
         rr, zz = np.asarray(f["r"]), np.asarray(f["z"])
         k = int(np.argmin(abs(rr - math.hypot(c[0], c[1]))))
@@ -835,12 +1053,23 @@ def sign_check() -> dict:
         overlap = O.interactions[0, 1].geom.penetrationDepth
         centre_i = np.asarray(cs["position_i"][0])
         res[label] = dict(
-            partner=int(cs["partner"][0]), id_i=i_mobile, normal_force=fn, expected=100.0 * overlap,
-            overlap=overlap, force_on_i=fi.tolist(), yade_force_on_i=f_yade.tolist(),
-            normal_j_to_i=ni.tolist(), p_at_contact=p,
-            ok=bool(p > 0 and fn > 0 and abs(fn - 100.0 * overlap) < 1e-9 * max(1.0, fn)
-                    and np.allclose(fi, f_yade, rtol=1e-9, atol=1e-15)
-                    and float(ni @ (centre_i - np.asarray(cs["point"][0]))) > 0))
+            partner=int(cs["partner"][0]),
+            id_i=i_mobile,
+            normal_force=fn,
+            expected=100.0 * overlap,
+            overlap=overlap,
+            force_on_i=fi.tolist(),
+            yade_force_on_i=f_yade.tolist(),
+            normal_j_to_i=ni.tolist(),
+            p_at_contact=p,
+            ok=bool(
+                p > 0
+                and fn > 0
+                and abs(fn - 100.0 * overlap) < 1e-9 * max(1.0, fn)
+                and np.allclose(fi, f_yade, rtol=1e-9, atol=1e-15)
+                and float(ni @ (centre_i - np.asarray(cs["point"][0]))) > 0
+            ),
+        )
     res["ok"] = all(v["ok"] for v in res.values() if isinstance(v, dict))
     return res
 
@@ -882,6 +1111,7 @@ def exit_with(main) -> None:
         rc = e.code if isinstance(e.code, int) else (0 if e.code is None else 2)
     except BaseException:  # noqa: BLE001 - yade itself would exit 0 after a traceback
         import traceback
+
         traceback.print_exc()
         rc = 1
     sys.stdout.flush()

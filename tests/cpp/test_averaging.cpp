@@ -73,8 +73,7 @@ const FieldArray& get(const FieldSet& f, const std::string& name) {
 }
 
 /// Σ_grid X Θ r Δr Δz (the grid's volume integral of a scalar field, or of one component).
-double volume_integral(const FieldSet& f, const AveragerConfig& c, const std::string& name,
-                       int comp = 0) {
+double volume_integral(const FieldSet& f, const AveragerConfig& c, const std::string& name, int comp = 0) {
   const FieldArray& a = get(f, name);
   const std::size_t nc = a.n_components();
   double s = 0;
@@ -153,8 +152,8 @@ TEST(AveragingKernel, GaussWidthIsTheStandardDeviation) {
   double m2 = 0;
   for (std::size_t i = 0; i < f.nr(); ++i)
     for (std::size_t m = 0; m < f.nz(); ++m)
-      m2 += rho.data[i * f.nz() + m] * (f.r[i] - rs) * (f.r[i] - rs) * cfg.wedge * f.r[i] *
-            cfg.dr() * cfg.dz();
+      m2 +=
+          rho.data[i * f.nz() + m] * (f.r[i] - rs) * (f.r[i] - rs) * cfg.wedge * f.r[i] * cfg.dr() * cfg.dz();
   // Truncated 2-D Gaussian at 3σ, renormalised: <x²> = σ² (1 − 4.5 e^{−4.5}/(1 − e^{−4.5})).
   const double expected = w * w * (1 - 4.5 * std::exp(-4.5) / (1 - std::exp(-4.5)));
   EXPECT_NEAR(m2 / expected, 1.0, 3e-3);
@@ -162,8 +161,7 @@ TEST(AveragingKernel, GaussWidthIsTheStandardDeviation) {
 
 TEST(AveragingKernel, LucyNormalisedAwayFromWalls) {
   const double w = 1e-3, rs = 30.2e-3, zs = 5.55e-3;
-  auto cfg = grid_config(rs - 4.1 * w, rs + 3.9 * w, 33, zs - 4.2 * w, zs + 3.8 * w, 33, w,
-                         KernelType::Lucy);
+  auto cfg = grid_config(rs - 4.1 * w, rs + 3.9 * w, 33, zs - 4.2 * w, zs + 3.8 * w, 33, w, KernelType::Lucy);
   ToroidalAveragerCore core(cfg);
   ParticleSnapshot ps;
   add_particle(ps, Vec3(0, rs, zs), Vec3::Zero(), 1e-4, 2.0);
@@ -260,16 +258,14 @@ TEST(AveragingFields, RigidRotationHasNoStrainRate) {
   c2.accumulate(sheared, ContactSnapshot(), 0.0);
   double gmax = 0;
   const FieldSet fin_strain_rate = c2.finalize();
-    for (double g : get(fin_strain_rate, "strain_rate").data) gmax = std::max(gmax, g);
+  for (double g : get(fin_strain_rate, "strain_rate").data) gmax = std::max(gmax, g);
   EXPECT_GT(gmax, 0.3 * omega);
 }
 
 namespace {
 /// ω(r) = Ω/2 (1 + erf((r − R_c)/W)) and its analytic strain rate (docs/PHYSICS.md §5):
 /// γ̇ = (r/2) ∂_r ω = (r/2) Ω e^{−ξ²}/(√π W).
-double erf_omega(double r, double Om, double Rc, double W) {
-  return 0.5 * Om * (1 + std::erf((r - Rc) / W));
-}
+double erf_omega(double r, double Om, double Rc, double W) { return 0.5 * Om * (1 + std::erf((r - Rc) / W)); }
 double erf_gamma(double r, double Om, double Rc, double W) {
   const double xi = (r - Rc) / W;
   return 0.5 * r * Om * std::exp(-xi * xi) / (std::sqrt(M_PI) * W);
@@ -355,8 +351,7 @@ TEST(AveragingStress, BinnedPairIntegratesToForceTimesBranch) {
     const Vec3 fe = mode == StressForces::Normal ? Vec3(f.dot(n) * n) : f;
     const Mat3 expected = fe * (xi - xj).transpose();  // (r, φ, z) = (x, y, z) at φ = 0
     for (int a = 0; a < 3; ++a)
-      for (int b = 0; b < 3; ++b)
-        EXPECT_NEAR(s(a, b), expected(a, b), 1e-12 * expected.norm()) << a << b;
+      for (int b = 0; b < 3; ++b) EXPECT_NEAR(s(a, b), expected(a, b), 1e-12 * expected.norm()) << a << b;
   }
 }
 
@@ -422,7 +417,8 @@ TEST(AveragingStress, WallContactUsesContactPointToCentre) {
     ContactSnapshot cs;
     const Id j = partner == PartnerKind::Wall ? -1 : 7;
     if (partner == PartnerKind::WallParticle)
-      for (int k = 1; k <= 7; ++k) add_particle(ps, Vec3(70e-3, 0, k * 1e-3), Vec3::Zero(), a, 1, BodyKind::Fixed);
+      for (int k = 1; k <= 7; ++k)
+        add_particle(ps, Vec3(70e-3, 0, k * 1e-3), Vec3::Zero(), a, 1, BodyKind::Fixed);
     add_contact(cs, 0, j, xi, Vec3(50.2e-3, 0, -1e-3), c, Vec3::UnitZ(), f, partner);
     core.accumulate(ps, cs, 0.0);
     const FieldSet fs = core.finalize();
@@ -441,11 +437,11 @@ TEST(AveragingStress, ContactsBetweenWallParticlesAreSkipped) {
   add_particle(ps, Vec3(50e-3, 0, 2e-3), Vec3::Zero(), 1e-3, 1, BodyKind::Fixed);
   add_particle(ps, Vec3(50e-3, 0, 4e-3), Vec3::Zero(), 1e-3, 1, BodyKind::Kinematic);
   ContactSnapshot cs;
-  add_contact(cs, 0, 1, ps.position[0], ps.position[1], Vec3(50e-3, 0, 3e-3), -Vec3::UnitZ(),
-              Vec3(0, 0, -1), PartnerKind::WallParticle);
+  add_contact(cs, 0, 1, ps.position[0], ps.position[1], Vec3(50e-3, 0, 3e-3), -Vec3::UnitZ(), Vec3(0, 0, -1),
+              PartnerKind::WallParticle);
   core.accumulate(ps, cs, 0.0);
   const FieldSet fin_sigma_contact = core.finalize();
-    for (double v : get(fin_sigma_contact, "sigma_contact").data) ASSERT_EQ(v, 0.0);
+  for (double v : get(fin_sigma_contact, "sigma_contact").data) ASSERT_EQ(v, 0.0);
   // An unknown id is an error that names the contact.
   ContactSnapshot bad = cs;
   bad.id_i[0] = 42;
@@ -549,8 +545,7 @@ void random_packing(ParticleSnapshot& ps, ContactSnapshot& cs, int n, unsigned s
   for (int k = 0; k < n; ++k) {
     const double r = 20e-3 + 30e-3 * u(rng), phi = 0.5 * M_PI * u(rng), z = 20e-3 * u(rng);
     add_particle(ps, Vec3(r * std::cos(phi), r * std::sin(phi), z),
-                 Vec3(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5) * 1e-2, 1e-3 * (0.5 + u(rng)),
-                 1e-5);
+                 Vec3(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5) * 1e-2, 1e-3 * (0.5 + u(rng)), 1e-5);
   }
   for (int k = 0; k < 3 * n; ++k) {
     const Id i = static_cast<Id>(rng() % n), j = static_cast<Id>(rng() % n);
@@ -635,17 +630,26 @@ TEST(AveragingConfig, EachConstraintBrokenOnce) {
   const std::vector<Case> cases = {
       {[](AveragerConfig& c) { c.width = -1; }, "ToroidalAverager.width = -1 is invalid: must be > 0"},
       {[](AveragerConfig& c) { c.width = 0; }, "ToroidalAverager.width = 0 is invalid: must be > 0"},
-      {[](AveragerConfig& c) { c.r_min = -1e-3; }, "ToroidalAverager.r_min = -0.001 is invalid: must be >= 0"},
-      {[](AveragerConfig& c) { c.r_max = 5e-3; }, "ToroidalAverager.r_max = 0.005 is invalid: must be > r_min = 0.01"},
-      {[](AveragerConfig& c) { c.z_max = -1; }, "ToroidalAverager.z_max = -1 is invalid: must be > z_min = 0"},
+      {[](AveragerConfig& c) { c.r_min = -1e-3; },
+       "ToroidalAverager.r_min = -0.001 is invalid: must be >= 0"},
+      {[](AveragerConfig& c) { c.r_max = 5e-3; },
+       "ToroidalAverager.r_max = 0.005 is invalid: must be > r_min = 0.01"},
+      {[](AveragerConfig& c) { c.z_max = -1; },
+       "ToroidalAverager.z_max = -1 is invalid: must be > z_min = 0"},
       {[](AveragerConfig& c) { c.nr = 2; }, "ToroidalAverager.nr = 2 is invalid: must be >= 3"},
       {[](AveragerConfig& c) { c.nz = 0; }, "ToroidalAverager.nz = 0 is invalid: must be >= 3"},
-      {[](AveragerConfig& c) { c.wedge = 7; }, "ToroidalAverager.wedge = 7 is invalid: must be in [0, 6.28318530718]"},
-      {[](AveragerConfig& c) { c.t_end = -1; }, "ToroidalAverager.t_end = -1 is invalid: must be > t_start = 0"},
+      {[](AveragerConfig& c) { c.wedge = 7; },
+       "ToroidalAverager.wedge = 7 is invalid: must be in [0, 6.28318530718]"},
+      {[](AveragerConfig& c) { c.t_end = -1; },
+       "ToroidalAverager.t_end = -1 is invalid: must be > t_start = 0"},
       {[](AveragerConfig& c) { c.n_blocks = 1; }, "ToroidalAverager.n_blocks = 1 is invalid: must be >= 2"},
-      {[](AveragerConfig& c) { c.every_steps = 0; }, "ToroidalAverager.every_steps = 0 is invalid: must be >= 1"},
+      {[](AveragerConfig& c) { c.every_steps = 0; },
+       "ToroidalAverager.every_steps = 0 is invalid: must be >= 1"},
       {[](AveragerConfig& c) { c.width = std::nan(""); }, "ToroidalAverager.width = nan is invalid"},
-      {[](AveragerConfig& c) { c.kernel = KernelType::Lucy; c.r_min = 0; },
+      {[](AveragerConfig& c) {
+         c.kernel = KernelType::Lucy;
+         c.r_min = 0;
+       },
        "ToroidalAverager.r_min = 0 is invalid: must be > 0 for kernel \"lucy\""},
   };
   for (const auto& k : cases) {

@@ -209,7 +209,8 @@ TEST(AveragerEngine, SettledBedSatisfiesVerticalMomentumBalance) {
         sq += res * res;
         ++n;
       }
-    EXPECT_LT(std::sqrt(sq / n) / (rho_bulk * g), 0.02) << "relative rms residual of the balance";  // 0.3 % seen
+    EXPECT_LT(std::sqrt(sq / n) / (rho_bulk * g), 0.02)
+        << "relative rms residual of the balance";  // 0.3 % seen
     // The test can fail: without the weight term the residual is of order one.
     double sq0 = 0;
     for (std::size_t i = 1; i + 1 < nr; ++i)

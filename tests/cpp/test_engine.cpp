@@ -2,8 +2,8 @@
 // conservation, periodic seam, neighbour list against brute force, thread determinism.
 #include <gtest/gtest.h>
 
-#include <cmath>
 #include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <random>
 #include <set>
@@ -243,7 +243,8 @@ TEST(Engine, NeighbourListEqualsBruteForceAcrossSeam) {
   col.rebuild(s);
   std::set<std::tuple<Id, Id, int>> found, brute;
   const auto& I = s.interactions;
-  for (std::size_t c = 0; c < I.pairs(); ++c) found.insert({s.id[I.pair_i[c]], s.id[I.pair_j[c]], I.pair_image[c]});
+  for (std::size_t c = 0; c < I.pairs(); ++c)
+    found.insert({s.id[I.pair_i[c]], s.id[I.pair_j[c]], I.pair_image[c]});
   for (std::size_t a = 0; a < s.size(); ++a)
     for (std::size_t b = 0; b < s.size(); ++b) {
       if (s.id[a] >= s.id[b]) continue;
@@ -291,7 +292,8 @@ TEST(Engine, BatchAndScalarKernelRunsAreBitwiseEqual) {
     Scene s;
     HystereticAdhesiveMat m;
     m.values[HystereticAdhesiveMat::kAdhesionStiffness] = 250;
-    m.values[HystereticAdhesiveMat::kStaticFriction] = m.values[HystereticAdhesiveMat::kDynamicFriction] = 0.3;
+    m.values[HystereticAdhesiveMat::kStaticFriction] = m.values[HystereticAdhesiveMat::kDynamicFriction] =
+        0.3;
     s.add_material(m);
     HystereticAdhesiveMat rolling = m;
     rolling.values[HystereticAdhesiveMat::kRollingStiffness] = 10;
@@ -368,9 +370,22 @@ TEST(Engine, ForcedRebuildIsIndependentOfPreviousStorageOrder) {
   std::vector<Index> order(b.size());
   for (std::size_t k = 0; k < order.size(); ++k) order[k] = static_cast<Index>(order.size() - 1 - k);
   auto rev = [&](auto& v) { std::reverse(v.begin(), v.end()); };
-  rev(b.pos); rev(b.vel); rev(b.angvel); rev(b.force); rev(b.torque); rev(b.radius); rev(b.mass);
-  rev(b.inv_mass); rev(b.inv_inertia); rev(b.material); rev(b.kind); rev(b.kin_omega);
-  rev(b.kin_origin); rev(b.wrap); rev(b.id); rev(b.ref_pos);
+  rev(b.pos);
+  rev(b.vel);
+  rev(b.angvel);
+  rev(b.force);
+  rev(b.torque);
+  rev(b.radius);
+  rev(b.mass);
+  rev(b.inv_mass);
+  rev(b.inv_inertia);
+  rev(b.material);
+  rev(b.kind);
+  rev(b.kin_omega);
+  rev(b.kin_origin);
+  rev(b.wrap);
+  rev(b.id);
+  rev(b.ref_pos);
   b.rebuild_index_of_id();
   VerletCollider ca, cb;
   ca.skin = cb.skin = 4e-3;  // many partners per particle, several ghosts per cell

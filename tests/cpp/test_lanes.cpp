@@ -58,7 +58,18 @@ bool same_value(Real a, Real b) { return same_bits(a, b) || (std::isnan(a) && st
 
 std::vector<Real> special_values() {
   const Real inf = std::numeric_limits<Real>::infinity();
-  return {0.0, -0.0, 1.0, -1.0, 0.5, -2.5, 3e-310, -3e-310, 1e308, -1e-300, inf, -inf,
+  return {0.0,
+          -0.0,
+          1.0,
+          -1.0,
+          0.5,
+          -2.5,
+          3e-310,
+          -3e-310,
+          1e308,
+          -1e-300,
+          inf,
+          -inf,
           std::numeric_limits<Real>::quiet_NaN()};
 }
 
@@ -83,12 +94,12 @@ struct LaneResults {
 
 __attribute__((flatten)) void lane_ops(const Real (&a)[4], const Real (&b)[4], LaneResults& r) {
   const Lanes4 x = Lanes4::set(a[0], a[1], a[2], a[3]), y = Lanes4::set(b[0], b[1], b[2], b[3]);
-  const Lanes4 v[kValueOps] = {x + y,          x - y,          x * y,        x / y,
-                               -x,             lane_sqrt(x),   lane_abs(x),  lane_min(x, y),
-                               lane_max(x, y), select(x < y, x, y)};
+  const Lanes4 v[kValueOps] = {
+      x + y,        x - y,       x * y,          x / y,          -x,
+      lane_sqrt(x), lane_abs(x), lane_min(x, y), lane_max(x, y), select(x < y, x, y)};
   for (int k = 0; k < kValueOps; ++k) _mm256_store_pd(r.value[k], v[k].v);
-  const avx2::Mask4 m[kMaskOps] = {(x < y),  (x <= y),           (x > y),           (x >= y),
-                                   !(x < y), (x < y) && (y <= x), (x < y) || (x > y)};
+  const avx2::Mask4 m[kMaskOps] = {
+      (x < y), (x <= y), (x > y), (x >= y), !(x < y), (x < y) && (y <= x), (x < y) || (x > y)};
   for (int k = 0; k < kMaskOps; ++k) r.mask[k] = _mm256_movemask_pd(m[k].m);
   r.all = all_lanes(x < y);
   r.any = any_lane(x < y);
@@ -101,7 +112,7 @@ struct VectorResults {
 
 __attribute__((flatten)) void vector_ops(const Vec3 (&a)[4], const Vec3 (&b)[4], const Real (&s)[4],
                                          VectorResults& r) {
-  auto lanes = [](const Vec3 (&v)[4]) {
+  auto lanes = [](const Vec3(&v)[4]) {
     return LaneVec3<Lanes4>{Lanes4::set(v[0].x(), v[1].x(), v[2].x(), v[3].x()),
                             Lanes4::set(v[0].y(), v[1].y(), v[2].y(), v[3].y()),
                             Lanes4::set(v[0].z(), v[1].z(), v[2].z(), v[3].z())};
@@ -182,8 +193,8 @@ TEST(Lanes, VectorsGiveEigensBits) {
     for (int l = 0; l < 4; ++l) {
       Vec3 projected = a[l];
       projected -= projected.dot(b[l]) * b[l];
-      const Vec3 expected[7] = {a[l] + b[l], projected, -a[l], s[l] * a[l], a[l] * s[l], a[l] / s[l],
-                                a[l].cross(b[l])};
+      const Vec3 expected[7] = {a[l] + b[l], projected,   -a[l],           s[l] * a[l],
+                                a[l] * s[l], a[l] / s[l], a[l].cross(b[l])};
       for (int k = 0; k < 7; ++k)
         for (int c = 0; c < 3; ++c)
           EXPECT_TRUE(same_value(r.value[k][c][l], expected[k][c]))

@@ -33,7 +33,7 @@ std::vector<HystereticAdhesivePhys> material_pairs() {
   p[2].coulomb_reference = CoulombReference::Absolute;
   p[2].static_friction = 0.3;
   p[2].dynamic_friction = 0.2;
-  p[3] = test::paper_phys(50);   // elastic: kp = k1
+  p[3] = test::paper_phys(50);  // elastic: kp = k1
   p[3].unloading_stiffness_max = p[3].loading_stiffness;
   return p;
 }
@@ -89,8 +89,9 @@ void run_batches(bool mixed_lanes, std::uint64_t seed) {
       ContactBatchLane lanes[kContactBatchWidth];
       for (int l = 0; l < kContactBatchWidth; ++l) {
         Contact& k = contacts[b + l];
-        lanes[l] = ContactBatchLane{&k.xi, &k.vi, &k.wi, &k.xj, &k.vj, &k.wj, k.ai, k.aj,
-                                    flow_per_radius[k.pair], &phys[k.pair], &k.batch};
+        lanes[l] = ContactBatchLane{
+            &k.xi,         &k.vi,   &k.wi, &k.xj, &k.vj, &k.wj, k.ai, k.aj, flow_per_radius[k.pair],
+            &phys[k.pair], &k.batch};
       }
       ContactBatchResult r;
       hysteretic_adhesive_batch(lanes, dt, 0.5, r);
@@ -106,7 +107,8 @@ void run_batches(bool mixed_lanes, std::uint64_t seed) {
         const Vec3 tj(r.torque_j[0][l], r.torque_j[1][l], r.torque_j[2][l]);
         const std::string where = "step " + std::to_string(step) + ", contact " + std::to_string(b + l) +
                                   ", material pair " + std::to_string(k.pair);
-        ASSERT_TRUE(same_bits(force, o.force)) << where << ": " << force.transpose() << " vs " << o.force.transpose();
+        ASSERT_TRUE(same_bits(force, o.force))
+            << where << ": " << force.transpose() << " vs " << o.force.transpose();
         ASSERT_TRUE(same_bits(ti, o.torque_i)) << where;
         ASSERT_TRUE(same_bits(tj, o.torque_j)) << where;
         ASSERT_TRUE(same_bits(r.spring_force[l], o.spring_force)) << where;

@@ -32,9 +32,7 @@ struct CollisionResult {
   bool separated = false;
 };
 
-Real kinetic(const Body& b) {
-  return 0.5 * b.m * b.v.squaredNorm() + 0.5 * b.inertia * b.w.squaredNorm();
-}
+Real kinetic(const Body& b) { return 0.5 * b.m * b.v.squaredNorm() + 0.5 * b.inertia * b.w.squaredNorm(); }
 
 /// Two spheres of radius kRadius, i above j, touching at t = 0. Velocity Verlet for positions and
 /// a kick–drift update of the velocities with the force of the current state (the force depends on
@@ -84,8 +82,7 @@ CollisionResult collide(const HystereticAdhesivePhys& p, Body bi, Body bj, Real 
     if (elastic_kp > 0) {
       const Real delta = std::max(Real(0), 2 * kRadius - (bi.x - bj.x).norm());
       const Real e = kinetic(bi) + kinetic(bj) + 0.5 * elastic_kp * delta * delta;
-      r.worst_energy_drift =
-          std::max(r.worst_energy_drift, std::abs(e - r.energy_before) / r.energy_before);
+      r.worst_energy_drift = std::max(r.worst_energy_drift, std::abs(e - r.energy_before) / r.energy_before);
     }
     if (touched && !in) {
       r.separated = true;
@@ -117,13 +114,11 @@ CollisionResult head_on(const HystereticAdhesivePhys& p, Real v0, Real dt, Real 
 struct Oscillator {
   Real eta, omega, x0, u0;
   Real x(Real t) const {
-    return std::exp(-eta * t) *
-           (x0 * std::cos(omega * t) + (u0 + eta * x0) / omega * std::sin(omega * t));
+    return std::exp(-eta * t) * (x0 * std::cos(omega * t) + (u0 + eta * x0) / omega * std::sin(omega * t));
   }
   Real xdot(Real t) const {
-    return std::exp(-eta * t) *
-           (u0 * std::cos(omega * t) -
-            ((omega * omega + eta * eta) * x0 + eta * u0) / omega * std::sin(omega * t));
+    return std::exp(-eta * t) * (u0 * std::cos(omega * t) -
+                                 ((omega * omega + eta * eta) * x0 + eta * u0) / omega * std::sin(omega * t));
   }
 };
 
@@ -264,13 +259,12 @@ TEST(LawCollision, DissipativeCollisionsNeverGainEnergy) {
   std::uniform_real_distribution<Real> u(-1.0, 1.0);
   const Real inertia = 0.4 * kMass * kRadius * kRadius;
   for (int trial = 0; trial < 24; ++trial) {
-    HystereticAdhesivePhys p =
-        test::paper_phys(trial % 4 == 0 ? 0 : 125.0 * (trial % 4), 2e-3 * (trial % 2));
+    HystereticAdhesivePhys p = test::paper_phys(trial % 4 == 0 ? 0 : 125.0 * (trial % 4), 2e-3 * (trial % 2));
     p.static_friction = p.dynamic_friction = 0.3;
     const Real speed = std::pow(10.0, -2 + 2 * 0.5 * (u(rng) + 1));  // 1 cm/s … 1 m/s
     const Vec3 dir = Vec3(0.6 * u(rng), 0.6 * u(rng), -1).normalized();
-    Body bi{Vec3(0, 0, 2 * kRadius) + 1e-9 * Vec3::UnitZ(), speed * dir,
-            Vec3(u(rng), u(rng), u(rng)) * 50, kMass, inertia};
+    Body bi{Vec3(0, 0, 2 * kRadius) + 1e-9 * Vec3::UnitZ(), speed * dir, Vec3(u(rng), u(rng), u(rng)) * 50,
+            kMass, inertia};
     Body bj{Vec3::Zero(), Vec3::Zero(), Vec3(u(rng), u(rng), u(rng)) * 50, kMass, inertia};
     const CollisionResult r = collide(p, bi, bj, 2e-9, 2e-3);
     EXPECT_LE(r.energy_after, r.energy_before * (1 + 1e-9)) << "trial " << trial;

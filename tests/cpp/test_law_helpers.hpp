@@ -30,8 +30,7 @@ inline HystereticAdhesivePhys paper_phys(Real kc = 0, Real gamma_n = 2e-3) {
 /// A purely normal contact along e_z: sphere i above sphere j, overlap δ, approach rate δ̇.
 /// Built field by field (not from positions) so that any δ > 0, however small, is represented
 /// exactly; docs/PHYSICS.md §2.1 conventions.
-inline ContactGeometry normal_geometry(Real overlap, Real approach_rate = 0, Real ai = 1e-3,
-                                       Real aj = 1e-3) {
+inline ContactGeometry normal_geometry(Real overlap, Real approach_rate = 0, Real ai = 1e-3, Real aj = 1e-3) {
   ContactGeometry g;
   g.normal = Vec3::UnitZ();
   g.overlap = overlap;

@@ -168,8 +168,8 @@ TEST(LawNormal, ReloadBeyondNewMaximumReturnsToVirginLoadingLine) {
 TEST(LawNormal, LimitBranchAboveFlowOverlapOnLoadingAndUnloading) {
   // φf a12 = 5e-5 m. Beyond δ* the law is the elastic line kp (δ − φf a12), both ways.
   const HystereticAdhesivePhys p = paper_phys(0, 0);
-  const auto d = overlap_path({0, 1.6 * kFlow, 1.2 * kFlow, 1.5 * kFlow, 1.9 * kFlow, 1.1 * kFlow},
-                              kFlow / 1000);
+  const auto d =
+      overlap_path({0, 1.6 * kFlow, 1.2 * kFlow, 1.5 * kFlow, 1.9 * kFlow, 1.1 * kFlow}, kFlow / 1000);
   const auto f = drive_normal(p, d);
   size_t checked = 0;
   bool beyond = false;

@@ -37,8 +37,8 @@ struct SlipRun {
   std::vector<Vec3> spring;
 };
 
-SlipRun shear(const HystereticAdhesivePhys& p, HystereticAdhesiveHistory& h, Real overlap, Real vt,
-              Real dt, int steps) {
+SlipRun shear(const HystereticAdhesivePhys& p, HystereticAdhesiveHistory& h, Real overlap, Real vt, Real dt,
+              int steps) {
   SlipRun r;
   for (int k = 0; k < steps; ++k) {
     const ContactOutput out = hysteretic_adhesive_force(p, h, sheared(overlap, vt), dt);
@@ -210,8 +210,7 @@ TEST(LawInvariants, SwapOfIAndJGivesOppositeForce) {
       EXPECT_EQ(a.sliding, b.sliding);
     }
     // The histories are each other's mirror: springs opposite, δmax equal (physics.hpp).
-    EXPECT_LT((hij.tangential_spring + hji.tangential_spring).norm(),
-              1e-12 * hij.tangential_spring.norm());
+    EXPECT_LT((hij.tangential_spring + hji.tangential_spring).norm(), 1e-12 * hij.tangential_spring.norm());
     EXPECT_EQ(hij.max_overlap, hji.max_overlap);
   }
 }
@@ -264,8 +263,7 @@ TEST(LawInvariants, ObjectivityUnderRigidRotationOfThePair) {
   ContactOutput out;
   for (int k = 0; k < 100; ++k) out = hysteretic_adhesive_force(p, h, geometry(s), dt);
   ASSERT_FALSE(out.sliding);
-  const Vec3 before =
-      hysteretic_adhesive_force(p, h, geometry(rigid(0, 0, delta)), dt).tangential_force;
+  const Vec3 before = hysteretic_adhesive_force(p, h, geometry(rigid(0, 0, delta)), dt).tangential_force;
   ASSERT_GT(before.norm(), 1e-6);
   const Real omega = 100;  // rad/s: 90° in 15708 steps
   const int steps = static_cast<int>(std::ceil(0.5 * M_PI / (omega * dt)));
@@ -368,8 +366,8 @@ TEST(LawTangential, TorquesFromTangentialForceUseCorrectedRadii) {
   const Real ai = 1e-3, aj = 2e-3, delta = 2e-5;
   const Vec3 xj(0, 0, 0), xi(0, 0, ai + aj - delta);
   ContactGeometry g;
-  ASSERT_TRUE(ig2_sphere_sphere(xi, ai, Vec3(1e-3, 0, -1e-4), Vec3::Zero(), xj, aj, Vec3::Zero(),
-                                Vec3::Zero(), g));
+  ASSERT_TRUE(
+      ig2_sphere_sphere(xi, ai, Vec3(1e-3, 0, -1e-4), Vec3::Zero(), xj, aj, Vec3::Zero(), Vec3::Zero(), g));
   HystereticAdhesiveHistory h;
   ContactOutput out;
   for (int k = 0; k < 20; ++k) out = hysteretic_adhesive_force(p, h, g, 1e-5);

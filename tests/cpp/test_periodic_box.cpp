@@ -25,7 +25,8 @@ using namespace yade_ext;
 
 namespace {
 
-HystereticAdhesiveMat material(double k1, double kp, double kt, double friction, double gamma_n, double gamma_t) {
+HystereticAdhesiveMat material(double k1, double kp, double kt, double friction, double gamma_n,
+                               double gamma_t) {
   HystereticAdhesiveMat m;
   m.values[HystereticAdhesiveMat::kLoadingStiffness] = k1;
   m.values[HystereticAdhesiveMat::kUnloadingStiffnessMax] = kp;
@@ -99,7 +100,8 @@ using PairKey = std::tuple<Id, Id, int>;
 std::set<PairKey> engine_pairs(const Scene& s) {
   std::set<PairKey> out;
   const Interactions& I = s.interactions;
-  for (std::size_t c = 0; c < I.pairs(); ++c) out.insert({s.id[I.pair_i[c]], s.id[I.pair_j[c]], I.pair_image[c]});
+  for (std::size_t c = 0; c < I.pairs(); ++c)
+    out.insert({s.id[I.pair_i[c]], s.id[I.pair_j[c]], I.pair_image[c]});
   return out;
 }
 
@@ -117,7 +119,8 @@ std::set<PairKey> brute_force_pairs(const Scene& s, double skin) {
           for (int nz = -1; nz <= 1; ++nz) {
             const Vec3 xb = s.pos[b] + Vec3(nx * L.x() + ny * D, ny * L.y(), nz * L.z());
             const double cut = s.radius[a] + s.radius[b] + skin;
-            if ((s.pos[a] - xb).squaredNorm() < cut * cut) out.insert({s.id[a], s.id[b], box_image_code(nx, ny, nz)});
+            if ((s.pos[a] - xb).squaredNorm() < cut * cut)
+              out.insert({s.id[a], s.id[b], box_image_code(nx, ny, nz)});
           }
     }
   return out;
@@ -219,7 +222,10 @@ TEST(PeriodicBox, PairAcrossTheMovingBoundarySeesTheVelocityJump) {
     s.add_sphere(orientation > 0 ? top : bottom, a, 0, BodyKind::Free);
     s.add_sphere(orientation > 0 ? bottom : top, a, 0, BodyKind::Free);
     const Vec3 v0(0.01, 0.0, 0.002), v1(-0.02, 0.001, 0.0), w0(0, 0, 3), w1(1, 0, 0);
-    s.vel[0] = v0; s.vel[1] = v1; s.angvel[0] = w0; s.angvel[1] = w1;
+    s.vel[0] = v0;
+    s.vel[1] = v1;
+    s.angvel[0] = w0;
+    s.angvel[1] = w1;
     s.dt = 1e-6;
     box_engines(s, 0.2e-3);
     forces_only(s);
@@ -235,7 +241,8 @@ TEST(PeriodicBox, PairAcrossTheMovingBoundarySeesTheVelocityJump) {
     ContactGeometry g;
     ASSERT_TRUE(ig2_sphere_sphere(s.pos[i], a, s.vel[i], s.angvel[i], xj, a, vj, s.angvel[j], g));
     HystereticAdhesiveHistory h;
-    const ContactOutput expected = Law2_ScGeom_HystereticAdhesivePhys_Basic::go(std::get<HystereticAdhesivePhys>(s.phys(0, 0)), h, g, s.dt);
+    const ContactOutput expected = Law2_ScGeom_HystereticAdhesivePhys_Basic::go(
+        std::get<HystereticAdhesivePhys>(s.phys(0, 0)), h, g, s.dt);
     const Vec3 f = s.interactions.pair_out[0].force;
     EXPECT_EQ(f.x(), expected.force.x());
     EXPECT_EQ(f.y(), expected.force.y());
@@ -247,7 +254,8 @@ TEST(PeriodicBox, PairAcrossTheMovingBoundarySeesTheVelocityJump) {
     ContactGeometry g0;
     ig2_sphere_sphere(s.pos[i], a, s.vel[i], s.angvel[i], xj, a, s.vel[j], s.angvel[j], g0);
     HystereticAdhesiveHistory h0;
-    const ContactOutput no_jump = Law2_ScGeom_HystereticAdhesivePhys_Basic::go(std::get<HystereticAdhesivePhys>(s.phys(0, 0)), h0, g0, s.dt);
+    const ContactOutput no_jump = Law2_ScGeom_HystereticAdhesivePhys_Basic::go(
+        std::get<HystereticAdhesivePhys>(s.phys(0, 0)), h0, g0, s.dt);
     // Sticking, fresh spring (the trial force uses the spring before this step's increment):
     // f = (…) − γn v_n n − γt v_t, so the jump U = n_y γ̇ L_y e_x (relative velocity −U) changes
     // the force by γn (U·n) n + γt (I − n n) U.
@@ -318,7 +326,8 @@ TEST(PeriodicBox, AffineLatticeKeepsItsLinearVelocityProfile) {
   s.dt = 1e-5;
   auto e = box_engines(s, 0.2e-3);
   std::vector<double> y_over_L(s.size());
-  for (std::size_t p = 0; p < s.size(); ++p) y_over_L[static_cast<std::size_t>(s.id[p])] = s.pos[p].y() / s.box.size.y();
+  for (std::size_t p = 0; p < s.size(); ++p)
+    y_over_L[static_cast<std::size_t>(s.id[p])] = s.pos[p].y() / s.box.size.y();
   int offset_wraps = 0;
   double last = s.box.shear_offset;
   for (int phase = 0; phase < 3; ++phase) {
@@ -447,7 +456,8 @@ TEST(PeriodicBox, BoxStressIsTheSumOfForceTimesBranchOverVolume) {
   s.box.shear_offset = 0.0035;
   s.box.shear_rate = 1.5;
   const double a = 1e-3;
-  const Vec3 xA(0.004, 0.0070, 0.005), xB(0.0050, 0.0087, 0.0052), xC(0.0050 - 0.0035 + 0.0004, 0.0006, 0.0049);
+  const Vec3 xA(0.004, 0.0070, 0.005), xB(0.0050, 0.0087, 0.0052),
+      xC(0.0050 - 0.0035 + 0.0004, 0.0006, 0.0049);
   const Vec3 xD(0.010, 0.003, 0.009);
   s.add_sphere(xA, a, 0, BodyKind::Free);
   s.add_sphere(xB, 1.1 * a, 0, BodyKind::Free);

@@ -45,7 +45,8 @@ TEST(TouchingPairs, FourAtATimeAgreesWithTheScalarTest) {
   const PairListView view{pos.data(), radius.data(), pi.data(), pj.data(), img.data(), rot};
   std::vector<std::int32_t> touching(pairs), opened(pairs);
   const long begin = 3, end = pairs;
-  const TouchingCounts counts = find_touching_pairs(view, begin, end, active.data(), touching.data(), opened.data());
+  const TouchingCounts counts =
+      find_touching_pairs(view, begin, end, active.data(), touching.data(), opened.data());
   std::vector<std::int32_t> want_touching, want_opened;
   for (long c = begin; c < end; ++c) {
     const Vec3 xj = img[c] != 0 ? Vec3(rot[img[c] + 3] * pos[pj[c]]) : pos[pj[c]];

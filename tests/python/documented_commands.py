@@ -24,8 +24,9 @@ NOT_DOCUMENTATION = ("docs/results/", "bench/results/", "build/", ".git/")
 
 
 def documentation_files() -> list[Path]:
-    return sorted(p for p in ROOT.rglob("*.md")
-                  if not any(str(p.relative_to(ROOT)).startswith(d) for d in NOT_DOCUMENTATION))
+    return sorted(
+        p for p in ROOT.rglob("*.md") if not any(str(p.relative_to(ROOT)).startswith(d) for d in NOT_DOCUMENTATION)
+    )
 
 
 def commands_in(text: str) -> list[str]:
@@ -60,7 +61,7 @@ def signature(command: str) -> str:
     elif words[0] == "yade":
         scripts = [w for w in words[1:] if w.endswith(".py")]
         program = "yade " + (scripts[0] if scripts else "")
-        rest = words[words.index(scripts[0]) + 1:] if scripts else words[1:]
+        rest = words[words.index(scripts[0]) + 1 :] if scripts else words[1:]
     else:
         program, rest = words[0], words[1:]
     flags = sorted({w.split("=", 1)[0] for w in rest if w.startswith("--")})

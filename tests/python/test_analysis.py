@@ -26,8 +26,9 @@ PYTHON = "/usr/bin/python3"
 
 def cli(*args):
     """Run `python3 -m analysis ARGS` from the repository root."""
-    return subprocess.run([PYTHON, "-m", "analysis", *map(str, args)], cwd=REPO,
-                          capture_output=True, text=True, timeout=120)
+    return subprocess.run(
+        [PYTHON, "-m", "analysis", *map(str, args)], cwd=REPO, capture_output=True, text=True, timeout=120
+    )
 
 
 def rewrite_fields(path, **changes):
@@ -76,8 +77,7 @@ def test_locus_keeps_only_sheared_bulk_bins(tmp_path):
     run = analysis.load_run(truth.path)
     R, Z = np.meshgrid(run.r, run.z, indexing="ij")
     g, m = run.geometry, 2 * truth.width
-    bad = ((R - g["r_inner"] < m) | (g["r_outer"] - R < m) | (Z < m)
-           | (Z > truth.fill_height))
+    bad = (R - g["r_inner"] < m) | (g["r_outer"] - R < m) | (Z < m) | (Z > truth.fill_height)
     tau = run.fields["tau"].copy()
     tau[bad] = run.fields["p"][bad]
     rewrite_fields(truth.path, tau=tau)
@@ -101,26 +101,23 @@ def test_gamma_dot_c_scales_with_drive_and_convention(tmp_path):
     assert loc.gamma_dot_c == pytest.approx(0.24)
     assert loc.class_thresholds == pytest.approx((0.12, 0.24, 0.48, 0.96))
     rewrite_fields(truth.path, strain_rate_half=np.array(False))
-    assert analysis.default_gamma_dot_c(analysis.load_run(truth.path)) == \
-        pytest.approx(0.48)
+    assert analysis.default_gamma_dot_c(analysis.load_run(truth.path)) == pytest.approx(0.48)
 
 
 def test_quadratic_locus_of_adhesive_run(tmp_path):
-    truth = make_synthetic_run(str(tmp_path / "kc04"), mu=0.15, b=2e-4, kc_ratio=0.4,
-                               noise=0.01)
+    truth = make_synthetic_run(str(tmp_path / "kc04"), mu=0.15, b=2e-4, kc_ratio=0.4, noise=0.01)
     loc = analysis.yield_locus(analysis.load_run(truth.path))
     q = loc.nonlinear
     assert q.form == "tau = mu p + b p^2"
     assert q.params["mu"] == pytest.approx(0.15, rel=0.02)
     assert q.params["b"] == pytest.approx(2e-4, rel=0.05)
     assert q.r2 > loc.origin.r2
-    assert loc.power_law.params["n"] > 1.05     # upward bending
+    assert loc.power_law.params["n"] > 1.05  # upward bending
 
 
 def test_inertial_number_and_flags(tmp_path):
     # I = gamma_dot * 2a * sqrt(rho/p) = 0.5 * 2e-3 * sqrt(2000/200) = 3.1623e-3
-    assert analysis.inertial_number(0.5, 200.0, 1e-3, 2000.0) == pytest.approx(3.16228e-3,
-                                                                                rel=1e-5)
+    assert analysis.inertial_number(0.5, 200.0, 1e-3, 2000.0) == pytest.approx(3.16228e-3, rel=1e-5)
     assert np.isinf(analysis.inertial_number(0.5, 0.0, 1e-3, 2000.0))
     truth = make_synthetic_run(str(tmp_path / "run"))
     run = analysis.load_run(truth.path)
@@ -173,8 +170,7 @@ def test_fenistein_law_hand_value():
 
 
 def test_fill_height_estimated_when_run_stats_lacks_it(tmp_path):
-    truth = make_synthetic_run(str(tmp_path / "run"), fill_height=0.035,
-                               run_stats_fill_height=False)
+    truth = make_synthetic_run(str(tmp_path / "run"), fill_height=0.035, run_stats_fill_height=False)
     run = analysis.load_run(truth.path)
     H, source = analysis.fill_height(run)
     assert source == "volume_fraction field"
@@ -184,20 +180,55 @@ def test_fill_height_estimated_when_run_stats_lacks_it(tmp_path):
 
 
 # ---------------------------------------------------------------- command line
-REPORT_SECTIONS = ("## Headline results", "## Parameters (config.json)",
-                   "## Run statistics (run_stats.json)", "## Averaged fields (fields.npz)",
-                   "## Yield locus", "## Shear band",
-                   "## Ring-shear-tester quantities (from the critical-state locus)",
-                   "## Figures", "## Notes")
-FIGURES = ("yield_locus.png", "field_maps.png", "surface_profile.png", "band_profile.png",
-           "particles_top.png", "particles_front.png")
-SUMMARY_KEYS = ("mu_macro", "mu_macro_err", "R_c_surface", "R_c_surface_err", "W_surface",
-                "W_surface_err", "fill_height", "R_c_fenistein", "n_particles", "kc_ratio",
-                "particle_steps_per_s", "n_locus_points", "n_high_inertia",
-                "linear_slope", "linear_intercept", "linear_r2", "nonlinear_b",
-                "rst_sigma1", "rst_sigma2", "rst_sigma_c", "rst_ffc", "rst_flowability",
-                "rst_phi_e_deg", "rst_phi_lin_deg", "rst_cohesion", "rst_tensile_strength",
-                "rst_bulk_density", "ring_shear_tester")
+REPORT_SECTIONS = (
+    "## Headline results",
+    "## Parameters (config.json)",
+    "## Run statistics (run_stats.json)",
+    "## Averaged fields (fields.npz)",
+    "## Yield locus",
+    "## Shear band",
+    "## Ring-shear-tester quantities (from the critical-state locus)",
+    "## Figures",
+    "## Notes",
+)
+FIGURES = (
+    "yield_locus.png",
+    "field_maps.png",
+    "surface_profile.png",
+    "band_profile.png",
+    "particles_top.png",
+    "particles_front.png",
+)
+SUMMARY_KEYS = (
+    "mu_macro",
+    "mu_macro_err",
+    "R_c_surface",
+    "R_c_surface_err",
+    "W_surface",
+    "W_surface_err",
+    "fill_height",
+    "R_c_fenistein",
+    "n_particles",
+    "kc_ratio",
+    "particle_steps_per_s",
+    "n_locus_points",
+    "n_high_inertia",
+    "linear_slope",
+    "linear_intercept",
+    "linear_r2",
+    "nonlinear_b",
+    "rst_sigma1",
+    "rst_sigma2",
+    "rst_sigma_c",
+    "rst_ffc",
+    "rst_flowability",
+    "rst_phi_e_deg",
+    "rst_phi_lin_deg",
+    "rst_cohesion",
+    "rst_tensile_strength",
+    "rst_bulk_density",
+    "ring_shear_tester",
+)
 
 
 def test_cli_single_run_writes_complete_report(tmp_path):
@@ -212,9 +243,15 @@ def test_cli_single_run_writes_complete_report(tmp_path):
         with open(os.path.join(truth.path, name), "rb") as fh:
             assert fh.read(8) == b"\x89PNG\r\n\x1a\n"
     # every table has a header separator and the key tables are present
-    for header in ("| quantity | value | unit |", "| key | value |",
-                   "| mobile particles |", "| class [1/s] | bins | fitted |",
-                   "| form |", "| z [mm] | R_c [mm] |", "| depth/H |"):
+    for header in (
+        "| quantity | value | unit |",
+        "| key | value |",
+        "| mobile particles |",
+        "| class [1/s] | bins | fitted |",
+        "| form |",
+        "| z [mm] | R_c [mm] |",
+        "| depth/H |",
+    ):
         assert header in report, header
     assert report.count("|---|") >= 8
     with open(os.path.join(truth.path, "summary.json"), encoding="utf-8") as fh:
@@ -248,14 +285,14 @@ def test_cli_without_particles_skips_views_and_reports_infinite_ffc(tmp_path):
     assert summary["rst_sigma_c"] == 0.0
     assert summary["rst_ffc"] is None and summary["rst_ffc_infinite"] is True
     assert summary["rst_flowability"] == "free-flowing"
-    assert summary["rst_phi_e_deg"] == pytest.approx(math.degrees(math.atan(0.15)),
-                                                     rel=0.01)
+    assert summary["rst_phi_e_deg"] == pytest.approx(math.degrees(math.atan(0.15)), rel=0.01)
 
 
 def test_cli_compare_quantifies_differences(tmp_path):
     ours = make_synthetic_run(str(tmp_path / "ours"), mu=0.15, R_c_top=0.072, seed=1)
-    yade = make_synthetic_run(str(tmp_path / "yade"), mu=0.165, R_c_top=0.070, seed=2,
-                              host="yade", particle_steps_per_s=1e6)
+    yade = make_synthetic_run(
+        str(tmp_path / "yade"), mu=0.165, R_c_top=0.070, seed=2, host="yade", particle_steps_per_s=1e6
+    )
     out = tmp_path / "cmp"
     res = cli("--compare", ours.path, yade.path, "--out", out, "--no-per-run")
     assert res.returncode == 0, res.stderr
@@ -267,8 +304,7 @@ def test_cli_compare_quantifies_differences(tmp_path):
     rows = comp["runs"]
     assert mu["difference"] == pytest.approx(rows[1]["mu_macro"] - rows[0]["mu_macro"])
     assert mu["difference"] == pytest.approx(0.015, rel=0.1)
-    assert mu["combined_err"] == pytest.approx(math.hypot(rows[0]["mu_macro_err"],
-                                                          rows[1]["mu_macro_err"]))
+    assert mu["combined_err"] == pytest.approx(math.hypot(rows[0]["mu_macro_err"], rows[1]["mu_macro_err"]))
     assert mu["z_score"] == pytest.approx(mu["difference"] / mu["combined_err"])
     assert mu["consistent"] is False
     assert d["R_c_surface"]["difference"] == pytest.approx(-0.002, abs=0.3e-3)
@@ -278,19 +314,17 @@ def test_cli_compare_quantifies_differences(tmp_path):
     assert "## Differences to the reference" in md
     assert "](comparison_yield_locus.png)" in md
     assert (out / "comparison_yield_locus.png").stat().st_size > 1000
-    assert not (tmp_path / "ours" / "report.md").exists()     # --no-per-run
+    assert not (tmp_path / "ours" / "report.md").exists()  # --no-per-run
 
 
 def test_cli_several_runs_default_out_and_per_run_reports(tmp_path):
     a = make_synthetic_run(str(tmp_path / "kc0"), with_particles=False)
-    b = make_synthetic_run(str(tmp_path / "kc04"), b=2e-4, kc_ratio=0.4,
-                           with_particles=False)
+    b = make_synthetic_run(str(tmp_path / "kc04"), b=2e-4, kc_ratio=0.4, with_particles=False)
     res = cli(a.path, b.path, "--no-figures", "--labels", "kc=0", "kc=0.4")
     assert res.returncode == 0, res.stderr
     comp = json.load(open(tmp_path / "comparison" / "comparison.json", encoding="utf-8"))
     assert [r["label"] for r in comp["runs"]] == ["kc=0", "kc=0.4"]
-    assert comp["differences"][0]["quantities"]["nonlinear_b"]["difference"] == \
-        pytest.approx(2e-4, rel=0.1)
+    assert comp["differences"][0]["quantities"]["nonlinear_b"]["difference"] == pytest.approx(2e-4, rel=0.1)
     assert (tmp_path / "kc0" / "report.md").exists()
     assert (tmp_path / "kc04" / "summary.json").exists()
 
@@ -305,8 +339,7 @@ def _assert_clean_failure(res, *needles):
 
 
 def test_cli_missing_run_directory(tmp_path):
-    _assert_clean_failure(cli(tmp_path / "nope"), "run directory not found",
-                          str(tmp_path / "nope"))
+    _assert_clean_failure(cli(tmp_path / "nope"), "run directory not found", str(tmp_path / "nope"))
 
 
 def test_cli_missing_fields_file(tmp_path):
@@ -318,11 +351,9 @@ def test_cli_missing_fields_file(tmp_path):
 
 @pytest.mark.parametrize("key", ["tau", "strain_rate", "r"])
 def test_cli_missing_field_key(tmp_path, key):
-    truth = make_synthetic_run(str(tmp_path / "run"), with_particles=False,
-                               omit_fields=(key,))
+    truth = make_synthetic_run(str(tmp_path / "run"), with_particles=False, omit_fields=(key,))
     _assert_clean_failure(cli(truth.path), "fields.npz", f"'{key}'")
-    assert sorted(os.listdir(truth.path)) == ["config.json", "fields.npz",
-                                              "run_stats.json"]
+    assert sorted(os.listdir(truth.path)) == ["config.json", "fields.npz", "run_stats.json"]
 
 
 def test_cli_missing_config_key_and_bad_second_run(tmp_path):
@@ -331,8 +362,7 @@ def test_cli_missing_config_key_and_bad_second_run(tmp_path):
     cfg = json.load(open(os.path.join(bad.path, "config.json")))
     del cfg["material"]["density"]
     json.dump(cfg, open(os.path.join(bad.path, "config.json"), "w"))
-    _assert_clean_failure(cli("--compare", good.path, bad.path), "config.json",
-                          "'material.density'")
+    _assert_clean_failure(cli("--compare", good.path, bad.path), "config.json", "'material.density'")
     # the good run was not written either: inputs are all checked first
     assert not os.path.exists(os.path.join(good.path, "report.md"))
     assert not (tmp_path / "comparison").exists()
@@ -344,8 +374,16 @@ def test_cli_wrong_shape_and_help(tmp_path):
     _assert_clean_failure(cli(truth.path), "fields.npz", "'p'", "shape")
     res = cli("--help")
     assert res.returncode == 0
-    for flag in ("--compare", "--out", "--gamma-dot-c", "--wall-margin", "--depths",
-                 "--rst-locus", "--no-figures", "--labels"):
+    for flag in (
+        "--compare",
+        "--out",
+        "--gamma-dot-c",
+        "--wall-margin",
+        "--depths",
+        "--rst-locus",
+        "--no-figures",
+        "--labels",
+    ):
         assert flag in res.stdout
 
 
@@ -373,15 +411,14 @@ def test_report_tables_are_well_formed(synthetic_run):
 def test_nan_above_surface_and_no_run_stats(tmp_path):
     """Real averaging output has NaN ratios where there is no material; run_stats.json may
     be missing while a run is still going."""
-    truth = make_synthetic_run(str(tmp_path / "run"), with_run_stats=False,
-                               with_particles=False)
+    truth = make_synthetic_run(str(tmp_path / "run"), with_run_stats=False, with_particles=False)
     run = analysis.load_run(truth.path)
     empty = run.fields["volume_fraction"] < 0.01
     assert np.any(empty)
-    rewrite_fields(truth.path, **{k: np.where(empty, np.nan, run.fields[k])
-                                  for k in ("omega", "strain_rate", "p", "tau")})
-    a = analysis.analyse(analysis.load_run(truth.path),
-                         analysis.AnalysisOptions(figures=False))
+    rewrite_fields(
+        truth.path, **{k: np.where(empty, np.nan, run.fields[k]) for k in ("omega", "strain_rate", "p", "tau")}
+    )
+    a = analysis.analyse(analysis.load_run(truth.path), analysis.AnalysisOptions(figures=False))
     s = a.summary
     assert s["mu_macro"] == pytest.approx(0.15, rel=0.01)
     assert s["R_c_surface"] == pytest.approx(0.072, abs=0.5e-3)

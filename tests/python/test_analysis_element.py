@@ -25,22 +25,47 @@ def jop(i):
 
 def write_run(d: Path, inertial, mu, mu_err=0.002, phi=None, friction=0.0, pressure=100.0, host="yade_ext"):
     d.mkdir(parents=True)
-    params = dict(friction=friction, pressure=pressure, k1=100.0, kp=500.0, n_particles=1000, dt=4e-6,
-                  inertial_number=inertial, shear_rate=0.0, strain=1.5, steady_strain=0.5, seed=1, threads=0)
+    params = dict(
+        friction=friction,
+        pressure=pressure,
+        k1=100.0,
+        kp=500.0,
+        n_particles=1000,
+        dt=4e-6,
+        inertial_number=inertial,
+        shear_rate=0.0,
+        strain=1.5,
+        steady_strain=0.5,
+        seed=1,
+        threads=0,
+    )
     (d / "config.json").write_text(json.dumps(dict(scenario="simple_shear", host=host, parameters=params)))
     phi = 0.66 - 0.3 * inertial if phi is None else phi
 
     def s(v, e):
         return dict(mean=v, stderr=e)
-    summary = dict(mu=s(mu, mu_err), mu_yy=s(mu, mu_err), phi=s(phi, 1e-4), p=s(pressure, 1.0),
-                   coordination=s(5.0, 0.01), inertial_number=inertial, strain_end=1.5)
+
+    summary = dict(
+        mu=s(mu, mu_err),
+        mu_yy=s(mu, mu_err),
+        phi=s(phi, 1e-4),
+        p=s(pressure, 1.0),
+        coordination=s(5.0, 0.01),
+        inertial_number=inertial,
+        strain_end=1.5,
+    )
     (d / "summary.json").write_text(json.dumps(summary))
     return d
 
 
 def run_cli(*args):
-    return subprocess.run([sys.executable, "-m", "analysis.element", *map(str, args)], cwd=ROOT,
-                          capture_output=True, text=True, timeout=120)
+    return subprocess.run(
+        [sys.executable, "-m", "analysis.element", *map(str, args)],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
 
 
 @pytest.fixture
@@ -74,9 +99,12 @@ def test_fit_errors_scale_with_the_run_errors(tmp_path):
 
 
 def test_series_split_by_material_and_host(tmp_path):
-    runs = [write_run(tmp_path / "a", 1e-2, 0.17), write_run(tmp_path / "b", 3e-3, 0.15),
-            write_run(tmp_path / "c", 1e-2, 0.19, friction=0.01),
-            write_run(tmp_path / "d", 1e-2, 0.18, host="yade")]
+    runs = [
+        write_run(tmp_path / "a", 1e-2, 0.17),
+        write_run(tmp_path / "b", 3e-3, 0.15),
+        write_run(tmp_path / "c", 1e-2, 0.19, friction=0.01),
+        write_run(tmp_path / "d", 1e-2, 0.18, host="yade"),
+    ]
     series = rheology.group_runs([rheology.load_element_run(d) for d in runs])
     assert sorted(len(s.runs) for s in series) == [1, 1, 2]
     labels = {s.label for s in series}
@@ -86,8 +114,13 @@ def test_series_split_by_material_and_host(tmp_path):
 
 def write_band(d: Path, half, p, inertial, mu, mu_macro=0.2, kc_ratio=0.0, friction=0.0):
     d.mkdir()
-    summary = dict(mu_macro=mu_macro, mu_macro_err=0.003, locus_correlation_factor=2.0, kc_ratio=kc_ratio,
-                   material=dict(static_friction=friction))
+    summary = dict(
+        mu_macro=mu_macro,
+        mu_macro_err=0.003,
+        locus_correlation_factor=2.0,
+        kc_ratio=kc_ratio,
+        material=dict(static_friction=friction),
+    )
     if half is not None:
         summary["strain_rate_half"] = half
     (d / "summary.json").write_text(json.dumps(summary))
@@ -163,8 +196,9 @@ def test_each_series_meets_the_band_of_its_kc(tmp_path, sweep):
     p, mu = np.array([90, 100, 110.0]), np.array([0.33, 0.34, 0.35])
     write_band(tmp_path / "sb0", True, p, np.full(3, 1.5e-3), np.full(3, 0.2))
     write_band(tmp_path / "sb1", True, p, np.full(3, 1.5e-3), mu, kc_ratio=0.1)
-    r = run_cli(*sweep, d, "--out", tmp_path / "out", "--split-bottom", tmp_path / "sb0", tmp_path / "sb1",
-                "--no-figures")
+    r = run_cli(
+        *sweep, d, "--out", tmp_path / "out", "--split-bottom", tmp_path / "sb0", tmp_path / "sb1", "--no-figures"
+    )
     assert r.returncode == 0, r.stderr
     match = {m["split_bottom"]: m for m in json.loads((tmp_path / "out" / "element_test.json").read_text())["matched"]}
     assert match["sb1"]["mu_element"] == pytest.approx(0.30) and "kc01" in match["sb1"]["element_source"]

@@ -15,8 +15,7 @@ import sys
 import numpy as np
 import pytest
 
-sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.dirname(
-    os.path.abspath(__file__)))))
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
 
 from analysis import mohr  # noqa: E402
 from analysis.output import jsonable  # noqa: E402
@@ -56,15 +55,14 @@ def test_steady_state_circle_of_linear_locus(mc_line):
 def test_ring_shear_tester_numbers_of_linear_locus(mc_line):
     q = mohr.ring_shear_tester(mc_line, 1000.0, bulk_density=1234.0)
     assert q["tau_pre"] == pytest.approx(C + 1000.0 * math.tan(PHI))
-    assert q["ffc"] == pytest.approx(2173.205 / 346.4102, rel=1e-5)   # 6.2735
+    assert q["ffc"] == pytest.approx(2173.205 / 346.4102, rel=1e-5)  # 6.2735
     assert q["flowability"] == "easy-flowing"
     # sin(phi_e) = R / s = 782.137 / 1391.068 -> 34.21 deg (> phi_lin: cohesion)
-    assert q["phi_e_deg"] == pytest.approx(math.degrees(math.asin(782.1367 / 1391.0684)),
-                                           rel=1e-6)
+    assert q["phi_e_deg"] == pytest.approx(math.degrees(math.asin(782.1367 / 1391.0684)), rel=1e-6)
     assert q["phi_e_deg"] == pytest.approx(34.21, abs=0.01)
     assert q["phi_lin_deg"] == pytest.approx(30.0)
     assert q["cohesion"] == pytest.approx(C)
-    assert q["tensile_strength"] == pytest.approx(C / math.tan(PHI))   # 173.2 Pa
+    assert q["tensile_strength"] == pytest.approx(C / math.tan(PHI))  # 173.2 Pa
     assert q["bulk_density"] == 1234.0
 
 
@@ -107,15 +105,24 @@ def test_upward_bending_locus_through_origin():
     assert mohr.unconfined_yield_strength(loc)[0] == 0.0
     c, m = mohr.linearised_locus(loc, 400.0)
     assert m == pytest.approx(0.15 + 2 * 2e-4 * 400.0)
-    assert c == pytest.approx(-2e-4 * 400.0 ** 2)       # negative: no tensile strength
+    assert c == pytest.approx(-2e-4 * 400.0**2)  # negative: no tensile strength
     assert mohr.tensile_strength(c, m) == 0.0
 
 
-@pytest.mark.parametrize("ffc,name", [(0.5, "not flowing"), (1.5, "very cohesive"),
-                                      (3.0, "cohesive"), (7.0, "easy-flowing"),
-                                      (20.0, "free-flowing"), (math.inf, "free-flowing"),
-                                      (float("nan"), "undefined"), (2.0, "cohesive"),
-                                      (10.0, "free-flowing")])
+@pytest.mark.parametrize(
+    "ffc,name",
+    [
+        (0.5, "not flowing"),
+        (1.5, "very cohesive"),
+        (3.0, "cohesive"),
+        (7.0, "easy-flowing"),
+        (20.0, "free-flowing"),
+        (math.inf, "free-flowing"),
+        (float("nan"), "undefined"),
+        (2.0, "cohesive"),
+        (10.0, "free-flowing"),
+    ],
+)
 def test_jenike_flowability_classes(ffc, name):
     assert mohr.flowability_class(ffc) == name
 
@@ -130,13 +137,23 @@ def test_invalid_inputs():
 def _linear_locus(c, c_err, m=0.3):
     from types import SimpleNamespace
     from analysis.locus import Fit
-    return SimpleNamespace(linear=Fit("tau = c + m p", {"intercept": c, "slope": m},
-                                      {"intercept": c_err, "slope": 0.01}, {"intercept": c_err, "slope": 0.01}, 0.9, 16))
+
+    return SimpleNamespace(
+        linear=Fit(
+            "tau = c + m p",
+            {"intercept": c, "slope": m},
+            {"intercept": c_err, "slope": 0.01},
+            {"intercept": c_err, "slope": 0.01},
+            0.9,
+            16,
+        )
+    )
 
 
 def test_ffc_of_an_insignificant_cohesion_is_only_a_lower_bound():
     """c = 1.2 ± 184 Pa (a 16-point fit of a free-flowing run): no class, ffc > σ1/σ_c(c + 2σ)."""
     from analysis.consolidation import ffc_range
+
     sigma1 = 400.0
     r = ffc_range(_linear_locus(1.2, 184.0), "linear", sigma1, 81.0)
     assert r["ffc_determined"] is False and math.isinf(r["ffc_upper"])
@@ -148,6 +165,7 @@ def test_ffc_of_an_insignificant_cohesion_is_only_a_lower_bound():
 
 def test_ffc_range_of_a_significant_cohesion_brackets_the_value():
     from analysis.consolidation import ffc_range
+
     sigma1 = 400.0
     r = ffc_range(_linear_locus(100.0, 10.0), "linear", sigma1, float("nan"))
     sc = {c: mohr.unconfined_yield_strength(mohr.PolynomialLocus.linear(c, 0.3))[0] for c in (80.0, 100.0, 120.0)}

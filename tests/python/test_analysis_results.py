@@ -19,8 +19,9 @@ def sweep(tmp_path_factory):
         # Sensitivity variants: synthetic fields with a known μ shift, in the layout the scenario writes.
         for name, dmu in (("w0.5", 0.003), ("w2", -0.003), ("first_half", 0.0015), ("second_half", -0.0015)):
             v = d / "sensitivity" / name
-            make_synthetic_run(str(v), mu=mu + dmu, b=b, kc_ratio=kc, noise=0.0, with_particles=False,
-                               with_run_stats=False)
+            make_synthetic_run(
+                str(v), mu=mu + dmu, b=b, kc_ratio=kc, noise=0.0, with_particles=False, with_run_stats=False
+            )
             if name.startswith("w"):
                 f = dict(np.load(v / "fields.npz"))
                 f["width"] = np.asarray(float(f["width"]) * (0.5 if name == "w0.5" else 2.0))
@@ -52,8 +53,10 @@ def test_published_files_name_the_directories_without_this_machines_path(sweep):
     for kc in ("kc_0", "kc_1"):
         assert json.loads((out / kc / "summary.json").read_text())["run_dir"] == kc
         assert f"Run directory: `{kc}`" in (out / kc / "report.md").read_text()
-    assert [r["run_dir"] for r in json.loads((out / "comparison" / "comparison.json").read_text())["runs"]] \
-        == ["kc_0", "kc_1"]
+    assert [r["run_dir"] for r in json.loads((out / "comparison" / "comparison.json").read_text())["runs"]] == [
+        "kc_0",
+        "kc_1",
+    ]
     assert f"Source: sweep directory `{root.name}`" in (out / "tables.md").read_text()
     for f in out.rglob("*"):
         if f.suffix in (".json", ".md", ".csv"):
@@ -102,8 +105,7 @@ def test_a_run_without_run_stats_is_listed_as_unfinished_not_published(sweep):
 
 def test_unfinished_runs_are_analysed_on_request_and_labelled(sweep, tmp_path):
     root, _, _, _ = sweep
-    sw = results.publish(str(root), str(tmp_path / "pre"), figures=False, say=lambda *a: None,
-                         include_unfinished=True)
+    sw = results.publish(str(root), str(tmp_path / "pre"), figures=False, say=lambda *a: None, include_unfinished=True)
     by = {r["kc_ratio"]: r for r in sw["runs"]}
     assert sorted(by) == [0.0, 0.2, 1.0]
     assert by[0.2]["preliminary"] and not by[0.0]["preliminary"]
@@ -127,6 +129,7 @@ def test_a_directory_without_runs_is_refused(tmp_path, capsys):
 
 def test_a_single_run_cut_short_says_preliminary_in_its_notes(tmp_path):
     from analysis.rundir import load_run
+
     d = tmp_path / "kc_0"
     make_synthetic_run(str(d), mu=0.15, kc_ratio=0.0, noise=0.0, with_run_stats=False)
     assert not any("PRELIMINARY" in n for n in load_run(str(d)).notes)  # averaged to the planned end
@@ -144,8 +147,9 @@ def test_keep_published_keeps_a_run_whose_directory_is_gone(tmp_path):
     for kc, mu, b in ((0.0, 0.15, 0.0), (1.0, 0.15, 2e-4)):
         make_synthetic_run(str(first / f"kc_{kc:g}"), mu=mu, b=b, kc_ratio=kc, noise=0.0)
         v = first / f"kc_{kc:g}" / "sensitivity" / "w2"
-        make_synthetic_run(str(v), mu=mu - 0.003, b=b, kc_ratio=kc, noise=0.0, with_particles=False,
-                           with_run_stats=False)
+        make_synthetic_run(
+            str(v), mu=mu - 0.003, b=b, kc_ratio=kc, noise=0.0, with_particles=False, with_run_stats=False
+        )
     out = tmp_path / "published"
     sw1 = results.publish(str(first), str(out), figures=True, say=lambda *a: None)
     # the published report links only the figures published beside it and names the ones left out
@@ -182,6 +186,7 @@ def test_keep_published_keeps_a_run_whose_directory_is_gone(tmp_path):
 
 def test_a_broken_published_run_is_refused_with_the_file_named(tmp_path):
     from analysis.errors import AnalysisInputError
+
     out = tmp_path / "published"
     (out / "kc_0").mkdir(parents=True)
     (out / "kc_0" / "summary.json").write_text("{not json")
@@ -227,6 +232,7 @@ def test_pressure_classes_locate_the_adhesive_strength(sweep):
 def test_loci_by_threshold_figure_draws_each_run_at_each_factor():
     """One panel per factor; per run a scatter and the line through its class means."""
     from analysis import plots
+
     rng = np.random.default_rng(0)
     points = []
     for kc in (0.0, 0.4):
@@ -251,15 +257,18 @@ def test_loci_by_threshold_figure_draws_each_run_at_each_factor():
 def test_pressure_class_width_fixes_the_classes(sweep, tmp_path, capsys):
     """--pressure-class-width keeps a published table's classes when a later run reaches higher p."""
     root, _, sw, _ = sweep
-    sw2 = results.publish(str(root), str(tmp_path / "w"), figures=False, say=lambda *a: None,
-                          pressure_class_width=50.0)
+    sw2 = results.publish(str(root), str(tmp_path / "w"), figures=False, say=lambda *a: None, pressure_class_width=50.0)
     e = sw2["pressure"]["edges"]
     assert e[0] == 0 and all(b - a == pytest.approx(50.0) for a, b in zip(e[:-1], e[1:]))
     assert len(e) > results.PRESSURE_CLASSES + 1  # narrower than the default classes
     # every point in some class: the classes reach the largest p
     assert sum(r["n"] for r in sw2["pressure"]["rows"]) == sum(r["n"] for r in sw["pressure"]["rows"])
     for bad in ("0", "-10", "nan", "0.001", "inf"):
-        assert results.main([str(root), "--out", str(tmp_path / "bad"), "--no-figures", "-q",
-                             "--pressure-class-width", bad]) == 2
+        assert (
+            results.main(
+                [str(root), "--out", str(tmp_path / "bad"), "--no-figures", "-q", "--pressure-class-width", bad]
+            )
+            == 2
+        )
         assert "--pressure-class-width must be in [1, 1e+06] Pa" in capsys.readouterr().err
     assert not (tmp_path / "bad").exists()

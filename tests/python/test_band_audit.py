@@ -74,14 +74,24 @@ def test_engineering_inertial_number_and_margins(tmp_path):
 
 def test_cli_writes_report_and_rejects_a_run_without_stress(tmp_path):
     make_synthetic_run(tmp_path / "run", mu=0.2, noise=0.0)
-    r = subprocess.run([sys.executable, "-m", "analysis.band_audit", str(tmp_path / "run"), "--out",
-                        str(tmp_path / "out")], cwd=ROOT, capture_output=True, text=True, timeout=120)
+    r = subprocess.run(
+        [sys.executable, "-m", "analysis.band_audit", str(tmp_path / "run"), "--out", str(tmp_path / "out")],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert r.returncode == 0, r.stderr
     assert (tmp_path / "out" / "band_audit.md").read_text().startswith("# Band audit")
     f = dict(np.load(tmp_path / "run" / "fields.npz"))
     f.pop("sigma")
     np.savez(tmp_path / "run" / "fields.npz", **f)
-    r = subprocess.run([sys.executable, "-m", "analysis.band_audit", str(tmp_path / "run"), "--out",
-                        str(tmp_path / "bad")], cwd=ROOT, capture_output=True, text=True, timeout=120)
+    r = subprocess.run(
+        [sys.executable, "-m", "analysis.band_audit", str(tmp_path / "run"), "--out", str(tmp_path / "bad")],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "sigma" in r.stderr
     assert not (tmp_path / "bad").exists()

@@ -47,7 +47,7 @@ def test_sharp_step_gives_the_volume_share_outside_the_step(tmp_path):
     mask = bulk_mask(run)
     cols = run.r[interior_r_mask(run, 2.0 * run.width) & (run.r < 0.085)]
     lo, hi = cols.min(), cols.max()
-    expect = (hi ** 2 - r0 ** 2) / (hi ** 2 - lo ** 2)  # ∫ r dr over [r0, hi] / over [lo, hi]
+    expect = (hi**2 - r0**2) / (hi**2 - lo**2)  # ∫ r dr over [r0, hi] / over [lo, hi]
     assert corotating_fraction(run, mask) == pytest.approx(expect, abs=0.02)
     set_omega_hat(truth.path, lambda R, Z: np.zeros_like(R))
     assert corotating_fraction(analysis.load_run(truth.path), mask) == 0.0
@@ -79,6 +79,7 @@ def test_plug_flow_is_reported_as_no_band_not_as_a_band_centre(tmp_path):
     assert "extrapolated" in md and "turns with the outer cylinder" in md
     # the figures draw no extrapolated centre on the field map (it would stretch the r axis)
     from analysis import plots
+
     fig = plots.plot_field_maps(a.run, a.band, a.mask, a.locus.gamma_dot_c)
     ax = fig.axes[0]
     assert ax.get_xlim()[0] >= a.run.r.min() * 1e3 - 2.0
@@ -96,8 +97,11 @@ def test_sweep_tables_mark_an_extrapolated_centre(tmp_path):
     by = {r["kc_ratio"]: r for r in sw["runs"]}
     assert by[0.0]["R_c_surface_inside"] is True and by[1.0]["R_c_surface_inside"] is False
     assert by[1.0]["corotating_fraction"] == pytest.approx(1.0)
-    rows = [ln for ln in (tmp_path / "out" / "tables.md").read_text().splitlines()
-            if ln.startswith("| 0 |") or ln.startswith("| 1 |")]
+    rows = [
+        ln
+        for ln in (tmp_path / "out" / "tables.md").read_text().splitlines()
+        if ln.startswith("| 0 |") or ln.startswith("| 1 |")
+    ]
     assert "(extrapolated)" not in rows[0]
     assert "(extrapolated)" in rows[1] and "| 1.00 |" in rows[1]
     assert math.isfinite(by[1.0]["R_c_surface"])  # the number stays in sweep.json, flagged
@@ -106,6 +110,7 @@ def test_sweep_tables_mark_an_extrapolated_centre(tmp_path):
 def test_published_summaries_keep_the_flag_and_old_ones_count_as_inside(tmp_path):
     import json
     from analysis.published import load_published
+
     root = tmp_path / "sweep"
     make_synthetic_run(str(root / "kc_0"), noise=0.0, with_particles=False)
     t1 = make_synthetic_run(str(root / "kc_1"), kc_ratio=1.0, noise=0.0, with_particles=False)

@@ -14,8 +14,7 @@ import yade_ext as ye  # noqa: E402
 def pile(batch: bool) -> ye.Scene:
     rng = np.random.default_rng(3)
     scene = ye.Scene()
-    m = scene.add_material(ye.HystereticAdhesiveMat(adhesion_stiffness=200, static_friction=0.4,
-                                                    dynamic_friction=0.4))
+    m = scene.add_material(ye.HystereticAdhesiveMat(adhesion_stiffness=200, static_friction=0.4, dynamic_friction=0.4))
     # A loose column of spheres on a plane, inside a cylinder: they fall and form a pile.
     n = 240
     grid = np.stack(np.meshgrid(np.arange(6), np.arange(6), np.arange(n // 36 + 1), indexing="ij"), -1)
@@ -27,8 +26,14 @@ def pile(batch: bool) -> ye.Scene:
     scene.threads = 2
     scene.parallel_min = 0
     scene.batch_kernel = batch
-    scene.engines = [ye.ForceResetter(), ye.VerletCollider(), ye.InteractionLoop(), ye.GravityEngine(),
-                     ye.NewtonIntegrator(), ye.KinematicMotion()]
+    scene.engines = [
+        ye.ForceResetter(),
+        ye.VerletCollider(),
+        ye.InteractionLoop(),
+        ye.GravityEngine(),
+        ye.NewtonIntegrator(),
+        ye.KinematicMotion(),
+    ]
     scene.run(6000)
     return scene
 

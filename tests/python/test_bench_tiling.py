@@ -35,7 +35,9 @@ def test_tiled_packing_has_the_new_opening_and_runs(tiles):
     assert len(tiled["radius"]) == tiles * n
     # Copy m is copy 0 rotated by m Θ.
     c, s = math.cos(wedge), math.sin(wedge)
-    np.testing.assert_allclose(tiled["position"][n:2 * n], st["position"] @ np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]]).T)
+    np.testing.assert_allclose(
+        tiled["position"][n : 2 * n], st["position"] @ np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]]).T
+    )
     big = sb.build_scene(ye, dict(cfg, wedge=360.0 if full else tiles * cfg["wedge"]), 0.0)
     big.set_state(tiled)
     big.engines = sb.standard_engines(ye, big, cfg)

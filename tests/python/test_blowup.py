@@ -32,16 +32,31 @@ A = 1e-3  # radius [m]
 
 
 def material(**kw):
-    p = dict(density=2000.0, loading_stiffness=100.0, unloading_stiffness_max=500.0, adhesion_stiffness=0.0,
-             plasticity_depth=0.05, tangential_stiffness=20.0, static_friction=0.1, dynamic_friction=0.1,
-             normal_viscosity=0.0, tangential_viscosity=0.0)
+    p = dict(
+        density=2000.0,
+        loading_stiffness=100.0,
+        unloading_stiffness_max=500.0,
+        adhesion_stiffness=0.0,
+        plasticity_depth=0.05,
+        tangential_stiffness=20.0,
+        static_friction=0.1,
+        dynamic_friction=0.1,
+        normal_viscosity=0.0,
+        tangential_viscosity=0.0,
+    )
     p.update(kw)
     return ye.HystereticAdhesiveMat(**p)
 
 
 def engines():
-    return [ye.ForceResetter(), ye.VerletCollider(skin=0.2 * A, sort_every=0), ye.InteractionLoop(),
-            ye.GravityEngine(), ye.NewtonIntegrator(), ye.KinematicMotion()]
+    return [
+        ye.ForceResetter(),
+        ye.VerletCollider(skin=0.2 * A, sort_every=0),
+        ye.InteractionLoop(),
+        ye.GravityEngine(),
+        ye.NewtonIntegrator(),
+        ye.KinematicMotion(),
+    ]
 
 
 def scene(gravity=(0.0, 0.0, 0.0), dt=1e-6, wall=False):
@@ -108,15 +123,23 @@ def test_a_kinematic_sphere_crushing_a_free_one_on_the_floor():
     press = s.add_sphere((0, 0, 3.05 * A), A, m, kind="kinematic")
     s.set_velocity(press, (0, 0, -0.5))
     msg = blow_up(s, 100_000)
-    assert (f"particle id {free} with wall 0" in msg
-            or f"particle ids {min(free, press)} and {max(free, press)}" in msg), msg
+    assert (
+        f"particle id {free} with wall 0" in msg or f"particle ids {min(free, press)} and {max(free, press)}" in msg
+    ), msg
     # Before the guard fired, the free sphere was squeezed by more than half its radius.
     assert s.positions[free][2] < 0.6 * A
 
 
-@pytest.mark.parametrize("what, value", [("velocity", math.nan), ("velocity", math.inf),
-                                         ("angular_velocity", math.nan), ("angular_velocity", -math.inf),
-                                         ("position", math.nan)])
+@pytest.mark.parametrize(
+    "what, value",
+    [
+        ("velocity", math.nan),
+        ("velocity", math.inf),
+        ("angular_velocity", math.nan),
+        ("angular_velocity", -math.inf),
+        ("position", math.nan),
+    ],
+)
 def test_non_finite_state_of_a_free_particle_names_it_and_the_step(what, value):
     s, m = scene()
     s.add_sphere((0, 0, 0), A, m)
@@ -161,15 +184,32 @@ def test_after_a_blow_up_the_scene_still_reports_its_state():
 # ------------------------------------------------------------------------------------------------
 # The scenario: exit status 3, one line, last good checkpoint kept
 # ------------------------------------------------------------------------------------------------
-TINY = ["--preset", "smoke", "--n-particles", "60", "--settle-max-time", "0.12", "--t-end", "0.03",
-        "--t-avg-start", "0.01", "--avg-interval", "0.005", "--checkpoint-interval", "0.01", "--quiet",
-        "--threads", "1"]
+TINY = [
+    "--preset",
+    "smoke",
+    "--n-particles",
+    "60",
+    "--settle-max-time",
+    "0.12",
+    "--t-end",
+    "0.03",
+    "--t-avg-start",
+    "0.01",
+    "--avg-interval",
+    "0.005",
+    "--checkpoint-interval",
+    "0.01",
+    "--quiet",
+    "--threads",
+    "1",
+]
 
 # Runs split_bottom.main in a real process; after the second checkpoint (inside the averaging
 # window, so fields.npz exists too) a NaN velocity is injected into one mobile particle (as a
 # numerical explosion would leave it) through Scene.set_state (set_velocity refuses NaN), and a
 # copy of that checkpoint is kept outside the run directory for comparison.
-INJECT = textwrap.dedent("""
+INJECT = textwrap.dedent(
+    """
     import json, math, shutil, sys
     import numpy as np
     sys.path.insert(0, {scen!r})
@@ -191,7 +231,8 @@ INJECT = textwrap.dedent("""
         json.dump(dict(victim=victim, step=int(self.scene.step)), open({copy!r} + ".json", "w"))
     sb.Run.save_checkpoint = save_checkpoint
     sys.exit(sb.main(sys.argv[1:]))
-""")
+"""
+)
 
 
 @pytest.fixture(scope="module")
@@ -207,8 +248,9 @@ def test_scenario_blow_up_exits_3_with_one_line_and_keeps_the_last_checkpoint(tm
     out.mkdir()
     (out / "packing.npz").write_bytes((reference / "packing.npz").read_bytes())
     script = INJECT.format(scen=str(ROOT / "scenarios"), copy=str(copy))
-    res = subprocess.run([PY, "-c", script] + TINY + ["--out", str(out)], cwd=ROOT, capture_output=True,
-                         text=True, timeout=300)
+    res = subprocess.run(
+        [PY, "-c", script] + TINY + ["--out", str(out)], cwd=ROOT, capture_output=True, text=True, timeout=300
+    )
     assert Path(str(copy) + ".json").is_file(), (res.returncode, res.stdout, res.stderr)
     info = json.loads(Path(str(copy) + ".json").read_text())
     assert res.returncode == 3, res.stderr
@@ -262,6 +304,7 @@ def test_scenario_blow_up_during_settling_exits_3_and_writes_no_run_files(tmp_pa
 
 def test_a_run_error_that_is_not_a_blow_up_exits_1(tmp_path, monkeypatch, capsys):
     """Only BlowUpError means 'run stopped' (status 3); another RuntimeError is an error, status 1."""
+
     def fail(*a, **k):
         raise RuntimeError("Unable to cast Python instance to C++ type")
 

@@ -23,9 +23,13 @@ def test_a_failing_build_exits_1_and_shows_the_compiler_error(tmp_path):
     pth = sorted(Path("/usr/local/lib").glob("python3*/dist-packages/yade_ext.pth"))
     saved = {p: p.read_bytes() for p in pth}  # a bootstrap that wrongly succeeded would repoint them
     try:
-        res = subprocess.run(["bash", str(src / "scripts" / "bootstrap.sh")], capture_output=True, text=True,
-                             env={"PATH": "/usr/bin:/bin", "YADE_EXT_BUILD_DIR": str(tmp_path / "build"),
-                                  "HOME": str(tmp_path)}, timeout=900)
+        res = subprocess.run(
+            ["bash", str(src / "scripts" / "bootstrap.sh")],
+            capture_output=True,
+            text=True,
+            env={"PATH": "/usr/bin:/bin", "YADE_EXT_BUILD_DIR": str(tmp_path / "build"), "HOME": str(tmp_path)},
+            timeout=900,
+        )
     finally:
         for p, data in saved.items():
             p.write_bytes(data)
@@ -43,8 +47,14 @@ def test_an_unknown_argument_is_refused_before_any_work():
 
 def test_yade_ext_imports_from_any_directory(tmp_path):
     """./test.sh ran the bootstrap: the module is found without a path set by the caller."""
-    res = subprocess.run(["/usr/bin/python3", "-c", "import yade_ext; print(yade_ext.__file__)"], cwd=tmp_path,
-                         capture_output=True, text=True, env={"PATH": "/usr/bin:/bin", "HOME": "/root"}, timeout=60)
+    res = subprocess.run(
+        ["/usr/bin/python3", "-c", "import yade_ext; print(yade_ext.__file__)"],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        env={"PATH": "/usr/bin:/bin", "HOME": "/root"},
+        timeout=60,
+    )
     assert res.returncode == 0, res.stderr
     assert Path(res.stdout.strip()).resolve().is_relative_to(ROOT.resolve())
 
@@ -52,8 +62,7 @@ def test_yade_ext_imports_from_any_directory(tmp_path):
 def test_yade_ext_imports_inside_yade(tmp_path):
     script = tmp_path / "probe.py"
     script.write_text("import yade_ext\nprint('FOUND', yade_ext.__file__)\n")
-    res = subprocess.run(["yade", "-n", "-x", str(script)], cwd=tmp_path, capture_output=True, text=True,
-                         timeout=300)
+    res = subprocess.run(["yade", "-n", "-x", str(script)], cwd=tmp_path, capture_output=True, text=True, timeout=300)
     line = next((x for x in res.stdout.splitlines() if x.startswith("FOUND ")), None)
     assert line is not None, (res.returncode, res.stdout[-2000:], res.stderr[-2000:])
     assert Path(line.split(" ", 1)[1]).resolve().is_relative_to(ROOT.resolve())

@@ -25,8 +25,13 @@ def make_sweep(d: Path):
     (running / "checkpoint").mkdir(parents=True)
     (running / "config.json").write_text("{}")
     (running / "log.txt").write_text("checkpoint t = 1 s\n")
-    np.savez(running / "checkpoint" / "state.npz", position=rng.random((50, 3)), step=np.array(7),
-             averager__sum=np.zeros((10, 8)), key=np.array("text"))
+    np.savez(
+        running / "checkpoint" / "state.npz",
+        position=rng.random((50, 3)),
+        step=np.array(7),
+        averager__sum=np.zeros((10, 8)),
+        key=np.array("text"),
+    )
     (running / "fields.vts").write_text("<VTK/>")  # ParaView file: not carried
     done = d / "kc_0.2"
     (done / "checkpoint").mkdir(parents=True)
@@ -51,11 +56,23 @@ def test_save_keeps_what_resume_and_analysis_need_and_restore_gives_the_same_bit
     carried = tmp_path / "repo" / "runs" / "sweep"
     assert cr.main(["save", str(src), str(carried)]) == 0
     names = sorted(str(p.relative_to(carried)) for p in carried.rglob("*") if p.is_file())
-    assert names == sorted([
-        "sweep.json", "packing.npz", "log.txt",
-        "kc_0.1/config.json", "kc_0.1/log.txt", "kc_0.1/checkpoint/state.npz",
-        "kc_0.2/config.json", "kc_0.2/log.txt", "kc_0.2/run_stats.json", "kc_0.2/fields.npz",
-        "kc_0.2/particles.npz", "kc_0.2/sensitivity/w2/config.json", "kc_0.2/sensitivity/w2/fields.npz"])
+    assert names == sorted(
+        [
+            "sweep.json",
+            "packing.npz",
+            "log.txt",
+            "kc_0.1/config.json",
+            "kc_0.1/log.txt",
+            "kc_0.1/checkpoint/state.npz",
+            "kc_0.2/config.json",
+            "kc_0.2/log.txt",
+            "kc_0.2/run_stats.json",
+            "kc_0.2/fields.npz",
+            "kc_0.2/particles.npz",
+            "kc_0.2/sensitivity/w2/config.json",
+            "kc_0.2/sensitivity/w2/fields.npz",
+        ]
+    )
     back = tmp_path / "restored"
     assert cr.main(["restore", str(carried), str(back)]) == 0
     for rel in names:
@@ -97,17 +114,22 @@ def test_a_sweep_stopped_before_its_first_checkpoint_carries_its_settled_packing
     (src / "kc_0" / "config.json").write_text("{}")  # started, no checkpoint yet: nothing of it to keep
     carried = tmp_path / "carried"
     cr.main(["save", str(src), str(carried)])
-    assert sorted(str(p.relative_to(carried)) for p in carried.rglob("*") if p.is_file()) == \
-        ["packing.npz", "sweep.json"]
+    assert sorted(str(p.relative_to(carried)) for p in carried.rglob("*") if p.is_file()) == [
+        "packing.npz",
+        "sweep.json",
+    ]
     back = tmp_path / "back"
     cr.main(["restore", str(carried), str(back)])
     assert arrays(back / "packing.npz")["position"].tobytes() == arrays(src / "packing.npz")["position"].tobytes()
 
 
-@pytest.mark.parametrize("setup, message", [
-    (lambda t: t / "missing", "is not a directory"),
-    (lambda t: (t / "empty").mkdir() or t / "empty", "holds no run"),
-])
+@pytest.mark.parametrize(
+    "setup, message",
+    [
+        (lambda t: t / "missing", "is not a directory"),
+        (lambda t: (t / "empty").mkdir() or t / "empty", "holds no run"),
+    ],
+)
 def test_bad_input_is_refused(tmp_path, setup, message):
     src = setup(tmp_path)
     res = subprocess.run([PY, SCRIPT, "save", str(src), str(tmp_path / "dst")], capture_output=True, text=True)

@@ -19,8 +19,7 @@ CAP = KC * KP * PHI_F * A / (KP + KC)  # 4.1667e-3 N
 
 
 def test_pull_off_closed_forms():
-    f, dstar, cap = ch.pull_off_force(np.array([0.5 * D_STAR, D_STAR, 2 * D_STAR]), A,
-                                      K1, KP, KC, PHI_F)
+    f, dstar, cap = ch.pull_off_force(np.array([0.5 * D_STAR, D_STAR, 2 * D_STAR]), A, K1, KP, KC, PHI_F)
     np.testing.assert_allclose(dstar, D_STAR, rtol=1e-15)
     np.testing.assert_allclose(cap, CAP, rtol=1e-15)
     # δ_max = δ*/2: k2 = 300 N/m, f = kc (k2 − k1) δ̂ / (k2 + kc) = 100·200·3.125e-5/400
@@ -44,37 +43,54 @@ def test_pull_off_equals_the_engine_laws_minimum(peak_fraction, a2):
     d = np.concatenate([np.linspace(0, peak, 20001), np.linspace(peak, 0, 200001)[1:]])
     mat = ye.HystereticAdhesiveMat(adhesion_stiffness=KC, normal_viscosity=0.0)
     fn, _ = ye.normal_force_path(mat, d, A, a2)
-    f_adh, _, _ = ch.pull_off_force(peak, a12, mat.loading_stiffness,
-                                    mat.unloading_stiffness_max, KC, mat.plasticity_depth)
+    f_adh, _, _ = ch.pull_off_force(
+        peak, a12, mat.loading_stiffness, mat.unloading_stiffness_max, KC, mat.plasticity_depth
+    )
     assert -fn.min() == pytest.approx(float(f_adh), rel=1e-3)
 
 
 def write_run(root, positions, radii, kinds, pairs, dmax, material=None):
     root.mkdir(parents=True, exist_ok=True)
-    mat = {"loading_stiffness": K1, "unloading_stiffness_max": KP, "adhesion_stiffness": KC,
-           "plasticity_depth": PHI_F}
+    mat = {"loading_stiffness": K1, "unloading_stiffness_max": KP, "adhesion_stiffness": KC, "plasticity_depth": PHI_F}
     if material:
         mat.update(material)
     (root / "config.json").write_text(json.dumps({"material": mat}))
     (root / "checkpoint").mkdir(exist_ok=True)
     pairs = np.asarray(pairs, dtype=np.int64).reshape(-1, 2)
-    np.savez(root / "checkpoint" / "state.npz", position=np.asarray(positions, float),
-             radius=np.asarray(radii, float), kind=np.asarray(kinds, np.uint8),
-             history_id_i=pairs[:, 0], history_id_j=pairs[:, 1],
-             history_max_overlap=np.asarray(dmax, float))
+    np.savez(
+        root / "checkpoint" / "state.npz",
+        position=np.asarray(positions, float),
+        radius=np.asarray(radii, float),
+        kind=np.asarray(kinds, np.uint8),
+        history_id_i=pairs[:, 0],
+        history_id_j=pairs[:, 1],
+        history_max_overlap=np.asarray(dmax, float),
+    )
     return root
 
 
 @pytest.fixture
 def synthetic(tmp_path):
     # pairs (0,1) at z = 5 mm, (2,3) at z = 5 mm, (4,5) at z = 15 mm, (5,6) with the fixed
-    # particle 6 (excluded), (3, −1) with analytic wall 0 (excluded); all radii 1 mm (a12 = 1 mm); r of the midpoints 70 mm, except
-    # (2,3) at 40 mm.
-    pos = [[0.070, 0, 0.005], [0.070, 0, 0.005], [0.040, 0, 0.005], [0.040, 0, 0.005],
-           [0.070, 0, 0.015], [0.070, 0, 0.015], [0.070, 0, 0.015]]
-    return write_run(tmp_path / "run", pos, [A] * 7, [0, 0, 0, 0, 0, 0, 1],
-                     [(0, 1), (2, 3), (4, 5), (5, 6), (3, -1)],
-                     [2 * D_STAR, 0.5 * D_STAR, 0.5 * D_STAR, 3 * D_STAR, 3 * D_STAR])
+    # particle 6 (excluded), (3, −1) with analytic wall 0 (excluded); all radii 1 mm (a12 = 1 mm);
+    # r of the midpoints 70 mm, except (2,3) at 40 mm.
+    pos = [
+        [0.070, 0, 0.005],
+        [0.070, 0, 0.005],
+        [0.040, 0, 0.005],
+        [0.040, 0, 0.005],
+        [0.070, 0, 0.015],
+        [0.070, 0, 0.015],
+        [0.070, 0, 0.015],
+    ]
+    return write_run(
+        tmp_path / "run",
+        pos,
+        [A] * 7,
+        [0, 0, 0, 0, 0, 0, 1],
+        [(0, 1), (2, 3), (4, 5), (5, 6), (3, -1)],
+        [2 * D_STAR, 0.5 * D_STAR, 0.5 * D_STAR, 3 * D_STAR, 3 * D_STAR],
+    )
 
 
 def test_profile_classes_and_excludes_wall_contacts(synthetic):
@@ -105,8 +121,9 @@ def test_cli_bad_input(tmp_path, synthetic, capsys):
     (tmp_path / "nockpt" / "config.json").write_text((synthetic / "config.json").read_text())
     assert ch.main([str(tmp_path / "nockpt")]) == ch.EXIT_BAD_INPUT
     assert "checkpoint/state.npz: not found" in capsys.readouterr().err
-    bad = write_run(tmp_path / "bad", [[0, 0, 0]] * 2, [A] * 2, [0, 0], [(0, 1)], [1e-5],
-                    material={"plasticity_depth": -0.1})
+    bad = write_run(
+        tmp_path / "bad", [[0, 0, 0]] * 2, [A] * 2, [0, 0], [(0, 1)], [1e-5], material={"plasticity_depth": -0.1}
+    )
     assert ch.main([str(bad)]) == ch.EXIT_BAD_INPUT
     assert "material.plasticity_depth = -0.1" in capsys.readouterr().err
     ids = write_run(tmp_path / "ids", [[0, 0, 0]] * 2, [A] * 2, [0, 0], [(0, 5)], [1e-5])

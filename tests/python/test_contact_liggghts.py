@@ -42,14 +42,14 @@ A, DT, SPEED = 1e-3, 1e-6, 0.01  # radius [m], time step [s], largest speed [m/s
 RTOL, ATOL = 1e-9, 1e-12  # [1], [N]
 
 # LIGGGHTS is a dependency (scripts/bootstrap.sh installs it): without it these tests fail.
-assert shutil.which("liggghts"), ("the `liggghts` command (Debian package liggghts, installed by "
-                                  "scripts/bootstrap.sh) is not on PATH")
+assert shutil.which("liggghts"), (
+    "the `liggghts` command (Debian package liggghts, installed by " "scripts/bootstrap.sh) is not on PATH"
+)
 
 # name: (kp, k1, kc, phi_f, gamma_n, path in units of the radius); the paths of test_contact_yade.py
 SCENARIOS = {
     "loop_example": (500, 100, 200, 0.05, 0.0, "0,0.06,0.02,0,0.10,0.03,-0.01"),
-    "adhesive_reversals": (500, 100, 500, 0.05, 0.0,
-                           "0,0.02,0.003,0.015,0.001,0.08,0.02,0.07,0.005,0.01,-0.01"),
+    "adhesive_reversals": (500, 100, 500, 0.05, 0.0, "0,0.02,0.003,0.015,0.001,0.08,0.02,0.07,0.005,0.01,-0.01"),
     "plastic_only": (300, 100, 0, 0.2, 0.0, "0,0.05,0.2,0.08,0.23,0.01,0.02,0"),
     "damped": (500, 100, 200, 0.05, 2e-3, "0,0.06,0.01,0.05,0"),
     "damped_plastic_only": (500, 100, 0, 0.05, 2e-3, "0,0.06,0.01,0.05,0"),
@@ -61,8 +61,9 @@ SHEAR_PATHS = ("0,0.04", "0,0.06,-0.06,0")
 
 def run_liggghts(tmp_path, name, extra=()):
     out = tmp_path / f"{name}.csv"
-    cmd = [sys.executable, SCRIPT, "--radius", str(A), "--speed", str(SPEED), "--dt", str(DT),
-           "--out", str(out)] + [str(w) for w in extra]
+    cmd = [sys.executable, SCRIPT, "--radius", str(A), "--speed", str(SPEED), "--dt", str(DT), "--out", str(out)] + [
+        str(w) for w in extra
+    ]
     r = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, f"the probe failed:\n{r.stdout[-2000:]}\n{r.stderr[-2000:]}"
     return np.genfromtxt(out, delimiter=",", names=True)
@@ -70,12 +71,15 @@ def run_liggghts(tmp_path, name, extra=()):
 
 def normal_run(tmp_path, name, extra=()):
     kp, k1, kc, phi_f, gamma_n, path = SCENARIOS[name]
-    flags = ["--kp", kp, "--k1", k1, "--kc", kc, "--phi-f", phi_f, "--gamma-n", gamma_n,
-             "--path", path]
+    flags = ["--kp", kp, "--k1", k1, "--kc", kc, "--phi-f", phi_f, "--gamma-n", gamma_n, "--path", path]
     z = run_liggghts(tmp_path, name, flags + list(extra))
-    mat = ye.HystereticAdhesiveMat(unloading_stiffness_max=kp, loading_stiffness=k1,
-                                   adhesion_stiffness=kc, plasticity_depth=phi_f,
-                                   normal_viscosity=gamma_n)
+    mat = ye.HystereticAdhesiveMat(
+        unloading_stiffness_max=kp,
+        loading_stiffness=k1,
+        adhesion_stiffness=kc,
+        plasticity_depth=phi_f,
+        normal_viscosity=gamma_n,
+    )
     fn, dmax = ye.normal_force_path(mat, z["overlap"], A, A, DT, z["approach_rate"])
     return z, fn, dmax
 
@@ -94,12 +98,33 @@ def test_normal_force_agrees_with_liggghts_at_every_step(tmp_path, name):
 def test_unequal_radii_share_the_contact_radius_and_reduced_mass(tmp_path, gamma_n):
     """Sphere 2 twice as large: a12 = 2 a1 a2/(a1 + a2) sets δ*, m12 = m1 m2/(m1 + m2) sets e."""
     kp, k1, kc, phi_f, _, path = SCENARIOS["loop_example"]
-    z = run_liggghts(tmp_path, "unequal", ["--kp", kp, "--k1", k1, "--kc", kc, "--phi-f", phi_f,
-                                           "--gamma-n", gamma_n, "--path", path,
-                                           "--radius2", 2 * A])
-    mat = ye.HystereticAdhesiveMat(unloading_stiffness_max=kp, loading_stiffness=k1,
-                                   adhesion_stiffness=kc, plasticity_depth=phi_f,
-                                   normal_viscosity=gamma_n)
+    z = run_liggghts(
+        tmp_path,
+        "unequal",
+        [
+            "--kp",
+            kp,
+            "--k1",
+            k1,
+            "--kc",
+            kc,
+            "--phi-f",
+            phi_f,
+            "--gamma-n",
+            gamma_n,
+            "--path",
+            path,
+            "--radius2",
+            2 * A,
+        ],
+    )
+    mat = ye.HystereticAdhesiveMat(
+        unloading_stiffness_max=kp,
+        loading_stiffness=k1,
+        adhesion_stiffness=kc,
+        plasticity_depth=phi_f,
+        normal_viscosity=gamma_n,
+    )
     fn, _ = ye.normal_force_path(mat, z["overlap"], A, 2 * A, DT, z["approach_rate"])
     np.testing.assert_allclose(fn, z["fn"], rtol=RTOL, atol=ATOL)
     equal, _ = ye.normal_force_path(mat, z["overlap"], A, A, DT, z["approach_rate"])
@@ -111,11 +136,18 @@ def test_wall_contact_has_twice_the_radius(tmp_path, gamma_n):
     """One sphere against the plane z = 0 (fix wall/gran): a12 = 2 a_i and m12 = m_i, as ours
     (docs/PHYSICS.md §2.8); LIGGGHTS keeps a wall contact at exactly δ = 0 (the bare dashpot)."""
     kp, k1, kc, phi_f, _, path = SCENARIOS["loop_example"]
-    z = run_liggghts(tmp_path, "wall", ["--kp", kp, "--k1", k1, "--kc", kc, "--phi-f", phi_f,
-                                        "--gamma-n", gamma_n, "--path", path, "--wall"])
-    mat = ye.HystereticAdhesiveMat(unloading_stiffness_max=kp, loading_stiffness=k1,
-                                   adhesion_stiffness=kc, plasticity_depth=phi_f,
-                                   normal_viscosity=gamma_n)
+    z = run_liggghts(
+        tmp_path,
+        "wall",
+        ["--kp", kp, "--k1", k1, "--kc", kc, "--phi-f", phi_f, "--gamma-n", gamma_n, "--path", path, "--wall"],
+    )
+    mat = ye.HystereticAdhesiveMat(
+        unloading_stiffness_max=kp,
+        loading_stiffness=k1,
+        adhesion_stiffness=kc,
+        plasticity_depth=phi_f,
+        normal_viscosity=gamma_n,
+    )
     fn, _ = ye.normal_force_path(mat, z["overlap"], A, np.inf, DT, z["approach_rate"])
     touching = z["overlap"] == 0
     assert touching.sum() == 3  # the start, and the two passes through δ = 0
@@ -128,24 +160,27 @@ def test_wall_contact_has_twice_the_radius(tmp_path, gamma_n):
 def test_branches_slopes_pull_off_and_zero_force_overlap(tmp_path):
     """LIGGGHTS's loop example and plastic run, against docs/PHYSICS.md §2.2 and §2.4."""
     kp, k1, kc, phi_f, _, _ = SCENARIOS["loop_example"]
-    z = run_liggghts(tmp_path, "loop", ["--kp", kp, "--k1", k1, "--kc", kc, "--phi-f", phi_f,
-                                        "--path", "0,0.06,0.02,0,0.10,0.03,-0.01"])
+    z = run_liggghts(
+        tmp_path,
+        "loop",
+        ["--kp", kp, "--k1", k1, "--kc", kc, "--phi-f", phi_f, "--path", "0,0.06,0.02,0,0.10,0.03,-0.01"],
+    )
     d, f = z["overlap"], z["fn"]
     step = SPEED * DT
     star = kp / (kp - k1) * phi_f * A  # δ* (a12 = a)
     rows = np.arange(len(d))
     peak = np.argmax(d > 0.06 * A - step / 2)  # first peak, 0.06 a < δ*
-    np.testing.assert_allclose(f[:peak + 1], k1 * d[:peak + 1], rtol=1e-12, atol=1e-18)
+    np.testing.assert_allclose(f[: peak + 1], k1 * d[: peak + 1], rtol=1e-12, atol=1e-18)
     k2 = k1 + (kp - k1) * d[peak] / star  # 484 N/m
-    slope = np.diff(f[peak:peak + 51]) / np.diff(d[peak:peak + 51])
+    slope = np.diff(f[peak : peak + 51]) / np.diff(d[peak : peak + 51])
     np.testing.assert_allclose(slope, k2, rtol=1e-6)
     # pull-off force of the first unloading (to 0.02 a): kc (k2 - k1) δ_max/(k2 + kc), to one step
     f_adh = kc * (k2 - k1) * d[peak] / (k2 + kc)  # 6.74 mN
     end = peak + np.argmax(d[peak:] < 0.02 * A + step / 2)
-    assert abs(-f[peak:end + 1].min() - f_adh) <= (k2 + kc) * step
+    assert abs(-f[peak : end + 1].min() - f_adh) <= (k2 + kc) * step
     # adhesive branch: the tensile force there is −kc δ
     on_branch = np.isclose(f, -kc * d, rtol=1e-12, atol=0) & (d > 0)
-    assert on_branch[peak:end + 1].sum() > 1000
+    assert on_branch[peak : end + 1].sum() > 1000
     # limit branch beyond δ*: max(kp (δ − φf a12), −kc δ) from the crossing of δ* on the second
     # loading, over the peak at 0.10 a, down to 0.03 a
     top = np.argmax(d > 0.1 * A - step / 2)
@@ -157,8 +192,7 @@ def test_branches_slopes_pull_off_and_zero_force_overlap(tmp_path):
     np.testing.assert_allclose(f[limit], expected[limit], rtol=1e-9, atol=1e-15)
 
     kp, k1, kc, phi_f, _, path = SCENARIOS["plastic_only"]
-    z = run_liggghts(tmp_path, "plastic", ["--kp", kp, "--k1", k1, "--kc", kc, "--phi-f", phi_f,
-                                           "--path", path])
+    z = run_liggghts(tmp_path, "plastic", ["--kp", kp, "--k1", k1, "--kc", kc, "--phi-f", phi_f, "--path", path])
     d, f = z["overlap"], z["fn"]
     star = kp / (kp - k1) * phi_f * A
     peak = np.argmax(d)  # 0.23 a < δ*: the last peak; then unloading to 0.01 a
@@ -188,9 +222,19 @@ def test_contact_loop_csv_agrees_row_by_row(tmp_path):
     kp, k1, kc, phi_f, _, path = SCENARIOS["loop_example"]
     flags = ["--kp", kp, "--k1", k1, "--kc", kc, "--phi-f", phi_f, "--gamma-n", 0, "--path", path]
     z = run_liggghts(tmp_path, "loop", flags)
-    cmd = [sys.executable, os.path.join(REPO, "scenarios", "contact_loop.py"), "--radius", str(A),
-           "--speed", str(SPEED), "--dt", str(DT), "--out", str(tmp_path / "ours.csv"),
-           "--no-plot"] + [str(w) for w in flags]
+    cmd = [
+        sys.executable,
+        os.path.join(REPO, "scenarios", "contact_loop.py"),
+        "--radius",
+        str(A),
+        "--speed",
+        str(SPEED),
+        "--dt",
+        str(DT),
+        "--out",
+        str(tmp_path / "ours.csv"),
+        "--no-plot",
+    ] + [str(w) for w in flags]
     r = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr[-2000:]
     ours = np.genfromtxt(tmp_path / "ours.csv", delimiter=",", names=True)
@@ -209,14 +253,43 @@ def shear_run(tmp_path, name, gamma_n=0.0, gamma_t=0.0):
     and |v_t|.
     """
     s = SHEAR
-    z = run_liggghts(tmp_path, name, [
-        "--kp", s["kp"], "--k1", s["k1"], "--kc", s["kc"], "--phi-f", s["phi_f"], "--kt", s["kt"],
-        "--mu", s["mu"], "--gamma-n", gamma_n, "--gamma-t", gamma_t, "--path", SHEAR_PATHS[0],
-        "--shear-path", SHEAR_PATHS[1]])
+    z = run_liggghts(
+        tmp_path,
+        name,
+        [
+            "--kp",
+            s["kp"],
+            "--k1",
+            s["k1"],
+            "--kc",
+            s["kc"],
+            "--phi-f",
+            s["phi_f"],
+            "--kt",
+            s["kt"],
+            "--mu",
+            s["mu"],
+            "--gamma-n",
+            gamma_n,
+            "--gamma-t",
+            gamma_t,
+            "--path",
+            SHEAR_PATHS[0],
+            "--shear-path",
+            SHEAR_PATHS[1],
+        ],
+    )
     mat = ye.HystereticAdhesiveMat(
-        unloading_stiffness_max=s["kp"], loading_stiffness=s["k1"], adhesion_stiffness=s["kc"],
-        plasticity_depth=s["phi_f"], tangential_stiffness=s["kt"], static_friction=s["mu"],
-        dynamic_friction=s["mu"], normal_viscosity=gamma_n, tangential_viscosity=gamma_t)
+        unloading_stiffness_max=s["kp"],
+        loading_stiffness=s["k1"],
+        adhesion_stiffness=s["kc"],
+        plasticity_depth=s["phi_f"],
+        tangential_stiffness=s["kt"],
+        static_friction=s["mu"],
+        dynamic_friction=s["mu"],
+        normal_viscosity=gamma_n,
+        tangential_viscosity=gamma_t,
+    )
     x = np.column_stack([z["x"], z["y"], z["z"]])
     v = np.column_stack([z["vx"], z["vy"], z["vz"]])
     n = x / np.linalg.norm(x, axis=1)[:, None]
@@ -248,15 +321,14 @@ def test_tangential_stick_stiffness_and_coulomb_slip(tmp_path):
     np.testing.assert_allclose(fn, z["fn"], rtol=RTOL, atol=ATOL)
     # stick: spring stiffness kt (coeffFrictionStiffness = kt/k1 maps it) ...
     start = np.argmax(s1)
-    slope = np.diff(z["ft"][start:start + 50]) / np.diff(z["x"][start:start + 50])
+    slope = np.diff(z["ft"][start : start + 50]) / np.diff(z["x"][start : start + 50])
     np.testing.assert_allclose(slope, kt, rtol=1e-6)
     assert s1.sum() > 2000
     # ... and agreement to 4e-8 of the force: the normal turns by x/(2a) and the two codes
     # project the spring onto the new tangent plane in a different order.
     assert gap(ours, ft)[s1].max() <= 1e-7 * z["ft"][s1].max()
     # same velocities: LIGGGHTS adds the step's increment first, so ours lags by kt |v_t| dt
-    np.testing.assert_allclose((z["ft"] - np.linalg.norm(same, axis=1))[s1][1:],
-                               kt * v_t[s1][1:] * DT, rtol=1e-4)
+    np.testing.assert_allclose((z["ft"] - np.linalg.norm(same, axis=1))[s1][1:], kt * v_t[s1][1:] * DT, rtol=1e-4)
     # slip: LIGGGHTS sits on μ (f_n + kc δ) (its tan_luding shifts the reference by kc δ, as ours)
     assert sliding.sum() > 5000
     np.testing.assert_allclose(z["ft"][sliding], limit[sliding], rtol=1e-12)
@@ -280,8 +352,7 @@ def test_tangential_damping_only_while_sticking(tmp_path):
     """γt = FrictionViscosity × LIGGGHTS's normal viscosity: agreement while sticking; after a
     slip ours differs by about γt |v_t| (its reset spring absorbs the dashpot, LIGGGHTS's not)."""
     gamma_n, gamma_t = 2e-3, 5e-4
-    z, ft, (_, ours), _, limit, sliding, s1, rev, v_t = shear_run(
-        tmp_path, "shear_damped", gamma_n, gamma_t)
+    z, ft, (_, ours), _, limit, sliding, s1, rev, v_t = shear_run(tmp_path, "shear_damped", gamma_n, gamma_t)
     assert gap(ours, ft)[s1].max() <= 1e-7 * z["ft"][s1].max()
     # after the reversal, while ours is below its limit (ours slides earlier: its Coulomb test
     # includes the dashpot, LIGGGHTS's tests the spring alone)
@@ -297,8 +368,7 @@ def test_two_mpi_ranks_give_the_same_loop(tmp_path):
     flags = ["--kp", kp, "--k1", k1, "--kc", kc, "--phi-f", phi_f, "--path", "0,0.06,0.02,-0.01"]
     one = run_liggghts(tmp_path, "np1", flags)
     two = run_liggghts(tmp_path, "np2", flags + ["--np", 2])
-    grid = re.search(r"(\d+) by (\d+) by (\d+) MPI processor grid",
-                     (tmp_path / "np2.log").read_text())
+    grid = re.search(r"(\d+) by (\d+) by (\d+) MPI processor grid", (tmp_path / "np2.log").read_text())
     assert grid and np.prod([int(g) for g in grid.groups()]) == 2
     for col in one.dtype.names:
         np.testing.assert_array_equal(one[col], two[col])
@@ -308,10 +378,17 @@ def test_missing_programs_give_one_line_naming_the_debian_package(tmp_path):
     only_liggghts = tmp_path / "bin"
     only_liggghts.mkdir()
     (only_liggghts / "liggghts").symlink_to(shutil.which("liggghts"))
-    for path, flags, package in ((str(tmp_path / "empty"), [], "liggghts"),
-                                 (str(only_liggghts), ["--np", "2"], "openmpi-bin")):
-        r = subprocess.run([sys.executable, SCRIPT, "--out", str(tmp_path / "x.csv")] + flags,
-                           capture_output=True, text=True, timeout=60, env={"PATH": path})
+    for path, flags, package in (
+        (str(tmp_path / "empty"), [], "liggghts"),
+        (str(only_liggghts), ["--np", "2"], "openmpi-bin"),
+    ):
+        r = subprocess.run(
+            [sys.executable, SCRIPT, "--out", str(tmp_path / "x.csv")] + flags,
+            capture_output=True,
+            text=True,
+            timeout=60,
+            env={"PATH": path},
+        )
         assert r.returncode == 1 and not (tmp_path / "x.csv").exists()
         lines = r.stderr.strip().splitlines()
         assert len(lines) == 1 and f"Debian package {package}" in lines[0], r.stderr
@@ -319,9 +396,19 @@ def test_missing_programs_give_one_line_naming_the_debian_package(tmp_path):
 
 def test_settled_stack_is_the_same_on_one_and_two_ranks(tmp_path):
     """scenarios/liggghts/pile_mpi.py: 64 free spheres on a frozen layer, 0.1 s of settling."""
-    r = subprocess.run([sys.executable, os.path.join(REPO, "scenarios", "liggghts", "pile_mpi.py"),
-                        "--np", "2", "--out", str(tmp_path / "pile")],
-                       capture_output=True, text=True, timeout=600)
+    r = subprocess.run(
+        [
+            sys.executable,
+            os.path.join(REPO, "scenarios", "liggghts", "pile_mpi.py"),
+            "--np",
+            "2",
+            "--out",
+            str(tmp_path / "pile"),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
     res = json.loads((tmp_path / "pile" / "result.json").read_text())
     assert res["n_free"] == 64

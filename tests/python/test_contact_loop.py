@@ -23,9 +23,31 @@ def run(args, cwd):
 def loop(tmp_path_factory):
     """Load to 0.03 a, unload onto the adhesive branch down to 0.005 a, reload to 0.02 a."""
     tmp = tmp_path_factory.mktemp("loop")
-    r = run(["--kp", str(KP), "--k1", str(K1), "--kc", str(KC), "--phi-f", str(PHI),
-             "--gamma-n", "0", "--radius", str(A), "--path", "0,0.03,0.005,0.02",
-             "--speed", "0.01", "--dt", "1e-6", "--out", "out/loop.csv"], tmp)
+    r = run(
+        [
+            "--kp",
+            str(KP),
+            "--k1",
+            str(K1),
+            "--kc",
+            str(KC),
+            "--phi-f",
+            str(PHI),
+            "--gamma-n",
+            "0",
+            "--radius",
+            str(A),
+            "--path",
+            "0,0.03,0.005,0.02",
+            "--speed",
+            "0.01",
+            "--dt",
+            "1e-6",
+            "--out",
+            "out/loop.csv",
+        ],
+        tmp,
+    )
     assert r.returncode == 0, r.stderr
     return tmp / "out"
 
@@ -58,9 +80,11 @@ def test_unloading_and_reload_follow_the_analytic_lines(loop):
     unload = slice(3000, 5501)
     on_line = d[unload] > delta_min * 1.001
     np.testing.assert_allclose(fn[unload][on_line], k2 * (d[unload][on_line] - delta0), rtol=1e-9)
-    np.testing.assert_allclose(fn[unload][~on_line & (d[unload] < delta_min * 0.999)],
-                               -KC * d[unload][~on_line & (d[unload] < delta_min * 0.999)],
-                               rtol=1e-12)
+    np.testing.assert_allclose(
+        fn[unload][~on_line & (d[unload] < delta_min * 0.999)],
+        -KC * d[unload][~on_line & (d[unload] < delta_min * 0.999)],
+        rtol=1e-12,
+    )
     # Reload from δb = 0.005 a: the line through (δb, −kc δb) whose k2(δm) solves
     # K δm² − K δb δm − (k1 + kc) δb = 0 with K = (kp − k1)/δ*.
     delta_b, K = 5e-6, (KP - K1) / FLOW
@@ -79,19 +103,22 @@ def test_png_beside_the_csv(loop):
         assert fh.read(8) == b"\x89PNG\r\n\x1a\n"
 
 
-@pytest.mark.parametrize("args,option,rule", [
-    (["--phi-f", "1.5"], "--phi-f", "must be in (0, 1]"),
-    (["--phi-f", "0"], "--phi-f", "must be in (0, 1]"),
-    (["--k1", "600"], "--k1", "must be <= unloading_stiffness_max"),
-    (["--kc", "-1"], "--kc", "must be >= 0"),
-    (["--path", "0.1"], "--path", "at least 2 comma-separated overlaps"),
-    (["--path", "0,0.9"], "--path", "each in [-1, 0.5]"),
-    (["--dt", "0"], "--dt", "must be > 0"),
-    (["--dt", "-1e-6"], "--dt", "must be > 0"),
-    (["--speed", "0"], "--speed", "must be > 0"),
-    (["--radius", "-1"], "--radius", "must be > 0"),
-    (["--dt", "abc"], "--dt", "invalid float value"),
-])
+@pytest.mark.parametrize(
+    "args,option,rule",
+    [
+        (["--phi-f", "1.5"], "--phi-f", "must be in (0, 1]"),
+        (["--phi-f", "0"], "--phi-f", "must be in (0, 1]"),
+        (["--k1", "600"], "--k1", "must be <= unloading_stiffness_max"),
+        (["--kc", "-1"], "--kc", "must be >= 0"),
+        (["--path", "0.1"], "--path", "at least 2 comma-separated overlaps"),
+        (["--path", "0,0.9"], "--path", "each in [-1, 0.5]"),
+        (["--dt", "0"], "--dt", "must be > 0"),
+        (["--dt", "-1e-6"], "--dt", "must be > 0"),
+        (["--speed", "0"], "--speed", "must be > 0"),
+        (["--radius", "-1"], "--radius", "must be > 0"),
+        (["--dt", "abc"], "--dt", "invalid float value"),
+    ],
+)
 def test_bad_input_is_one_line_exit_2_and_no_file(tmp_path, args, option, rule):
     r = run(args + ["--out", "bad/loop.csv"], tmp_path)
     assert r.returncode == 2

@@ -59,7 +59,12 @@ def test_parameter_table_declares_every_parameter_once():
         assert p["unit"] in getattr(ye.HystereticAdhesiveMat, p["name"]).__doc__
     phi = next(p for p in table if p["name"] == "plasticity_depth")
     assert (phi["range"], phi["low"], phi["high"], phi["low_open"], phi["high_open"]) == (
-        "in (0, 1]", 0.0, 1.0, True, False)
+        "in (0, 1]",
+        0.0,
+        1.0,
+        True,
+        False,
+    )
 
 
 def test_readme_parameter_table_matches_the_code():
@@ -123,18 +128,15 @@ def test_setter_validates_and_keeps_the_old_value(name, value, rule):
 
 def test_all_violations_reported_at_once():
     with pytest.raises(ye.ParameterError) as err:
-        ye.HystereticAdhesiveMat(density=0, plasticity_depth=2, adhesion_stiffness=-1,
-                                 normal_viscosity=-1)
+        ye.HystereticAdhesiveMat(density=0, plasticity_depth=2, adhesion_stiffness=-1, normal_viscosity=-1)
     msg = str(err.value)
-    for part in ("density = 0", "plasticity_depth = 2", "adhesion_stiffness = -1",
-                 "normal_viscosity = -1"):
+    for part in ("density = 0", "plasticity_depth = 2", "adhesion_stiffness = -1", "normal_viscosity = -1"):
         assert part in msg, msg
     assert msg.count("is invalid") == 4
 
 
 def test_boundaries_and_elastic_limit_are_valid():
-    mat = ye.HystereticAdhesiveMat(loading_stiffness=500, plasticity_depth=1.0, static_friction=0,
-                                   normal_viscosity=0)
+    mat = ye.HystereticAdhesiveMat(loading_stiffness=500, plasticity_depth=1.0, static_friction=0, normal_viscosity=0)
     assert mat.loading_stiffness == mat.unloading_stiffness_max  # k1 = kp: elastic
     mat.adhesion_stiffness = 200
     assert mat.adhesion_stiffness == 200
@@ -162,10 +164,13 @@ def test_coulomb_reference_switch():
 
 
 def test_pickle_copy_and_repr_round_trip():
-    mat = ye.HystereticAdhesiveMat(adhesion_stiffness=200, plasticity_depth=0.07,
-                                   coulomb_reference="absolute")
-    for clone in (pickle.loads(pickle.dumps(mat)), copy.copy(mat), copy.deepcopy(mat),
-                  eval(repr(mat), {"HystereticAdhesiveMat": ye.HystereticAdhesiveMat})):
+    mat = ye.HystereticAdhesiveMat(adhesion_stiffness=200, plasticity_depth=0.07, coulomb_reference="absolute")
+    for clone in (
+        pickle.loads(pickle.dumps(mat)),
+        copy.copy(mat),
+        copy.deepcopy(mat),
+        eval(repr(mat), {"HystereticAdhesiveMat": ye.HystereticAdhesiveMat}),
+    ):
         assert clone == mat and clone is not mat
         assert clone.values() == mat.values()
     other = copy.copy(mat)
@@ -175,9 +180,13 @@ def test_pickle_copy_and_repr_round_trip():
 
 def test_ip2_mixing_rules():
     a = ye.HystereticAdhesiveMat(loading_stiffness=100, static_friction=0.2, plasticity_depth=0.05)
-    b = ye.HystereticAdhesiveMat(loading_stiffness=300, unloading_stiffness_max=1500,
-                                 static_friction=0.5, plasticity_depth=0.15,
-                                 adhesion_stiffness=200)
+    b = ye.HystereticAdhesiveMat(
+        loading_stiffness=300,
+        unloading_stiffness_max=1500,
+        static_friction=0.5,
+        plasticity_depth=0.15,
+        adhesion_stiffness=200,
+    )
     p = ye.ip2(a, b)
     assert p.loading_stiffness == pytest.approx(2 * 100 * 300 / 400)  # 2ab/(a+b)
     assert p.unloading_stiffness_max == pytest.approx(2 * 500 * 1500 / 2000)

@@ -74,7 +74,7 @@ def test_reload_after_adhesive_branch(two_spheres):
     delta_m = 0.5 * (delta_b + math.sqrt(delta_b**2 + 4 * (100 + kc) * delta_b / K))
     d = path([0, PEAK, delta_b, 0.99 * delta_m], PEAK / 20000)
     fn, dmax = ye.normal_force_path(two_spheres(kc), d, A, A)
-    start = int(np.argmax(d)) + int(np.argmin(d[np.argmax(d):])) + 1
+    start = int(np.argmax(d)) + int(np.argmin(d[np.argmax(d) :])) + 1
     line = -kc * delta_b + (100 + K * delta_m) * (d[start:] - delta_b)
     assert np.abs(fn[start:] - line).max() < 1e-3 * kc * delta_b
     assert dmax[-1] == pytest.approx(delta_m, rel=1e-3)
@@ -113,8 +113,9 @@ def test_viscous_term_is_linear_in_the_approach_rate():
 
 def test_contact_probe_coulomb_sliding_and_swap():
     kc, mu = 100.0, 0.3
-    mat = ye.HystereticAdhesiveMat(adhesion_stiffness=kc, static_friction=mu, dynamic_friction=mu,
-                                   normal_viscosity=0, tangential_viscosity=0)
+    mat = ye.HystereticAdhesiveMat(
+        adhesion_stiffness=kc, static_friction=mu, dynamic_friction=mu, normal_viscosity=0, tangential_viscosity=0
+    )
     delta = PEAK
     # Load along the line of centres, then shear sphere i along x at 1 m/s at constant overlap.
     d_load = path([0, delta], delta / 200)[1:]
@@ -123,7 +124,7 @@ def test_contact_probe_coulomb_sliding_and_swap():
     xi = np.column_stack([np.zeros_like(z), np.zeros_like(z), z])
     xj = np.zeros_like(xi)
     vi = np.zeros_like(xi)
-    vi[len(d_load):, 0] = 1.0
+    vi[len(d_load) :, 0] = 1.0
     r = ye.contact_probe(mat, A, A, xi, xj, 1e-6, velocities_i=vi)
     assert r["overlap"] == pytest.approx(np.concatenate([d_load, np.full(n_shear, delta)]))
     fn = r["normal_force"][-1]

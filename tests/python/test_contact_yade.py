@@ -1,9 +1,10 @@
 """Cross-check of our contact kernel against real YADE.
 
 Reference: YADE 2023.02a (Debian ``yade``), built-in LudingMat /
-Ip2_LudingMat_LudingMat_LudingPhys / Law2_ScGeom_LudingPhys_Basic, driven by scenarios/yade/law_probe_yade.py (regenerate by running that
-script; nothing is stored). Our side: ``yade_ext.normal_force_path`` (the engine's kernel) driven
-through exactly the overlaps and approach rates YADE recorded, step by step.
+Ip2_LudingMat_LudingMat_LudingPhys / Law2_ScGeom_LudingPhys_Basic, driven by
+scenarios/yade/law_probe_yade.py (regenerate by running that script; nothing is stored). Our side:
+``yade_ext.normal_force_path`` (the engine's kernel) driven through exactly the overlaps and
+approach rates YADE recorded, step by step.
 
 Tolerance: with ``--settle`` (extra steps that remove YADE's one-step lag of k2, see the law's
 README) the normal forces agree at every step to |f_ours - f_yade| <= 1e-9 |f_yade| + 1e-12 N
@@ -29,15 +30,16 @@ SCRIPT = os.path.join(REPO, "scenarios", "yade", "law_probe_yade.py")
 RTOL, ATOL = 1e-9, 1e-12  # [1], [N]
 
 # YADE is a dependency (scripts/bootstrap.sh installs it): without it these tests fail, not skip.
-assert shutil.which("yade"), "the `yade` command (Debian package yade, installed by scripts/bootstrap.sh) is not on PATH"
+assert shutil.which(
+    "yade"
+), "the `yade` command (Debian package yade, installed by scripts/bootstrap.sh) is not on PATH"
 
 # name: (kp, k1, kc, phi_f, gamma_n, path in units of the radius)
 SCENARIOS = {
     # the contact_loop example: loading, unloading into adhesion, separation, limit branch
     "loop_example": (500, 100, 200, 0.05, 0.0, "0,0.06,0.02,0,0.10,0.03,-0.01"),
     # reversals on the adhesive branch, reloads, limit branch, strong adhesion
-    "adhesive_reversals": (500, 100, 500, 0.05, 0.0,
-                           "0,0.02,0.003,0.015,0.001,0.08,0.02,0.07,0.005,0.01,-0.01"),
+    "adhesive_reversals": (500, 100, 500, 0.05, 0.0, "0,0.02,0.003,0.015,0.001,0.08,0.02,0.07,0.005,0.01,-0.01"),
     # no adhesion, another stiffness ratio and plasticity depth
     "plastic_only": (300, 100, 0, 0.2, 0.0, "0,0.05,0.2,0.08,0.23,0.01,0.02,0"),
     # normal viscosity: YADE's G0 and our gamma_n enter the normal force the same way
@@ -47,15 +49,42 @@ SCENARIOS = {
 
 def run_yade(tmp_path, name, kp, k1, kc, phi_f, gamma_n, path, settle=True):
     out = tmp_path / f"{name}{'' if settle else '_plain'}.csv"
-    cmd = ["yade", "-x", "-n", SCRIPT, "--kp", str(kp), "--k1", str(k1), "--kc", str(kc),
-           "--phi-f", str(phi_f), "--gamma-n", str(gamma_n), "--radius", "1e-3", "--path", path,
-           "--speed", "0.01", "--dt", "1e-6", "--out", str(out)] + (["--settle"] if settle else [])
+    cmd = [
+        "yade",
+        "-x",
+        "-n",
+        SCRIPT,
+        "--kp",
+        str(kp),
+        "--k1",
+        str(k1),
+        "--kc",
+        str(kc),
+        "--phi-f",
+        str(phi_f),
+        "--gamma-n",
+        str(gamma_n),
+        "--radius",
+        "1e-3",
+        "--path",
+        path,
+        "--speed",
+        "0.01",
+        "--dt",
+        "1e-6",
+        "--out",
+        str(out),
+    ] + (["--settle"] if settle else [])
     r = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, f"YADE failed:\n{r.stdout[-2000:]}\n{r.stderr[-2000:]}"
     z = np.load(str(out).replace(".csv", ".npz"))
-    mat = ye.HystereticAdhesiveMat(unloading_stiffness_max=kp, loading_stiffness=k1,
-                                   adhesion_stiffness=kc, plasticity_depth=phi_f,
-                                   normal_viscosity=gamma_n)
+    mat = ye.HystereticAdhesiveMat(
+        unloading_stiffness_max=kp,
+        loading_stiffness=k1,
+        adhesion_stiffness=kc,
+        plasticity_depth=phi_f,
+        normal_viscosity=gamma_n,
+    )
     fn, dmax = ye.normal_force_path(mat, z["overlap"], 1e-3, 1e-3, 1e-6, z["approach_rate"])
     return z, fn, dmax
 

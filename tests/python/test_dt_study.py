@@ -20,8 +20,7 @@ TINY = dict(n_particles=250, t_end=0.3, t_avg_start=0.04, avg_interval=0.02, set
 
 
 def run(args):
-    return subprocess.run(["/usr/bin/python3", SCRIPT] + args, cwd=ROOT, capture_output=True, text=True,
-                          timeout=600)
+    return subprocess.run(["/usr/bin/python3", SCRIPT] + args, cwd=ROOT, capture_output=True, text=True, timeout=600)
 
 
 @pytest.fixture(scope="module")
@@ -29,8 +28,20 @@ def study(tmp_path_factory):
     d = tmp_path_factory.mktemp("dt")
     (d / "tiny.json").write_text(json.dumps(TINY))
     out = d / "study"
-    res = run(["run", str(out), "--preset", "smoke", "--kc-ratios", "0", "--dts", "5e-6,4e-6",
-               "--config", str(d / "tiny.json")])
+    res = run(
+        [
+            "run",
+            str(out),
+            "--preset",
+            "smoke",
+            "--kc-ratios",
+            "0",
+            "--dts",
+            "5e-6,4e-6",
+            "--config",
+            str(d / "tiny.json"),
+        ]
+    )
     assert res.returncode == 0, res.stderr[-3000:]
     return out
 
@@ -86,16 +97,19 @@ def synthetic(tmp_path, mus, power=None):
     """A study directory of synthetic runs: μ per dt, the same energy record unless `power` says."""
     cfg = sb.resolve("quick", {})
     dts = sorted(mus)
-    (tmp_path / dt_study.STUDY_FILE).write_text(json.dumps(dict(preset="quick", parameters=cfg,
-                                                                kc_ratios=[0.0], dts=dts)))
+    (tmp_path / dt_study.STUDY_FILE).write_text(
+        json.dumps(dict(preset="quick", parameters=cfg, kc_ratios=[0.0], dts=dts))
+    )
     for dt in dts:
         d = tmp_path / dt_study.run_name(0.0, dt)
         make_synthetic_run(str(d), mu=mus[dt], kc_ratio=0.0, noise=0.02, seed=3)
         rng = np.random.default_rng(5)  # the same record for every dt
         p = (power or {}).get(dt, 5e-5)
-        lines = [sb.ENERGY_HEADER] + [f"{t:g},{1e-6 * (1 + 0.01 * rng.standard_normal())},2e-6,1e-3,"
-                                      f"{p * (1 + 0.02 * rng.standard_normal())},{3000 + int(rng.integers(20))},0,0"
-                                      for t in np.arange(3.0, 8.01, 0.25)]
+        lines = [sb.ENERGY_HEADER] + [
+            f"{t:g},{1e-6 * (1 + 0.01 * rng.standard_normal())},2e-6,1e-3,"
+            f"{p * (1 + 0.02 * rng.standard_normal())},{3000 + int(rng.integers(20))},0,0"
+            for t in np.arange(3.0, 8.01, 0.25)
+        ]
         (d / sb.ENERGY_FILE).write_text("\n".join(lines) + "\n")
     return tmp_path
 
@@ -118,11 +132,14 @@ def test_a_changed_energy_balance_also_fails_the_agreement(tmp_path):
     assert four["agrees"]["mu_macro"] and not four["agrees"]["drive_power_W"]
 
 
-@pytest.mark.parametrize("args,says", [
-    (["--dts", "0,4e-6"], "--dts = '0,4e-6' is invalid: must be a comma-separated list of numbers > 0"),
-    (["--dts", "1e-3"], "dt = 0.001 s is invalid: must be <="),
-    (["--kc-ratios", "-1"], "--kc-ratios = '-1' is invalid"),
-])
+@pytest.mark.parametrize(
+    "args,says",
+    [
+        (["--dts", "0,4e-6"], "--dts = '0,4e-6' is invalid: must be a comma-separated list of numbers > 0"),
+        (["--dts", "1e-3"], "dt = 0.001 s is invalid: must be <="),
+        (["--kc-ratios", "-1"], "--kc-ratios = '-1' is invalid"),
+    ],
+)
 def test_bad_input_is_one_line_and_writes_nothing(tmp_path, args, says):
     out = tmp_path / "study"
     res = run(["run", str(out), "--preset", "smoke"] + args)
@@ -143,7 +160,7 @@ def test_replicas_at_one_dt_give_the_run_to_run_spread_that_the_agreement_allows
     with_replica = synthetic(tmp_path / "a", {1e-6: 0.20, 2e-6: 0.23, 4e-6: 0.20, 4.01e-6: 0.26})
     s = dt_study.summarise(with_replica)
     spread = s["verdict"]["0"]["realisation_spread"]
-    assert spread["mu_macro"] == pytest.approx(0.06 / 2 ** 0.5, rel=0.05)  # std of two values, ddof 1
+    assert spread["mu_macro"] == pytest.approx(0.06 / 2**0.5, rel=0.05)  # std of two values, ddof 1
     assert s["verdict"]["0"]["largest_agreeing_dt"] == 4.01e-6
     without = synthetic(tmp_path / "b", {1e-6: 0.20, 2e-6: 0.23, 4e-6: 0.20})
     s = dt_study.summarise(without)

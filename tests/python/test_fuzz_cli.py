@@ -112,7 +112,7 @@ def invalid_values(name, rng):
     if hi != math.inf:
         if hi_open:
             out.append((repr(hi) if typ is float else str(int(hi)), hi))
-        above = hi + 10 ** rng.uniform(-3, 3) if typ is float else int(hi) + rng.randint(1, 10 ** 6)
+        above = hi + 10 ** rng.uniform(-3, 3) if typ is float else int(hi) + rng.randint(1, 10**6)
         out.append((repr(above) if typ is float else str(above), above))
     for g in rng.sample(GARBAGE, 3):
         out.append((g, g))
@@ -141,8 +141,7 @@ def sb_flag_cases(rng):
                 flag = [FLAG[name], text]
             extra = other_valid_flags(rng, {name}, rng.randint(0, 2))
             argv = ["--preset", preset, *extra, *flag]
-            cases.append(Case("split_bottom", f"flag-{name}", tuple(argv) + sb_out(),
-                              groups((name, FLAG[name]))))
+            cases.append(Case("split_bottom", f"flag-{name}", tuple(argv) + sb_out(), groups((name, FLAG[name]))))
     return cases
 
 
@@ -161,17 +160,32 @@ def cross_parameter_sets(rng, n_each):
         kp = rng.uniform(50, 1000)
         out.append((p, dict(kp=kp, k1=kp * rng.uniform(1.01, 10)), groups("k1", "kp")))
         ri = rng.uniform(0.01, 0.08)
-        out.append((p, dict(r_inner=ri, r_split=ri * rng.uniform(0.2, 1.0), r_outer=ri * rng.uniform(3, 6)),
-                    groups("r_inner < r_split < r_outer")))
+        out.append(
+            (
+                p,
+                dict(r_inner=ri, r_split=ri * rng.uniform(0.2, 1.0), r_outer=ri * rng.uniform(3, 6)),
+                groups("r_inner < r_split < r_outer"),
+            )
+        )
         ro = rng.uniform(0.05, 0.2)
-        out.append((p, dict(r_inner=ro * rng.uniform(0.05, 0.3), r_split=ro * rng.uniform(1.0, 2.0), r_outer=ro),
-                    groups("r_inner < r_split < r_outer")))
+        out.append(
+            (
+                p,
+                dict(r_inner=ro * rng.uniform(0.05, 0.3), r_split=ro * rng.uniform(1.0, 2.0), r_outer=ro),
+                groups("r_inner < r_split < r_outer"),
+            )
+        )
         c = base_cfg(p)
         a_max = c["mean_radius"] * (1 + c["polydispersity"])
         ri = rng.uniform(0.02, 0.05)
         ro = ri + a_max * rng.uniform(3, 11.5)
-        out.append((p, dict(r_inner=ri, r_split=0.5 * (ri + ro), r_outer=ro, wedge=360.0),
-                    groups("r_outer - r_inner", "12 largest radii")))
+        out.append(
+            (
+                p,
+                dict(r_inner=ri, r_split=0.5 * (ri + ro), r_outer=ro, wedge=360.0),
+                groups("r_outer - r_inner", "12 largest radii"),
+            )
+        )
         te = rng.uniform(0.1, 10)
         out.append((p, dict(t_end=te, t_avg_start=te * rng.uniform(1.0, 3.0)), groups("t_avg_start", "t_end")))
         wedge = math.degrees(4 * a_max / c["r_inner"]) * rng.uniform(0.05, 0.95)
@@ -179,8 +193,7 @@ def cross_parameter_sets(rng, n_each):
         kp = rng.uniform(100, 5000)
         c = base_cfg(p, kp=kp, k1=kp / 5)
         limit = sb.critical_dt_estimate(c) / 5
-        out.append((p, dict(kp=kp, k1=kp / 5, dt=limit * 10 ** rng.uniform(0.05, 3)),
-                    groups("dt", "stability limit")))
+        out.append((p, dict(kp=kp, k1=kp / 5, dt=limit * 10 ** rng.uniform(0.05, 3)), groups("dt", "stability limit")))
     for p, over, _ in out:  # invalid by construction: check it
         with pytest.raises(sb.ConfigError):
             sb.validate(base_cfg(p, **over))
@@ -196,16 +209,36 @@ def sb_cross_cases(rng):
                 argv += [f"{FLAG[n]}={v!r}"]
             cases.append(Case("split_bottom", "cross-flags", tuple(argv) + sb_out(), exp))
         else:
-            cases.append(Case("split_bottom", "cross-config", ("--preset", p, "--config", f"{D}/c.json") + sb_out(),
-                              exp, (("c.json", js(over)),)))
+            cases.append(
+                Case(
+                    "split_bottom",
+                    "cross-config",
+                    ("--preset", p, "--config", f"{D}/c.json") + sb_out(),
+                    exp,
+                    (("c.json", js(over)),),
+                )
+            )
     return cases
 
 
 def unknown_flag_names(rng, n):
     names, seen = [], set()
     letters = "abcdefghijklmnopqrstuvwxyz"
-    fixed = ["--n_particles", "--kc_ratio", "--r-inner2", "--wedges", "--presets", "--dt2", "--outdir",
-             "--config-file", "--Kp", "--KC-RATIO", "--resume-from", "--thread-count", "--seed_"]
+    fixed = [
+        "--n_particles",
+        "--kc_ratio",
+        "--r-inner2",
+        "--wedges",
+        "--presets",
+        "--dt2",
+        "--outdir",
+        "--config-file",
+        "--Kp",
+        "--KC-RATIO",
+        "--resume-from",
+        "--thread-count",
+        "--seed_",
+    ]
     while len(names) < n:
         cand = fixed.pop() if fixed else "--" + "".join(rng.choice(letters + "-") for _ in range(rng.randint(3, 12)))
         if cand in seen or cand.endswith("-") or any(f.startswith(cand) for f in ALL_SB_FLAGS):
@@ -228,14 +261,14 @@ def sb_argparse_cases(rng):
     cases = []
     for flag in unknown_flag_names(rng, 18):
         tail = [] if rng.random() < 0.5 else [rng.choice(["1", "0.5", "smoke", "x"])]
-        cases.append(Case("split_bottom", "unknown-flag", ("--preset", "smoke", flag, *tail) + sb_out(),
-                          groups(flag)))
+        cases.append(Case("split_bottom", "unknown-flag", ("--preset", "smoke", flag, *tail) + sb_out(), groups(flag)))
     for p in ambiguous_prefixes():
         cases.append(Case("split_bottom", "ambiguous-flag", (p, "1") + sb_out(), groups(p)))
     names = rng.sample(list(sb.PARAM), 10)
     for n in names:  # missing value: the flag is followed by another flag
-        cases.append(Case("split_bottom", "missing-value", ("--preset", "smoke", FLAG[n], "--quiet") + sb_out(),
-                          groups(FLAG[n])))
+        cases.append(
+            Case("split_bottom", "missing-value", ("--preset", "smoke", FLAG[n], "--quiet") + sb_out(), groups(FLAG[n]))
+        )
     for f in ("--preset", "--out", "--config", "--resume", "--kc-ratios", rng.choice(list(FLAG.values()))):
         cases.append(Case("split_bottom", "missing-value-at-end", ("--quiet", f), groups(f)))
     for junk in ("smoke", "results/x", "-", "kp=500"):
@@ -248,35 +281,79 @@ def sb_misc_cases(rng):
     cases = []
     for text in ("abc", ",", "0,,x", "nan", "0,inf", "-1", "0;0.2", "1 2", "0x10", "0.1,-0.2", "inf"):
         form = ("--kc-ratios", text) if not text.startswith("-") else (f"--kc-ratios={text}",)
-        cases.append(Case("split_bottom", "kc-ratios", ("--preset", "smoke", *form) + sb_out(),
-                          groups("--kc-ratios")))
+        cases.append(Case("split_bottom", "kc-ratios", ("--preset", "smoke", *form) + sb_out(), groups("--kc-ratios")))
     for p in ("nonsense", "", "SMOKE", "smoke ", "paper2", "quick,smoke", "Quick"):
         cases.append(Case("split_bottom", "preset", ("--preset", p) + sb_out(), groups("preset")))
     # An --out that is an existing file.
-    cases.append(Case("split_bottom", "out-is-file", ("--preset", "smoke", "--n-particles", "0", "--out", f"{D}/f"),
-                      groups("n_particles"), (("f", b"x"),)))
-    cases.append(Case("split_bottom", "out-is-file", ("--preset", "smoke", "--out", f"{D}/f"),
-                      groups(("--out", "not a directory")), (("f", b"x"),)))
+    cases.append(
+        Case(
+            "split_bottom",
+            "out-is-file",
+            ("--preset", "smoke", "--n-particles", "0", "--out", f"{D}/f"),
+            groups("n_particles"),
+            (("f", b"x"),),
+        )
+    )
+    cases.append(
+        Case(
+            "split_bottom",
+            "out-is-file",
+            ("--preset", "smoke", "--out", f"{D}/f"),
+            groups(("--out", "not a directory")),
+            (("f", b"x"),),
+        )
+    )
     return cases
 
 
 def cfg_case(kind, content, expect, extra=(), name="c.json"):
     files = ((name, content),) if content is not None else ()
-    return Case("split_bottom", kind, ("--preset", "smoke", *extra, "--config", f"{D}/{name}") + sb_out(),
-                expect, files)
+    return Case(
+        "split_bottom", kind, ("--preset", "smoke", *extra, "--config", f"{D}/{name}") + sb_out(), expect, files
+    )
 
 
 def sb_config_cases(rng):
     cases = []
     file_expect = groups("--config", "c.json")
     # Files that are not JSON objects of parameters.
-    cases.append(Case("split_bottom", "config-missing", ("--config", f"{D}/nope.json") + sb_out(),
-                      groups("--config", "nope.json")))
-    cases.append(Case("split_bottom", "config-directory", ("--config", f"{D}/cfgdir") + sb_out(),
-                      groups("--config", "cfgdir"), (("cfgdir", None),)))
-    texts = [b"", b" ", b"\xff\xfe{}", b'\xef\xbb\xbf{"kp": 500}', b"{", b"}", b'{"kp": 500,}', b"{'kp': 500}",
-             b'{"kp": 500 // comment\n}', b'{"kp": }', b"[]", b"[1, 2]", b'"smoke"', b"42", b"null", b"true",
-             b'{"parameters": 5}', b'{"parameters": []}', b"\x00\x01\x02", b'{"kp": 500}{"kp": 1}', b"NaN"]
+    cases.append(
+        Case(
+            "split_bottom", "config-missing", ("--config", f"{D}/nope.json") + sb_out(), groups("--config", "nope.json")
+        )
+    )
+    cases.append(
+        Case(
+            "split_bottom",
+            "config-directory",
+            ("--config", f"{D}/cfgdir") + sb_out(),
+            groups("--config", "cfgdir"),
+            (("cfgdir", None),),
+        )
+    )
+    texts = [
+        b"",
+        b" ",
+        b"\xff\xfe{}",
+        b'\xef\xbb\xbf{"kp": 500}',
+        b"{",
+        b"}",
+        b'{"kp": 500,}',
+        b"{'kp': 500}",
+        b'{"kp": 500 // comment\n}',
+        b'{"kp": }',
+        b"[]",
+        b"[1, 2]",
+        b'"smoke"',
+        b"42",
+        b"null",
+        b"true",
+        b'{"parameters": 5}',
+        b'{"parameters": []}',
+        b"\x00\x01\x02",
+        b'{"kp": 500}{"kp": 1}',
+        b"NaN",
+    ]
     for t in texts:
         exp = groups("--config", "c.json", "parameters") if b"parameters" in t else file_expect
         cases.append(cfg_case("config-not-an-object", t, exp))
@@ -295,8 +372,21 @@ def sb_config_cases(rng):
         cut = rng.randint(1, len(full) - 2)
         cases.append(cfg_case("config-truncated", full[:cut].encode(), file_expect))
     # Unknown keys.
-    near = ["kc-ratio", "KP", "n_particle", "radius", "dt_", "Preset", "", "kc_ratios", "out", "resume",
-            "mean radius", "r_inner ", "threads\u200b"]
+    near = [
+        "kc-ratio",
+        "KP",
+        "n_particle",
+        "radius",
+        "dt_",
+        "Preset",
+        "",
+        "kc_ratios",
+        "out",
+        "resume",
+        "mean radius",
+        "r_inner ",
+        "threads\u200b",
+    ]
     for k in near + ["".join(rng.choice("abcdefghijk_") for _ in range(rng.randint(2, 9))) for _ in range(4)]:
         if k in sb.PARAM or k == "preset":
             continue
@@ -314,14 +404,24 @@ def sb_config_cases(rng):
         lit = rng.choice(["NaN", "Infinity", "-Infinity", "1e400", "-1e400"])
         cases.append(cfg_case("config-nonfinite", f'{{"{n}": {lit}}}'.encode(), groups(n)))
     for n in numeric:
-        vals = [v for _, v in invalid_values(n, rng) if isinstance(v, (int, float)) and not isinstance(v, bool)
-                and math.isfinite(v)]
+        vals = [
+            v
+            for _, v in invalid_values(n, rng)
+            if isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+        ]
         v = rng.choice(vals)
         cases.append(cfg_case("config-out-of-range", js({n: v}), groups(n)))
     # The preset key.
     for p in ("nonsense", 5, None, ["smoke"], {}, "", True):
-        cases.append(Case("split_bottom", "config-preset", ("--config", f"{D}/c.json") + sb_out(),
-                          groups("preset"), (("c.json", js({"preset": p})),)))
+        cases.append(
+            Case(
+                "split_bottom",
+                "config-preset",
+                ("--config", f"{D}/c.json") + sb_out(),
+                groups("preset"),
+                (("c.json", js({"preset": p})),),
+            )
+        )
     # A full config.json form with a bad parameter.
     for n in rng.sample(numeric, 4):
         v = rng.choice([v for _, v in invalid_values(n, rng) if isinstance(v, (int, float)) and math.isfinite(v)])
@@ -330,8 +430,9 @@ def sb_config_cases(rng):
     # File and flags together: a valid file with a bad flag, a bad file with a bad flag.
     for n in rng.sample(numeric, 5):
         text = rng.choice([t for t, _ in invalid_values(n, rng)])
-        cases.append(cfg_case("config-valid-flag-bad", js({"kc_ratio": 0.2}), groups((n, FLAG[n])),
-                              extra=(f"{FLAG[n]}={text}",)))
+        cases.append(
+            cfg_case("config-valid-flag-bad", js({"kc_ratio": 0.2}), groups((n, FLAG[n])), extra=(f"{FLAG[n]}={text}",))
+        )
     for n in rng.sample(numeric, 4):
         cases.append(cfg_case("config-bad-flag-bad", js({n: -1.5}), groups((n, FLAG[n])), extra=(f"{FLAG[n]}=nan",)))
     cases.append(cfg_case("config-duplicate-key", b'{"kp": 500, "kp": -1}', groups("kp")))
@@ -350,8 +451,9 @@ def run_dir_files(params=None, kc=0.0, checkpoint=b"x", config=None, extra=()):
 
 
 def good_state_npz_truncated():
-    return npz_bytes(checkpoint_version=np.array(sb.CHECKPOINT_VERSION), time=np.array(0.1),
-                     position=np.zeros((50, 3)))[:-40]
+    return npz_bytes(
+        checkpoint_version=np.array(sb.CHECKPOINT_VERSION), time=np.array(0.1), position=np.zeros((50, 3))
+    )[:-40]
 
 
 def sb_resume_cases(rng):
@@ -361,21 +463,51 @@ def sb_resume_cases(rng):
         Case("split_bottom", "resume-empty-dir", R, groups("config.json"), (("run", None),)),
         Case("split_bottom", "resume-config-garbage", R, groups("config.json"), run_dir_files(config=b"{garbage")),
         Case("split_bottom", "resume-config-not-utf8", R, groups("config.json"), run_dir_files(config=b"\xff\xfe")),
-        Case("split_bottom", "resume-config-no-kc", R, groups("config.json"),
-             run_dir_files(config=js({"parameters": sb.PRESETS["smoke"]}))),
-        Case("split_bottom", "resume-config-no-parameters", R, groups("config.json"),
-             run_dir_files(config=js({"kc_ratio": 0.0}))),
+        Case(
+            "split_bottom",
+            "resume-config-no-kc",
+            R,
+            groups("config.json"),
+            run_dir_files(config=js({"parameters": sb.PRESETS["smoke"]})),
+        ),
+        Case(
+            "split_bottom",
+            "resume-config-no-parameters",
+            R,
+            groups("config.json"),
+            run_dir_files(config=js({"kc_ratio": 0.0})),
+        ),
         # (a run directory without a checkpoint is not bad input: --resume starts it again,
         # tests/python/test_resume_any_phase.py)
-        Case("split_bottom", "resume-checkpoint-is-dir", R, groups("checkpoint/state.npz"),
-             run_dir_files(checkpoint=None, extra=(("run/checkpoint/state.npz", None),))),
+        Case(
+            "split_bottom",
+            "resume-checkpoint-is-dir",
+            R,
+            groups("checkpoint/state.npz"),
+            run_dir_files(checkpoint=None, extra=(("run/checkpoint/state.npz", None),)),
+        ),
         Case("split_bottom", "resume-checkpoint-empty", R, groups("state.npz"), run_dir_files(checkpoint=b"")),
-        Case("split_bottom", "resume-checkpoint-garbage", R, groups("state.npz"),
-             run_dir_files(checkpoint=b"PK\x03\x04" + bytes(rng.randrange(256) for _ in range(64)))),
-        Case("split_bottom", "resume-checkpoint-truncated", R, groups("state.npz"),
-             run_dir_files(checkpoint=good_state_npz_truncated())),
-        Case("split_bottom", "resume-checkpoint-foreign", R, groups("state.npz", "version"),
-             run_dir_files(checkpoint=npz_bytes(foo=np.arange(3)))),
+        Case(
+            "split_bottom",
+            "resume-checkpoint-garbage",
+            R,
+            groups("state.npz"),
+            run_dir_files(checkpoint=b"PK\x03\x04" + bytes(rng.randrange(256) for _ in range(64))),
+        ),
+        Case(
+            "split_bottom",
+            "resume-checkpoint-truncated",
+            R,
+            groups("state.npz"),
+            run_dir_files(checkpoint=good_state_npz_truncated()),
+        ),
+        Case(
+            "split_bottom",
+            "resume-checkpoint-foreign",
+            R,
+            groups("state.npz", "version"),
+            run_dir_files(checkpoint=npz_bytes(foo=np.arange(3))),
+        ),
         Case("split_bottom", "resume-bad-threads", R + ("--threads", "-1"), groups("threads"), run_dir_files()),
         Case("split_bottom", "resume-bad-t-end", R + ("--t-end", "nan"), groups("t_end"), run_dir_files()),
         Case("split_bottom", "resume-bad-flag-value", R + ("--kp", "abc"), groups("kp"), run_dir_files()),
@@ -383,8 +515,15 @@ def sb_resume_cases(rng):
     for n in rng.sample([n for n in sb.PARAM if sb.PARAM[n][2] is not str], 6):
         v = rng.choice([v for _, v in invalid_values(n, rng) if isinstance(v, (int, float)) and math.isfinite(v)])
         cases.append(Case("split_bottom", "resume-config-bad-parameter", R, groups(n), run_dir_files(params={n: v})))
-    cases.append(Case("split_bottom", "resume-config-inconsistent", R, groups("r_inner < r_split < r_outer"),
-                      run_dir_files(params=dict(r_split=0.07))))
+    cases.append(
+        Case(
+            "split_bottom",
+            "resume-config-inconsistent",
+            R,
+            groups("r_inner < r_split < r_outer"),
+            run_dir_files(params=dict(r_split=0.07)),
+        )
+    )
     return cases
 
 
@@ -405,18 +544,33 @@ def contact_loop_cases(rng):
     cases.append(Case("contact_loop", "too-many-steps", ("--speed", "1e-12") + cl_out(), groups("--speed")))
     for p in ("0", "", "0,abc", "0,0.6", "0,-1.5", "nan,0", "0;0.1", "0,inf", "0,,0.1", "0.1", "a,b,c", "0,0.05,9"):
         cases.append(Case("contact_loop", "path", (f"--path={p}",) + cl_out(), groups("--path")))
-    bad = {"--kp": ["-1", "0", "nan", "inf"], "--k1": ["-1", "0", "600"], "--kc": ["-1", "nan"],
-           "--phi-f": ["0", "1.5", "-0.1"], "--gamma-n": ["-1", "inf"], "--kt": ["-2", "nan"],
-           "--mu": ["-1", "nan"], "--gamma-t": ["-1e-3", "inf"], "--density": ["0", "-2000", "nan"]}
+    bad = {
+        "--kp": ["-1", "0", "nan", "inf"],
+        "--k1": ["-1", "0", "600"],
+        "--kc": ["-1", "nan"],
+        "--phi-f": ["0", "1.5", "-0.1"],
+        "--gamma-n": ["-1", "inf"],
+        "--kt": ["-2", "nan"],
+        "--mu": ["-1", "nan"],
+        "--gamma-t": ["-1e-3", "inf"],
+        "--density": ["0", "-2000", "nan"],
+    }
     for opt, vals in bad.items():
         for v in vals:
             cases.append(Case("contact_loop", f"material{opt}", (f"{opt}={v}",) + cl_out(), groups(opt)))
     for opt in rng.sample(list(bad), 4):
-        cases.append(Case("contact_loop", "material-garbage", (opt, rng.choice(["abc", "1,2", "x1"])) + cl_out(),
-                          groups(opt)))
+        cases.append(
+            Case("contact_loop", "material-garbage", (opt, rng.choice(["abc", "1,2", "x1"])) + cl_out(), groups(opt))
+        )
     for v in ("foo", "", "Shifted"):
-        cases.append(Case("contact_loop", "coulomb-reference", ("--coulomb-reference", v) + cl_out(),
-                          groups("--coulomb-reference")))
+        cases.append(
+            Case(
+                "contact_loop",
+                "coulomb-reference",
+                ("--coulomb-reference", v) + cl_out(),
+                groups("--coulomb-reference"),
+            )
+        )
     for f in ("--bogus", "--radius2", "--paths", "--kc_ratio"):
         cases.append(Case("contact_loop", "unknown-flag", (f, "1") + cl_out(), groups(f)))
     for f in ("--kp", "--path", "--dt"):
@@ -427,8 +581,13 @@ def contact_loop_cases(rng):
 # ------------------------------------------------------------------------------------------------
 # python3 -m analysis
 # ------------------------------------------------------------------------------------------------
-ANA_CFG = dict(kc_ratio=0.0, material=dict(density=2000.0),
-               geometry=dict(r_inner=0.02, r_split=0.045, r_outer=0.06), mean_radius=1.1e-3, f_rotation=0.1)
+ANA_CFG = dict(
+    kc_ratio=0.0,
+    material=dict(density=2000.0),
+    geometry=dict(r_inner=0.02, r_split=0.045, r_outer=0.06),
+    mean_radius=1.1e-3,
+    f_rotation=0.1,
+)
 
 
 def ana_fields(**over):
@@ -453,11 +612,13 @@ def ana_out():
 def analysis_cases(rng):
     cases = []
     run = (f"{D}/run",)
-    for opt, vals in {"--nu-surface": ["0", "1", "2", "-0.5", "nan", "abc", "inf"],
-                      "--gamma-dot-c": ["0", "-1", "nan", "inf", "abc"],
-                      "--wall-margin": ["-1", "nan", "inf", "abc"],
-                      "--mu-reference": ["0", "-1", "nan"],
-                      "--depths": ["0", "1", "1.5", "abc", "nan"]}.items():
+    for opt, vals in {
+        "--nu-surface": ["0", "1", "2", "-0.5", "nan", "abc", "inf"],
+        "--gamma-dot-c": ["0", "-1", "nan", "inf", "abc"],
+        "--wall-margin": ["-1", "nan", "inf", "abc"],
+        "--mu-reference": ["0", "-1", "nan"],
+        "--depths": ["0", "1", "1.5", "abc", "nan"],
+    }.items():
         for v in vals:
             cases.append(Case("analysis", f"flag{opt}", run + (f"{opt}={v}",) + ana_out(), groups(opt)))
     cases.append(Case("analysis", "depths-one-bad", run + ("--depths", "0.5", "x") + ana_out(), groups("--depths")))
@@ -467,8 +628,9 @@ def analysis_cases(rng):
     cases.append(Case("analysis", "missing-value", run + ("--no-figures", "--out"), groups("--out")))
     cases.append(Case("analysis", "no-run-dir", ana_out(), groups("RUN_DIR")))
     cases.append(Case("analysis", "compare-one", ("--compare", f"{D}/run") + ana_out(), groups("--compare")))
-    cases.append(Case("analysis", "labels-count", (f"{D}/a", f"{D}/b", "--labels", "x") + ana_out(),
-                      groups("--labels")))
+    cases.append(
+        Case("analysis", "labels-count", (f"{D}/a", f"{D}/b", "--labels", "x") + ana_out(), groups("--labels"))
+    )
     # Broken run directories.
     cases.append(Case("analysis", "dir-missing", (f"{D}/nope",) + ana_out(), groups("nope")))
     cases.append(Case("analysis", "dir-is-file", (f"{D}/f",) + ana_out(), groups("run directory"), (("f", b"x"),)))
@@ -480,34 +642,77 @@ def analysis_cases(rng):
             if key == "kc_ratio" and v == -1.0:
                 continue  # kc_ratio may be any finite number for the analysis
             c = dict(ANA_CFG, **{key: v})
-            cases.append(Case("analysis", "config-bad-key", run + ana_out(), groups("config.json", key),
-                              ana_run(cfg=c)))
+            cases.append(
+                Case("analysis", "config-bad-key", run + ana_out(), groups("config.json", key), ana_run(cfg=c))
+            )
     c = dict(ANA_CFG)
     del c["material"]
     cases.append(Case("analysis", "config-missing-key", run + ana_out(), groups("material.density"), ana_run(cfg=c)))
     c = dict(ANA_CFG, geometry=dict(r_inner=0.05, r_split=0.045, r_outer=0.06))
-    cases.append(Case("analysis", "config-geometry", run + ana_out(), groups("r_inner < r_split < r_outer"),
-                      ana_run(cfg=c)))
+    cases.append(
+        Case("analysis", "config-geometry", run + ana_out(), groups("r_inner < r_split < r_outer"), ana_run(cfg=c))
+    )
     cases.append(Case("analysis", "fields-missing", run + ana_out(), groups("fields.npz"), ana_run(fields=False)))
     for fb in (b"", b"garbage", b"PK\x03\x04xx"):
         cases.append(Case("analysis", "fields-garbage", run + ana_out(), groups("fields.npz"), ana_run(fields=fb)))
     for k in rng.sample(["volume_fraction", "density", "omega", "strain_rate", "p", "tau", "r", "z"], 4):
-        cases.append(Case("analysis", "fields-missing-key", run + ana_out(), groups("fields.npz", k),
-                          ana_run(fields=ana_fields(**{k: None}))))
-    for over, word in ((dict(r=np.ones((2, 3))), "'r'"), (dict(z=np.array([0.0, 1.0])), "'z'"),
-                       (dict(r=np.array([0.05, 0.04, 0.03, 0.02, 0.01])), "'r'"),
-                       (dict(tau=np.ones((4, 5))), "'tau'"), (dict(p=np.full((5, 4), "x")), "'p'"),
-                       (dict(sigma=np.ones((5, 4, 3))), "'sigma'")):
-        cases.append(Case("analysis", "fields-bad-array", run + ana_out(), groups("fields.npz", word),
-                          ana_run(fields=ana_fields(**over))))
-    part = npz_bytes(position=np.zeros((3, 2)), radius=np.ones(3), kind=np.zeros(3), displacement_per_second=np.zeros(3))
-    cases.append(Case("analysis", "particles-bad", run + ana_out(), groups("particles.npz"),
-                      ana_run(extra=(("run/particles.npz", part),))))
-    cases.append(Case("analysis", "particles-missing-key", run + ana_out(), groups("particles.npz", "radius"),
-                      ana_run(extra=(("run/particles.npz", npz_bytes(position=np.zeros((3, 3)))),))))
+        cases.append(
+            Case(
+                "analysis",
+                "fields-missing-key",
+                run + ana_out(),
+                groups("fields.npz", k),
+                ana_run(fields=ana_fields(**{k: None})),
+            )
+        )
+    for over, word in (
+        (dict(r=np.ones((2, 3))), "'r'"),
+        (dict(z=np.array([0.0, 1.0])), "'z'"),
+        (dict(r=np.array([0.05, 0.04, 0.03, 0.02, 0.01])), "'r'"),
+        (dict(tau=np.ones((4, 5))), "'tau'"),
+        (dict(p=np.full((5, 4), "x")), "'p'"),
+        (dict(sigma=np.ones((5, 4, 3))), "'sigma'"),
+    ):
+        cases.append(
+            Case(
+                "analysis",
+                "fields-bad-array",
+                run + ana_out(),
+                groups("fields.npz", word),
+                ana_run(fields=ana_fields(**over)),
+            )
+        )
+    part = npz_bytes(
+        position=np.zeros((3, 2)), radius=np.ones(3), kind=np.zeros(3), displacement_per_second=np.zeros(3)
+    )
+    cases.append(
+        Case(
+            "analysis",
+            "particles-bad",
+            run + ana_out(),
+            groups("particles.npz"),
+            ana_run(extra=(("run/particles.npz", part),)),
+        )
+    )
+    cases.append(
+        Case(
+            "analysis",
+            "particles-missing-key",
+            run + ana_out(),
+            groups("particles.npz", "radius"),
+            ana_run(extra=(("run/particles.npz", npz_bytes(position=np.zeros((3, 3)))),)),
+        )
+    )
     for sb_ in (b"{", b"[1]"):
-        cases.append(Case("analysis", "run-stats-bad", run + ana_out(), groups("run_stats.json"),
-                          ana_run(extra=(("run/run_stats.json", sb_),))))
+        cases.append(
+            Case(
+                "analysis",
+                "run-stats-bad",
+                run + ana_out(),
+                groups("run_stats.json"),
+                ana_run(extra=(("run/run_stats.json", sb_),)),
+            )
+        )
     return cases
 
 
@@ -522,53 +727,123 @@ def fixed_bug_cases():
     smoke = sb.run_config_json(sb.resolve("smoke", {}), 0.0, {})
     return [
         # split_bottom.resume_run: config.json decoding caught only ValueError/KeyError.
-        Case("split_bottom", "resume-config-top-level-list", R, groups("config.json"),
-             run_dir_files(config=b"[1, 2]")),
-        Case("split_bottom", "resume-config-kc-null", R, groups("config.json"),
-             run_dir_files(config=js(dict(smoke, kc_ratio=None)))),
-        Case("split_bottom", "resume-config-kc-bool", R, groups("config.json", "kc_ratio"),
-             run_dir_files(config=js(dict(smoke, kc_ratio=True)))),
-        Case("split_bottom", "resume-config-parameters-list", R, groups("config.json"),
-             run_dir_files(config=js(dict(smoke, parameters=[1, 2])))),
-        Case("split_bottom", "resume-config-deeply-nested", R, groups("config.json"),
-             run_dir_files(config=DEEP_JSON)),
+        Case("split_bottom", "resume-config-top-level-list", R, groups("config.json"), run_dir_files(config=b"[1, 2]")),
+        Case(
+            "split_bottom",
+            "resume-config-kc-null",
+            R,
+            groups("config.json"),
+            run_dir_files(config=js(dict(smoke, kc_ratio=None))),
+        ),
+        Case(
+            "split_bottom",
+            "resume-config-kc-bool",
+            R,
+            groups("config.json", "kc_ratio"),
+            run_dir_files(config=js(dict(smoke, kc_ratio=True))),
+        ),
+        Case(
+            "split_bottom",
+            "resume-config-parameters-list",
+            R,
+            groups("config.json"),
+            run_dir_files(config=js(dict(smoke, parameters=[1, 2]))),
+        ),
+        Case("split_bottom", "resume-config-deeply-nested", R, groups("config.json"), run_dir_files(config=DEEP_JSON)),
         # split_bottom.resume_run: the checkpoint's arrays were decoded outside any try.
-        Case("split_bottom", "resume-checkpoint-missing-keys", R, groups("state.npz"),
-             run_dir_files(checkpoint=npz_bytes(checkpoint_version=np.array(sb.CHECKPOINT_VERSION)))),
-        Case("split_bottom", "resume-checkpoint-version-array", R, groups("state.npz"),
-             run_dir_files(checkpoint=npz_bytes(checkpoint_version=np.arange(3)))),
-        Case("split_bottom", "resume-checkpoint-version-text", R, groups("state.npz"),
-             run_dir_files(checkpoint=npz_bytes(checkpoint_version=np.array("abc")))),
+        Case(
+            "split_bottom",
+            "resume-checkpoint-missing-keys",
+            R,
+            groups("state.npz"),
+            run_dir_files(checkpoint=npz_bytes(checkpoint_version=np.array(sb.CHECKPOINT_VERSION))),
+        ),
+        Case(
+            "split_bottom",
+            "resume-checkpoint-version-array",
+            R,
+            groups("state.npz"),
+            run_dir_files(checkpoint=npz_bytes(checkpoint_version=np.arange(3))),
+        ),
+        Case(
+            "split_bottom",
+            "resume-checkpoint-version-text",
+            R,
+            groups("state.npz"),
+            run_dir_files(checkpoint=npz_bytes(checkpoint_version=np.array("abc"))),
+        ),
         # split_bottom: RecursionError (a RuntimeError) was reported as a blow-up, exit 3.
         cfg_case("config-deeply-nested", DEEP_JSON, groups("--config", "c.json")),
         # split_bottom: --kc-ratios "" was ignored (a single run started) instead of refused.
-        Case("split_bottom", "kc-ratios-empty", ("--preset", "smoke", "--kc-ratios", "") + sb_out(),
-             groups("--kc-ratios")),
+        Case(
+            "split_bottom",
+            "kc-ratios-empty",
+            ("--preset", "smoke", "--kc-ratios", "") + sb_out(),
+            groups("--kc-ratios"),
+        ),
         # argparse (Python 3.11) turns "--flag=--" into the value [] (not a string): split_bottom
         # then failed with a TypeError traceback, and an empty list is falsy, so "--config=--" /
         # "--resume=--" were silently ignored and a run of the default preset started (and
         # "--out=--" wrote to the default results/ folder).
-        Case("split_bottom", "flag-equals-double-dash", ("--preset", "smoke", "--kp=--") + sb_out(),
-             groups("--kp")),
-        Case("split_bottom", "config-equals-double-dash", ("--preset", "smoke", "--config=--") + sb_out(),
-             groups("--config")),
-        Case("split_bottom", "resume-equals-double-dash", ("--resume=--", "--quiet") + sb_out(),
-             groups("--resume")),
+        Case("split_bottom", "flag-equals-double-dash", ("--preset", "smoke", "--kp=--") + sb_out(), groups("--kp")),
+        Case(
+            "split_bottom",
+            "config-equals-double-dash",
+            ("--preset", "smoke", "--config=--") + sb_out(),
+            groups("--config"),
+        ),
+        Case("split_bottom", "resume-equals-double-dash", ("--resume=--", "--quiet") + sb_out(), groups("--resume")),
         Case("split_bottom", "out-equals-double-dash", ("--preset", "smoke", "--out=--"), groups("--out")),
-        Case("split_bottom", "kc-ratios-equals-double-dash", ("--preset", "smoke", "--kc-ratios=--") + sb_out(),
-             groups("--kc-ratios")),
+        Case(
+            "split_bottom",
+            "kc-ratios-equals-double-dash",
+            ("--preset", "smoke", "--kc-ratios=--") + sb_out(),
+            groups("--kc-ratios"),
+        ),
         # analysis: non-numeric arrays and metadata, deep JSON escaped as ValueError/RecursionError.
-        Case("analysis", "fields-r-text", (f"{D}/run",) + ana_out(), groups("fields.npz", "'r'"),
-             ana_run(fields=ana_fields(r=np.array(list("abcde"))))),
-        Case("analysis", "fields-sigma-text", (f"{D}/run",) + ana_out(), groups("fields.npz", "sigma"),
-             ana_run(fields=ana_fields(sigma=np.full((5, 4, 3, 3), "x")))),
-        Case("analysis", "fields-width-text", (f"{D}/run",) + ana_out(), groups("fields.npz", "width"),
-             ana_run(fields=ana_fields(width=np.array("abc")))),
-        Case("analysis", "particles-position-text", (f"{D}/run",) + ana_out(), groups("particles.npz", "position"),
-             ana_run(extra=(("run/particles.npz", npz_bytes(position=np.full((3, 3), "x"), radius=np.ones(3),
-                                                             kind=np.zeros(3), displacement_per_second=np.zeros(3))),))),
-        Case("analysis", "config-deeply-nested", (f"{D}/run",) + ana_out(), groups("config.json"),
-             ana_run(cfg=DEEP_JSON)),
+        Case(
+            "analysis",
+            "fields-r-text",
+            (f"{D}/run",) + ana_out(),
+            groups("fields.npz", "'r'"),
+            ana_run(fields=ana_fields(r=np.array(list("abcde")))),
+        ),
+        Case(
+            "analysis",
+            "fields-sigma-text",
+            (f"{D}/run",) + ana_out(),
+            groups("fields.npz", "sigma"),
+            ana_run(fields=ana_fields(sigma=np.full((5, 4, 3, 3), "x"))),
+        ),
+        Case(
+            "analysis",
+            "fields-width-text",
+            (f"{D}/run",) + ana_out(),
+            groups("fields.npz", "width"),
+            ana_run(fields=ana_fields(width=np.array("abc"))),
+        ),
+        Case(
+            "analysis",
+            "particles-position-text",
+            (f"{D}/run",) + ana_out(),
+            groups("particles.npz", "position"),
+            ana_run(
+                extra=(
+                    (
+                        "run/particles.npz",
+                        npz_bytes(
+                            position=np.full((3, 3), "x"),
+                            radius=np.ones(3),
+                            kind=np.zeros(3),
+                            displacement_per_second=np.zeros(3),
+                        ),
+                    ),
+                )
+            ),
+        ),
+        Case(
+            "analysis", "config-deeply-nested", (f"{D}/run",) + ana_out(), groups("config.json"), ana_run(cfg=DEEP_JSON)
+        ),
     ]
 
 
@@ -579,15 +854,29 @@ def resume_extra_cases():
     cases = [
         Case("split_bottom", "resume-with-t-end", R + ("--t-end", "0.5"), groups("t_end", "--resume"), run_dir_files()),
         Case("split_bottom", "resume-with-kp", R + ("--kp=500",), groups("kp", "--resume"), run_dir_files()),
-        Case("split_bottom", "resume-with-two", R + ("--threads", "2", "--seed", "3", "--dt", "1e-6"),
-             groups("seed", "dt", "--resume"), run_dir_files()),
-        Case("split_bottom", "resume-with-kc-ratios", R + ("--kc-ratios", "0,0.1"), groups("--kc-ratios", "--resume"),
-             run_dir_files()),
-        Case("split_bottom", "resume-with-config", R + ("--config", f"{D}/c.json"), groups("--config", "--resume"),
-             run_dir_files(extra=(("c.json", js({"threads": 2})),))),
+        Case(
+            "split_bottom",
+            "resume-with-two",
+            R + ("--threads", "2", "--seed", "3", "--dt", "1e-6"),
+            groups("seed", "dt", "--resume"),
+            run_dir_files(),
+        ),
+        Case(
+            "split_bottom",
+            "resume-with-kc-ratios",
+            R + ("--kc-ratios", "0,0.1"),
+            groups("--kc-ratios", "--resume"),
+            run_dir_files(),
+        ),
+        Case(
+            "split_bottom",
+            "resume-with-config",
+            R + ("--config", f"{D}/c.json"),
+            groups("--config", "--resume"),
+            run_dir_files(extra=(("c.json", js({"threads": 2})),)),
+        ),
         # were silently ignored with --resume (fixed): --preset and --out are refused too
-        Case("split_bottom", "resume-with-preset", R + ("--preset", "quick"), groups("--preset"),
-             run_dir_files()),
+        Case("split_bottom", "resume-with-preset", R + ("--preset", "quick"), groups("--preset"), run_dir_files()),
         Case("split_bottom", "resume-with-out", R + sb_out(), groups("--out"), run_dir_files()),
     ]
     for c in cases:  # every flag named exists
@@ -605,11 +894,20 @@ def known_bug_cases():
 
 def generate_cases():
     rng = random.Random(SEED)
-    cases = (sb_flag_cases(rng) + sb_cross_cases(rng) + sb_argparse_cases(rng) + sb_misc_cases(rng)
-             + sb_config_cases(rng) + sb_resume_cases(rng) + contact_loop_cases(rng) + analysis_cases(rng)
-             + resume_extra_cases() + fixed_bug_cases()
-             # argparse (Python 3.11) turns "--kp=--" into []: refused with exit 2 (fixed)
-             + [Case("contact_loop", "flag-equals-double-dash", ("--kp=--",) + cl_out(), groups("--kp"))])
+    cases = (
+        sb_flag_cases(rng)
+        + sb_cross_cases(rng)
+        + sb_argparse_cases(rng)
+        + sb_misc_cases(rng)
+        + sb_config_cases(rng)
+        + sb_resume_cases(rng)
+        + contact_loop_cases(rng)
+        + analysis_cases(rng)
+        + resume_extra_cases()
+        + fixed_bug_cases()
+        # argparse (Python 3.11) turns "--kp=--" into []: refused with exit 2 (fixed)
+        + [Case("contact_loop", "flag-equals-double-dash", ("--kp=--",) + cl_out(), groups("--kp"))]
+    )
     return cases
 
 
@@ -639,8 +937,12 @@ def snapshot(d: Path) -> dict:
     out = {}
     for p in sorted(d.rglob("*")):
         st = p.stat()
-        out[str(p.relative_to(d))] = (p.is_dir(), st.st_size, st.st_mtime_ns,
-                                      p.read_bytes() if p.is_file() and st.st_size < 1 << 16 else None)
+        out[str(p.relative_to(d))] = (
+            p.is_dir(),
+            st.st_size,
+            st.st_mtime_ns,
+            p.read_bytes() if p.is_file() and st.st_size < 1 << 16 else None,
+        )
     return out
 
 
@@ -726,9 +1028,11 @@ SUBPROCESS_SAMPLE = [CASES[k] for k in np.linspace(0, len(CASES) - 1, 12).astype
 def test_real_exit_status_in_a_subprocess(case, tmp_path):
     argv = materialise(case, tmp_path)
     before = snapshot(tmp_path)
-    cmd = {"split_bottom": [PY, str(ROOT / "scenarios" / "split_bottom.py")],
-           "contact_loop": [PY, str(ROOT / "scenarios" / "contact_loop.py")],
-           "analysis": [PY, "-m", "analysis"]}[case.cli]
+    cmd = {
+        "split_bottom": [PY, str(ROOT / "scenarios" / "split_bottom.py")],
+        "contact_loop": [PY, str(ROOT / "scenarios" / "contact_loop.py")],
+        "analysis": [PY, "-m", "analysis"],
+    }[case.cli]
     res = subprocess.run(cmd + argv, cwd=ROOT, capture_output=True, text=True, timeout=120)
     check_result(case, res.returncode, res.stderr)
     assert snapshot(tmp_path) == before

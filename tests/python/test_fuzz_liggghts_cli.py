@@ -26,8 +26,19 @@ import split_bottom as sb  # noqa: E402
 import split_bottom_liggghts as sl  # noqa: E402
 
 PROG = "split_bottom_liggghts.py: error: "
-BASE = ["--preset", "smoke", "--wedge", "90", "--r-inner", "0.005", "--r-split", "0.015", "--r-outer", "0.025",
-        "--quiet"]
+BASE = [
+    "--preset",
+    "smoke",
+    "--wedge",
+    "90",
+    "--r-inner",
+    "0.005",
+    "--r-split",
+    "0.015",
+    "--r-outer",
+    "0.025",
+    "--quiet",
+]
 
 
 def bad_values(spec) -> list[str]:
@@ -81,14 +92,30 @@ CASES = cases()
 @pytest.fixture
 def case_dir(tmp_path, monkeypatch):
     (tmp_path / "hosts").write_text("localhost slots=2\n")
-    other = dict(sb.unpack_state({"packing_key": json.dumps({"n_particles": 7}), "time": 0.0, "dt": 1e-6,
-                                  "wedge": 0.1, "fill_height": 0.0, "wall_layer_thickness": 0.0,
-                                  "bottom_layer_height": 0.0, "step": 0, "state_version": 1}))
-    np.savez(tmp_path / "other.npz", packing_key=np.array(json.dumps({"n_particles": 7})),
-             **{k: np.asarray(v) for k, v in other.items()})
+    other = dict(
+        sb.unpack_state(
+            {
+                "packing_key": json.dumps({"n_particles": 7}),
+                "time": 0.0,
+                "dt": 1e-6,
+                "wedge": 0.1,
+                "fill_height": 0.0,
+                "wall_layer_thickness": 0.0,
+                "bottom_layer_height": 0.0,
+                "step": 0,
+                "state_version": 1,
+            }
+        )
+    )
+    np.savez(
+        tmp_path / "other.npz",
+        packing_key=np.array(json.dumps({"n_particles": 7})),
+        **{k: np.asarray(v) for k, v in other.items()},
+    )
 
     def forbidden(*a, **k):
         raise AssertionError("an invalid command line started work")
+
     monkeypatch.setattr(sl, "run", forbidden)
     monkeypatch.setattr(sb, "packing_for", forbidden)
     monkeypatch.setattr(sl, "command", lambda n, h=None: ["liggghts"])  # present or not: refused first

@@ -43,8 +43,11 @@ def invalid_texts(name: str, rng: random.Random) -> list[str]:
 
 def flag_cases(rng):
     out = ["--out", f"{D}/out"]
-    return [(f"{name}={t!r}", ["--" + name.replace("_", "-"), t] + out, name)
-            for name in ss.PARAM for t in invalid_texts(name, rng)]
+    return [
+        (f"{name}={t!r}", ["--" + name.replace("_", "-"), t] + out, name)
+        for name in ss.PARAM
+        for t in invalid_texts(name, rng)
+    ]
 
 
 def config_cases(rng):
@@ -53,10 +56,12 @@ def config_cases(rng):
         typ = ss.PARAM[name][2]
         bad = "not a number" if typ is not str else 3.5
         cases.append((f"config-{name}-type", {"config.json": json.dumps({name: bad})}, name))
-    cases += [("config-unknown-key", {"config.json": json.dumps({"kpp": 1.0})}, "kpp"),
-              ("config-not-json", {"config.json": "{garbage"}, "--config"),
-              ("config-not-object", {"config.json": "[1, 2]"}, "--config"),
-              ("config-bad-value", {"config.json": json.dumps({"pressure": -5})}, "pressure")]
+    cases += [
+        ("config-unknown-key", {"config.json": json.dumps({"kpp": 1.0})}, "kpp"),
+        ("config-not-json", {"config.json": "{garbage"}, "--config"),
+        ("config-not-object", {"config.json": "[1, 2]"}, "--config"),
+        ("config-bad-value", {"config.json": json.dumps({"pressure": -5})}, "pressure"),
+    ]
     return [(k, ["--config", f"{D}/config.json", "--out", f"{D}/out"], files, name) for k, files, name in cases]
 
 
@@ -140,7 +145,8 @@ SAMPLE = [CASES[k] for k in range(0, len(CASES), max(1, len(CASES) // 8))]
 @pytest.mark.parametrize("kind,argv,files,name", SAMPLE, ids=[c[0] for c in SAMPLE])
 def test_real_exit_status_in_a_subprocess(kind, argv, files, name, tmp_path):
     args = materialise(files, argv, tmp_path)
-    res = subprocess.run([PY, str(ROOT / "scenarios" / "simple_shear.py")] + args, cwd=ROOT,
-                         capture_output=True, text=True, timeout=120)
+    res = subprocess.run(
+        [PY, str(ROOT / "scenarios" / "simple_shear.py")] + args, cwd=ROOT, capture_output=True, text=True, timeout=120
+    )
     check(res.returncode, res.stderr, name if not kind.startswith("config-not") else "--config")
     assert not (tmp_path / "out").exists()

@@ -42,8 +42,7 @@ Neighbor list builds = 0
 def test_parse_log_takes_the_last_run():
     r = lr.parse_log(LOG_TAIL)
     assert (r["loop_time_s"], r["procs"], r["steps"], r["atoms"]) == (0.000136137, 1, 50, 3)
-    assert r["percent"] == {"pair": 3.69, "neigh": 0.0, "comm": 1.49, "output": 3.02,
-                            "modify": 84.0, "other": 7.8}
+    assert r["percent"] == {"pair": 3.69, "neigh": 0.0, "comm": 1.49, "output": 3.02, "modify": 84.0, "other": 7.8}
     assert r["neighs_per_atom"] == 0.5
     with pytest.raises(ValueError, match="Loop time"):
         lr.parse_log("ERROR: Lost atoms")
@@ -60,12 +59,12 @@ def test_data_file_types_diameters_box_and_velocities(tmp_path):
     np.testing.assert_allclose(info["box_hi"], [5e-3, 2e-3, 4.5e-3])
     lines = (tmp_path / "d").read_text().splitlines()
     assert "3 atoms" in lines and "3 atom types" in lines
-    atoms = lines[lines.index("Atoms # sphere") + 2:][:3]
+    atoms = lines[lines.index("Atoms # sphere") + 2 :][:3]
     cols = [a.split() for a in atoms]
     assert [c[1] for c in cols] == ["2", "1", "3"]  # fixed, free, rotating
     assert [float(c[2]) for c in cols] == [2e-3, 1e-3, 2e-3]  # diameters
     assert float(cols[1][6]) == 0.003 and float(cols[0][3]) == 2000.0
-    v = lines[lines.index("Velocities") + 2:][:3]
+    v = lines[lines.index("Velocities") + 2 :][:3]
     assert [float(x) for x in v[0].split()[1:]] == [0, 0, 0, 0, 0, 1.5]
     assert float(v[1].split()[1]) == 0.1
 

@@ -23,9 +23,31 @@ SCRIPT = str(ROOT / "scenarios" / "liggghts" / "split_bottom_liggghts.py")
 assert shutil.which("liggghts"), "the `liggghts` command (Debian package liggghts) is not on PATH"
 assert shutil.which("mpirun"), "the `mpirun` command (Debian package openmpi-bin) is not on PATH"
 
-TINY = ["--preset", "smoke", "--wedge", "90", "--r-inner", "0.005", "--r-split", "0.015", "--r-outer", "0.025",
-        "--n-particles", "250", "--settle-max-time", "0.4", "--dt", "2e-5", "--t-end", "0.1",
-        "--t-avg-start", "0.04", "--avg-interval", "0.005", "--quiet"]
+TINY = [
+    "--preset",
+    "smoke",
+    "--wedge",
+    "90",
+    "--r-inner",
+    "0.005",
+    "--r-split",
+    "0.015",
+    "--r-outer",
+    "0.025",
+    "--n-particles",
+    "250",
+    "--settle-max-time",
+    "0.4",
+    "--dt",
+    "2e-5",
+    "--t-end",
+    "0.1",
+    "--t-avg-start",
+    "0.04",
+    "--avg-interval",
+    "0.005",
+    "--quiet",
+]
 
 
 def run(args, **kw):
@@ -49,8 +71,18 @@ def stats(d):
 
 def test_run_directory_is_complete_and_the_analysis_reads_it(runs):
     one, _ = runs
-    for name in ("config.json", "packing.npz", "fields.npz", "fields.vts", "particles.npz", "run_stats.json",
-                 "log.txt", "liggghts/in.split_bottom", "liggghts/cell.data", "liggghts/liggghts.log"):
+    for name in (
+        "config.json",
+        "packing.npz",
+        "fields.npz",
+        "fields.vts",
+        "particles.npz",
+        "run_stats.json",
+        "log.txt",
+        "liggghts/in.split_bottom",
+        "liggghts/cell.data",
+        "liggghts/liggghts.log",
+    ):
         assert (one / name).is_file(), name
     assert not list((one / "liggghts" / "dump").iterdir())  # every dump fed and deleted
     cfg = json.loads((one / "config.json").read_text())
@@ -74,8 +106,9 @@ def test_run_directory_is_complete_and_the_analysis_reads_it(runs):
         assert set(np.unique(p["kind"])) == {0, 1, 2}
     log = (one / "log.txt").read_text()
     assert "full ring" in log and "ETA" in log
-    res = subprocess.run([PY, "-m", "analysis", str(one), "--no-figures"], cwd=ROOT, capture_output=True,
-                         text=True, timeout=300)
+    res = subprocess.run(
+        [PY, "-m", "analysis", str(one), "--no-figures"], cwd=ROOT, capture_output=True, text=True, timeout=300
+    )
     assert res.returncode == 0, res.stderr
     assert "mu_macro" in json.loads((one / "summary.json").read_text())
 
@@ -124,13 +157,22 @@ def test_an_adhesive_run_from_the_same_packing(runs, tmp_path):
     cfg = json.loads((out / "config.json").read_text())
     assert cfg["kc_ratio"] == 0.4 and cfg["material"]["adhesion_stiffness"] == pytest.approx(200.0)
     assert cfg["liggghts_mapping"]["properties"]["coefficientAdhesionStiffness"] == pytest.approx(2.0)
-    assert "coefficientAdhesionStiffness peratomtypepair 4 2.0 2.0" in (out / "liggghts" / "in.split_bottom").read_text()
+    assert (
+        "coefficientAdhesionStiffness peratomtypepair 4 2.0 2.0" in (out / "liggghts" / "in.split_bottom").read_text()
+    )
     assert stats(out)["wall_force_over_weight"]["mean"] == pytest.approx(1.0, abs=0.06)
 
 
-@pytest.mark.parametrize("flags, name", [
-    (["--kc-ratio", "-1"], "kc_ratio"), (["--np", "0"], "np"), (["--wedge", "70"], "wedge"),
-    (["--k1", "500"], "k1"), (["--hostfile", "no_such_file"], "hostfile")])
+@pytest.mark.parametrize(
+    "flags, name",
+    [
+        (["--kc-ratio", "-1"], "kc_ratio"),
+        (["--np", "0"], "np"),
+        (["--wedge", "70"], "wedge"),
+        (["--k1", "500"], "k1"),
+        (["--hostfile", "no_such_file"], "hostfile"),
+    ],
+)
 def test_bad_input_exits_2_naming_the_parameter_and_writes_nothing(tmp_path, flags, name):
     out = tmp_path / "run"
     res = run(TINY + flags + ["--out", str(out)])

@@ -17,8 +17,23 @@ import yade_ext as ye  # noqa: E402
 
 PY = "/usr/bin/python3"
 SCRIPT = str(ROOT / "scenarios" / "split_bottom.py")
-TINY = ["--preset", "smoke", "--n-particles", "250", "--t-end", "0.24", "--t-avg-start", "0.08",
-        "--checkpoint-interval", "0.08", "--settle-max-time", "0.3", "--quiet", "--threads", "1"]
+TINY = [
+    "--preset",
+    "smoke",
+    "--n-particles",
+    "250",
+    "--t-end",
+    "0.24",
+    "--t-avg-start",
+    "0.08",
+    "--checkpoint-interval",
+    "0.08",
+    "--settle-max-time",
+    "0.3",
+    "--quiet",
+    "--threads",
+    "1",
+]
 
 
 def run_cli(args, timeout=600):
@@ -68,9 +83,15 @@ def test_checkpoint_of_a_linear_scene_restarts_bitwise():
             s.add_sphere(x + rng.uniform(-5e-5, 5e-5, 3), 1e-3, 0, "free")
         s.dt = s.critical_dt()
         s.threads = 1
-        s.engines = [ye.ForceResetter(), ye.VerletCollider(), ye.InteractionLoop(), ye.GravityEngine(),
-                     ye.NewtonIntegrator()]
+        s.engines = [
+            ye.ForceResetter(),
+            ye.VerletCollider(),
+            ye.InteractionLoop(),
+            ye.GravityEngine(),
+            ye.NewtonIntegrator(),
+        ]
         return s
+
     a = scene()
     a.run(3000)
     state = a.get_state()
@@ -86,7 +107,7 @@ def test_bad_normal_model_is_refused_in_one_line_and_writes_nothing(tmp_path):
     out = tmp_path / "bad"
     res = run_cli(["--normal-model", "hertz", "--out", str(out)])
     assert res.returncode == 2 and "Traceback" not in res.stderr
-    lines = [l for l in res.stderr.splitlines() if "normal_model" in l]
+    lines = [x for x in res.stderr.splitlines() if "normal_model" in x]
     assert len(lines) == 1 and "'hysteretic'" in lines[0] and "'linear'" in lines[0], res.stderr
     assert not out.exists()
     res = run_cli(["--normal-model", "linear", "--kc-ratio", "0.2", "--out", str(out)])

@@ -31,15 +31,40 @@ import split_bottom as sb  # noqa: E402
 from splitbottom import files as sb_files, packing as sb_packing  # noqa: E402  (patched where used)
 
 A = 1e-3
-TINY = ["--preset", "smoke", "--n-particles", "60", "--settle-max-time", "0.12", "--t-end", "0.03",
-        "--t-avg-start", "0.01", "--avg-interval", "0.005", "--checkpoint-interval", "0.01", "--quiet",
-        "--threads", "1"]
+TINY = [
+    "--preset",
+    "smoke",
+    "--n-particles",
+    "60",
+    "--settle-max-time",
+    "0.12",
+    "--t-end",
+    "0.03",
+    "--t-avg-start",
+    "0.01",
+    "--avg-interval",
+    "0.005",
+    "--checkpoint-interval",
+    "0.01",
+    "--quiet",
+    "--threads",
+    "1",
+]
 
 
 def material(**kw):
-    p = dict(density=2000.0, loading_stiffness=100.0, unloading_stiffness_max=500.0, adhesion_stiffness=0.0,
-             plasticity_depth=0.05, tangential_stiffness=20.0, static_friction=0.1, dynamic_friction=0.1,
-             normal_viscosity=0.0, tangential_viscosity=0.0)
+    p = dict(
+        density=2000.0,
+        loading_stiffness=100.0,
+        unloading_stiffness_max=500.0,
+        adhesion_stiffness=0.0,
+        plasticity_depth=0.05,
+        tangential_stiffness=20.0,
+        static_friction=0.1,
+        dynamic_friction=0.1,
+        normal_viscosity=0.0,
+        tangential_viscosity=0.0,
+    )
     p.update(kw)
     return ye.HystereticAdhesiveMat(**p)
 
@@ -79,37 +104,125 @@ AVG = dict(r_min=0.01, r_max=0.02, nr=5, z_min=0.0, z_max=0.01, nz=5, width=1e-3
 
 API_CASES = [
     # Scene.add_sphere / add_spheres
-    ("add_sphere radius 0", lambda: scene().add_sphere((0, 0, 0), 0.0), r"add_sphere\.radius = 0 is invalid: must be > 0"),
+    (
+        "add_sphere radius 0",
+        lambda: scene().add_sphere((0, 0, 0), 0.0),
+        r"add_sphere\.radius = 0 is invalid: must be > 0",
+    ),
     ("add_sphere radius nan", lambda: scene().add_sphere((0, 0, 0), math.nan), r"radius = nan is invalid"),
     ("add_sphere radius -1", lambda: scene().add_sphere((0, 0, 0), -1.0), r"radius = -1 is invalid"),
-    ("add_sphere material", lambda: scene().add_sphere((0, 0, 0), A, material=3), r"material = 3 is invalid: must be a material index in \[0, 0\]"),
+    (
+        "add_sphere material",
+        lambda: scene().add_sphere((0, 0, 0), A, material=3),
+        r"material = 3 is invalid: must be a material index in \[0, 0\]",
+    ),
     ("add_sphere material -1", lambda: scene().add_sphere((0, 0, 0), A, material=-1), r"material = -1 is invalid"),
     ("add_sphere without material", lambda: bare().add_sphere((0, 0, 0), A), r"material = 0 is invalid"),
-    ("add_sphere position inf", lambda: scene().add_sphere((0, math.inf, 0), A), r"position = \(0, inf, 0\) is invalid: must be 3 finite numbers"),
-    ("add_sphere position 2 components", lambda: scene().add_sphere((0, 0), A), r"position = \(0, 0\) is invalid: must be 3 finite numbers"),
-    ("add_sphere position text", lambda: scene().add_sphere("abc", A), r"position = 'abc' is invalid: must be 3 finite numbers"),
-    ("add_sphere kind", lambda: scene().add_sphere((0, 0, 0), A, kind="wall"), r"kind = 'wall' is invalid: must be 'free', 'fixed' or 'kinematic'"),
-    ("add_sphere spin of a free sphere", lambda: scene().add_sphere((0, 0, 0), A, angular_velocity=1.0), r"angular_velocity = 1 is invalid: must be 0 unless kind is 'kinematic'"),
-    ("add_sphere spin nan", lambda: scene().add_sphere((0, 0, 0), A, kind="kinematic", angular_velocity=math.nan), r"angular_velocity = nan is invalid: must be finite"),
-    ("add_sphere velocity 2 components", lambda: scene().add_sphere((0, 0, 0), A, velocity=(1, 2)), r"velocity = \(1, 2\) is invalid: must be 3 finite numbers"),
-    ("add_sphere velocity nan", lambda: scene().add_sphere((0, 0, 0), A, velocity=(0, math.nan, 0)), r"velocity = \(0, nan, 0\) is invalid: must be 3 finite numbers"),
-    ("add_spheres positions shape", lambda: scene().add_spheres(np.zeros((3, 2)), np.ones(3)), r"positions must have shape \(N, 3\)"),
-    ("add_spheres radii length", lambda: scene().add_spheres(np.zeros((3, 3)), np.ones(2)), r"radii must have shape \(N,\) matching positions"),
-    ("add_spheres radius 0", lambda: scene().add_spheres(np.zeros((3, 3)), np.array([A, 0.0, A])), r"radii\[1\] = .* is invalid: must be > 0"),
-    ("add_spheres kind", lambda: scene().add_spheres(np.zeros((1, 3)), np.array([A]), kind="x"), r"kind = 'x' is invalid"),
+    (
+        "add_sphere position inf",
+        lambda: scene().add_sphere((0, math.inf, 0), A),
+        r"position = \(0, inf, 0\) is invalid: must be 3 finite numbers",
+    ),
+    (
+        "add_sphere position 2 components",
+        lambda: scene().add_sphere((0, 0), A),
+        r"position = \(0, 0\) is invalid: must be 3 finite numbers",
+    ),
+    (
+        "add_sphere position text",
+        lambda: scene().add_sphere("abc", A),
+        r"position = 'abc' is invalid: must be 3 finite numbers",
+    ),
+    (
+        "add_sphere kind",
+        lambda: scene().add_sphere((0, 0, 0), A, kind="wall"),
+        r"kind = 'wall' is invalid: must be 'free', 'fixed' or 'kinematic'",
+    ),
+    (
+        "add_sphere spin of a free sphere",
+        lambda: scene().add_sphere((0, 0, 0), A, angular_velocity=1.0),
+        r"angular_velocity = 1 is invalid: must be 0 unless kind is 'kinematic'",
+    ),
+    (
+        "add_sphere spin nan",
+        lambda: scene().add_sphere((0, 0, 0), A, kind="kinematic", angular_velocity=math.nan),
+        r"angular_velocity = nan is invalid: must be finite",
+    ),
+    (
+        "add_sphere velocity 2 components",
+        lambda: scene().add_sphere((0, 0, 0), A, velocity=(1, 2)),
+        r"velocity = \(1, 2\) is invalid: must be 3 finite numbers",
+    ),
+    (
+        "add_sphere velocity nan",
+        lambda: scene().add_sphere((0, 0, 0), A, velocity=(0, math.nan, 0)),
+        r"velocity = \(0, nan, 0\) is invalid: must be 3 finite numbers",
+    ),
+    (
+        "add_spheres positions shape",
+        lambda: scene().add_spheres(np.zeros((3, 2)), np.ones(3)),
+        r"positions must have shape \(N, 3\)",
+    ),
+    (
+        "add_spheres radii length",
+        lambda: scene().add_spheres(np.zeros((3, 3)), np.ones(2)),
+        r"radii must have shape \(N,\) matching positions",
+    ),
+    (
+        "add_spheres radius 0",
+        lambda: scene().add_spheres(np.zeros((3, 3)), np.array([A, 0.0, A])),
+        r"radii\[1\] = .* is invalid: must be > 0",
+    ),
+    (
+        "add_spheres kind",
+        lambda: scene().add_spheres(np.zeros((1, 3)), np.array([A]), kind="x"),
+        r"kind = 'x' is invalid",
+    ),
     # Per-particle setters, materials
     ("set_velocity id", lambda: scene().set_velocity(7, (0, 0, 0)), r"set_velocity: id out of range"),
     ("set_velocity id -1", lambda: scene().set_velocity(-1, (0, 0, 0)), r"set_velocity: id out of range"),
     ("set_position id", lambda: scene().set_position(2, (0, 0, 0)), r"set_position: id out of range"),
-    ("set_angular_velocity id", lambda: scene().set_angular_velocity(5, (0, 0, 0)), r"set_angular_velocity: id out of range"),
-    ("set_velocity 2 components", lambda: scene().set_velocity(0, (0, 0)), r"velocity = \(0, 0\) is invalid: must be 3 finite numbers"),
-    ("set_velocity nan", lambda: scene().set_velocity(0, (math.nan, 0, 0)), r"velocity = \(nan, 0, 0\) is invalid: must be 3 finite numbers"),
+    (
+        "set_angular_velocity id",
+        lambda: scene().set_angular_velocity(5, (0, 0, 0)),
+        r"set_angular_velocity: id out of range",
+    ),
+    (
+        "set_velocity 2 components",
+        lambda: scene().set_velocity(0, (0, 0)),
+        r"velocity = \(0, 0\) is invalid: must be 3 finite numbers",
+    ),
+    (
+        "set_velocity nan",
+        lambda: scene().set_velocity(0, (math.nan, 0, 0)),
+        r"velocity = \(nan, 0, 0\) is invalid: must be 3 finite numbers",
+    ),
     ("set_velocity inf", lambda: scene().set_velocity(1, (0, 0, -math.inf)), r"velocity = \(0, 0, -inf\) is invalid"),
-    ("set_velocity text", lambda: scene().set_velocity(0, "abc"), r"velocity = 'abc' is invalid: must be 3 finite numbers"),
-    ("set_velocity None", lambda: scene().set_velocity(0, None), r"velocity = None is invalid: must be 3 finite numbers"),
-    ("set_position inf", lambda: scene().set_position(0, (0, math.inf, 0)), r"position = \(0, inf, 0\) is invalid: must be 3 finite numbers"),
-    ("set_position 4 components", lambda: scene().set_position(0, (0, 0, 0, 0)), r"position = \(0, 0, 0, 0\) is invalid"),
-    ("set_angular_velocity nan", lambda: scene().set_angular_velocity(0, (0, 0, math.nan)), r"angular_velocity = \(0, 0, nan\) is invalid: must be 3 finite numbers"),
+    (
+        "set_velocity text",
+        lambda: scene().set_velocity(0, "abc"),
+        r"velocity = 'abc' is invalid: must be 3 finite numbers",
+    ),
+    (
+        "set_velocity None",
+        lambda: scene().set_velocity(0, None),
+        r"velocity = None is invalid: must be 3 finite numbers",
+    ),
+    (
+        "set_position inf",
+        lambda: scene().set_position(0, (0, math.inf, 0)),
+        r"position = \(0, inf, 0\) is invalid: must be 3 finite numbers",
+    ),
+    (
+        "set_position 4 components",
+        lambda: scene().set_position(0, (0, 0, 0, 0)),
+        r"position = \(0, 0, 0, 0\) is invalid",
+    ),
+    (
+        "set_angular_velocity nan",
+        lambda: scene().set_angular_velocity(0, (0, 0, math.nan)),
+        r"angular_velocity = \(0, 0, nan\) is invalid: must be 3 finite numbers",
+    ),
     ("set_material index", lambda: scene().set_material(4, material()), r"set_material\.index = 4 is invalid"),
     ("material density", lambda: scene().add_material(material(density=-1.0)), r"density = -1 is invalid: must be > 0"),
     # Scene properties and run
@@ -120,73 +233,228 @@ API_CASES = [
     ("wedge -1", lambda: setattr(scene(), "wedge", -1.0), r"wedge = -1 is invalid: must be in \[0, 2 pi\]"),
     ("wedge 7 rad", lambda: setattr(scene(), "wedge", 7.0), r"wedge = 7 is invalid"),
     ("wedge nan", lambda: setattr(scene(), "wedge", math.nan), r"wedge = nan is invalid"),
-    ("gravity 2 components", lambda: setattr(scene(), "gravity", (0, 1)), r"gravity = \(0, 1\) is invalid: must be 3 finite numbers"),
-    ("gravity nan", lambda: (lambda s: (setattr(s, "gravity", (0, 0, math.nan)), s.run(1)))(scene()), r"gravity = \(0, 0, nan\) is invalid: must be 3 finite numbers"),
+    (
+        "gravity 2 components",
+        lambda: setattr(scene(), "gravity", (0, 1)),
+        r"gravity = \(0, 1\) is invalid: must be 3 finite numbers",
+    ),
+    (
+        "gravity nan",
+        lambda: (lambda s: (setattr(s, "gravity", (0, 0, math.nan)), s.run(1)))(scene()),
+        r"gravity = \(0, 0, nan\) is invalid: must be 3 finite numbers",
+    ),
     ("gravity inf", lambda: setattr(scene(), "gravity", [math.inf, 0, 0]), r"gravity = \[inf, 0, 0\] is invalid"),
-    ("max_overlap_fraction nan", lambda: setattr(scene(), "max_overlap_fraction", math.nan), r"Scene\.max_overlap_fraction = nan is invalid: must be in \(0, 2\]"),
-    ("max_overlap_fraction -1", lambda: setattr(scene(), "max_overlap_fraction", -1.0), r"Scene\.max_overlap_fraction = -1 is invalid: must be in \(0, 2\]"),
-    ("max_overlap_fraction 0", lambda: setattr(scene(), "max_overlap_fraction", 0.0), r"Scene\.max_overlap_fraction = 0 is invalid"),
-    ("max_overlap_fraction 2.5", lambda: setattr(scene(), "max_overlap_fraction", 2.5), r"Scene\.max_overlap_fraction = 2\.5 is invalid"),
-    ("max_overlap_fraction inf", lambda: setattr(scene(), "max_overlap_fraction", math.inf), r"Scene\.max_overlap_fraction = inf is invalid"),
-    ("threads -3", lambda: (lambda s: (setattr(s, "threads", -3), s.run(1)))(scene()), r"Scene\.threads = -3 is invalid: must be >= 0"),
+    (
+        "max_overlap_fraction nan",
+        lambda: setattr(scene(), "max_overlap_fraction", math.nan),
+        r"Scene\.max_overlap_fraction = nan is invalid: must be in \(0, 2\]",
+    ),
+    (
+        "max_overlap_fraction -1",
+        lambda: setattr(scene(), "max_overlap_fraction", -1.0),
+        r"Scene\.max_overlap_fraction = -1 is invalid: must be in \(0, 2\]",
+    ),
+    (
+        "max_overlap_fraction 0",
+        lambda: setattr(scene(), "max_overlap_fraction", 0.0),
+        r"Scene\.max_overlap_fraction = 0 is invalid",
+    ),
+    (
+        "max_overlap_fraction 2.5",
+        lambda: setattr(scene(), "max_overlap_fraction", 2.5),
+        r"Scene\.max_overlap_fraction = 2\.5 is invalid",
+    ),
+    (
+        "max_overlap_fraction inf",
+        lambda: setattr(scene(), "max_overlap_fraction", math.inf),
+        r"Scene\.max_overlap_fraction = inf is invalid",
+    ),
+    (
+        "threads -3",
+        lambda: (lambda s: (setattr(s, "threads", -3), s.run(1)))(scene()),
+        r"Scene\.threads = -3 is invalid: must be >= 0",
+    ),
     ("time nan", lambda: setattr(scene(), "time", math.nan), r"Scene\.time = nan is invalid: must be finite"),
     ("time inf", lambda: setattr(scene(), "time", math.inf), r"Scene\.time = inf is invalid: must be finite"),
     ("critical_dt -1", lambda: scene().critical_dt(-1.0), r"Scene\.critical_dt: fraction = -1 is invalid: must be > 0"),
     ("critical_dt 0", lambda: scene().critical_dt(0.0), r"Scene\.critical_dt: fraction = 0 is invalid"),
     ("critical_dt nan", lambda: scene().critical_dt(math.nan), r"Scene\.critical_dt: fraction = nan is invalid"),
     ("run -1 steps", lambda: scene().run(-1), r"run\.steps = -1 is invalid: must be >= 0"),
-    ("run without dt", lambda: (lambda s: (s.add_material(material()), set_engines(s, engines())))(bare()), r"dt = 0 is invalid"),
-    ("run without material", lambda: (lambda s: (setattr(s, "dt", 1e-6), set_engines(s, engines())))(bare()), r"no material: call add_material first"),
-    ("no engines", lambda: set_engines(scene(), []), r"exactly one collider.*exactly one InteractionLoop.*exactly one integrator"),
-    ("two colliders", lambda: set_engines(scene(), engines() + [ye.VerletCollider()]), r"exactly one collider \(VerletCollider\), found 2"),
-    ("two integrators", lambda: set_engines(scene(), engines() + [ye.NewtonIntegrator()]), r"exactly one integrator \(NewtonIntegrator\), found 2"),
+    (
+        "run without dt",
+        lambda: (lambda s: (s.add_material(material()), set_engines(s, engines())))(bare()),
+        r"dt = 0 is invalid",
+    ),
+    (
+        "run without material",
+        lambda: (lambda s: (setattr(s, "dt", 1e-6), set_engines(s, engines())))(bare()),
+        r"no material: call add_material first",
+    ),
+    (
+        "no engines",
+        lambda: set_engines(scene(), []),
+        r"exactly one collider.*exactly one InteractionLoop.*exactly one integrator",
+    ),
+    (
+        "two colliders",
+        lambda: set_engines(scene(), engines() + [ye.VerletCollider()]),
+        r"exactly one collider \(VerletCollider\), found 2",
+    ),
+    (
+        "two integrators",
+        lambda: set_engines(scene(), engines() + [ye.NewtonIntegrator()]),
+        r"exactly one integrator \(NewtonIntegrator\), found 2",
+    ),
     ("engine None", lambda: set_engines(scene(), engines() + [None]), r"engines contains None"),
-    ("check", lambda: (lambda s: (setattr(s, "engines", [ye.ForceResetter()]), s.check()))(scene()), r"exactly one collider"),
+    (
+        "check",
+        lambda: (lambda s: (setattr(s, "engines", [ye.ForceResetter()]), s.check()))(scene()),
+        r"exactly one collider",
+    ),
     # Walls
-    ("wall side 0", lambda: scene().add_wall(ye.Wall.plane_z(0.0, side=0)), r"Wall\.side = 0 is invalid: must be \+1 or -1"),
+    (
+        "wall side 0",
+        lambda: scene().add_wall(ye.Wall.plane_z(0.0, side=0)),
+        r"Wall\.side = 0 is invalid: must be \+1 or -1",
+    ),
     ("wall side 2", lambda: scene().add_wall(ye.Wall.cylinder(0.1, side=2)), r"Wall\.side = 2 is invalid"),
-    ("wall cylinder radius 0", lambda: scene().add_wall(ye.Wall.cylinder(0.0)), r"Wall\.position = 0 is invalid: must be > 0 \(cylinder radius\)"),
+    (
+        "wall cylinder radius 0",
+        lambda: scene().add_wall(ye.Wall.cylinder(0.0)),
+        r"Wall\.position = 0 is invalid: must be > 0 \(cylinder radius\)",
+    ),
     ("wall cylinder radius -1", lambda: scene().add_wall(ye.Wall.cylinder(-1.0)), r"Wall\.position = -1 is invalid"),
-    ("wall plane inf", lambda: scene().add_wall(ye.Wall.plane_z(math.inf)), r"Wall\.position = inf is invalid: must be finite"),
+    (
+        "wall plane inf",
+        lambda: scene().add_wall(ye.Wall.plane_z(math.inf)),
+        r"Wall\.position = inf is invalid: must be finite",
+    ),
     ("wall plane nan", lambda: scene().add_wall(ye.Wall.plane_z(math.nan)), r"Wall\.position = nan is invalid"),
-    ("wall spin nan", lambda: scene().add_wall(ye.Wall.cylinder(0.1, angular_velocity=math.nan)), r"Wall\.angular_velocity = nan is invalid: must be finite"),
-    ("wall material", lambda: scene().add_wall(ye.Wall.plane_z(0.0, material=1)), r"Wall\.material = 1 is invalid: must be an existing material index"),
+    (
+        "wall spin nan",
+        lambda: scene().add_wall(ye.Wall.cylinder(0.1, angular_velocity=math.nan)),
+        r"Wall\.angular_velocity = nan is invalid: must be finite",
+    ),
+    (
+        "wall material",
+        lambda: scene().add_wall(ye.Wall.plane_z(0.0, material=1)),
+        r"Wall\.material = 1 is invalid: must be an existing material index",
+    ),
     # Engines
     ("collider skin -1", lambda: ye.VerletCollider(skin=-1.0), r"VerletCollider\.skin = -1.* is invalid: must be >= 0"),
     ("collider skin inf", lambda: ye.VerletCollider(skin=math.inf), r"VerletCollider\.skin = inf is invalid"),
     ("collider skin nan", lambda: ye.VerletCollider(skin=math.nan), r"VerletCollider\.skin = nan is invalid"),
-    ("collider sort_every -2", lambda: ye.VerletCollider(sort_every=-2), r"VerletCollider\.sort_every = -2 is invalid: must be >= 0"),
-    ("collider skin set later", lambda: (lambda s: (setattr(s.engines[1], "skin", -1.0), s.run(1)))(scene()), r"VerletCollider\.skin = -1.* is invalid"),
-    ("newton damping -0.1", lambda: ye.NewtonIntegrator(damping=-0.1), r"NewtonIntegrator\.damping = -0\.1.* is invalid: must be in \[0, 1\)"),
+    (
+        "collider sort_every -2",
+        lambda: ye.VerletCollider(sort_every=-2),
+        r"VerletCollider\.sort_every = -2 is invalid: must be >= 0",
+    ),
+    (
+        "collider skin set later",
+        lambda: (lambda s: (setattr(s.engines[1], "skin", -1.0), s.run(1)))(scene()),
+        r"VerletCollider\.skin = -1.* is invalid",
+    ),
+    (
+        "newton damping -0.1",
+        lambda: ye.NewtonIntegrator(damping=-0.1),
+        r"NewtonIntegrator\.damping = -0\.1.* is invalid: must be in \[0, 1\)",
+    ),
     ("newton damping 1", lambda: ye.NewtonIntegrator(damping=1.0), r"NewtonIntegrator\.damping = 1.* is invalid"),
-    ("newton damping nan", lambda: ye.NewtonIntegrator(damping=math.nan), r"NewtonIntegrator\.damping = nan is invalid"),
-    ("newton damping set later", lambda: (lambda s: (setattr(s.engines[3], "damping", 1.5), s.run(1)))(scene()), r"NewtonIntegrator\.damping = 1\.5.* is invalid"),
+    (
+        "newton damping nan",
+        lambda: ye.NewtonIntegrator(damping=math.nan),
+        r"NewtonIntegrator\.damping = nan is invalid",
+    ),
+    (
+        "newton damping set later",
+        lambda: (lambda s: (setattr(s.engines[3], "damping", 1.5), s.run(1)))(scene()),
+        r"NewtonIntegrator\.damping = 1\.5.* is invalid",
+    ),
     # ToroidalAverager and VTKRecorder (beyond test_averaging.py and test_vtk.py)
-    ("averager z_max nan", lambda: ye.ToroidalAverager(**dict(AVG, z_max=math.nan)), r"ToroidalAverager\.z_max = nan is invalid"),
-    ("averager t_start nan", lambda: ye.ToroidalAverager(**dict(AVG, t_start=math.nan)), r"ToroidalAverager\.t_start = nan is invalid"),
-    ("averager window", lambda: ye.ToroidalAverager(**dict(AVG, t_start=2.0, t_end=1.0)), r"ToroidalAverager\.t_end = 1 is invalid: must be > t_start = 2"),
-    ("averager nz 1", lambda: ye.ToroidalAverager(**dict(AVG, nz=1)), r"ToroidalAverager\.nz = 1 is invalid: must be >= 3"),
-    ("averager every_steps 0", lambda: ye.ToroidalAverager(**dict(AVG, every_steps=0)), r"ToroidalAverager\.every_steps = 0 is invalid: must be >= 1"),
-    ("averager wedge -1", lambda: ye.ToroidalAverager(**dict(AVG, wedge=-1.0)), r"ToroidalAverager\.wedge = -1 is invalid"),
-    ("averager r_min nan", lambda: ye.ToroidalAverager(**dict(AVG, r_min=math.nan)), r"ToroidalAverager\.r_min = nan is invalid"),
-    ("averager width inf", lambda: ye.ToroidalAverager(**dict(AVG, width=math.inf)), r"ToroidalAverager\.width = inf is invalid"),
-    ("averager set_state", lambda: (lambda a: a.set_state(dict(a.get_state(), sums=np.zeros(3))))(ye.ToroidalAverager(**AVG)), r"ToroidalAverager"),
-    ("vtk wall_segments_per_turn", lambda: setattr(_vtk(), "wall_segments_per_turn", 2), r"VTKRecorder\.wall_segments_per_turn = 2 is invalid: must be >= 4"),
+    (
+        "averager z_max nan",
+        lambda: ye.ToroidalAverager(**dict(AVG, z_max=math.nan)),
+        r"ToroidalAverager\.z_max = nan is invalid",
+    ),
+    (
+        "averager t_start nan",
+        lambda: ye.ToroidalAverager(**dict(AVG, t_start=math.nan)),
+        r"ToroidalAverager\.t_start = nan is invalid",
+    ),
+    (
+        "averager window",
+        lambda: ye.ToroidalAverager(**dict(AVG, t_start=2.0, t_end=1.0)),
+        r"ToroidalAverager\.t_end = 1 is invalid: must be > t_start = 2",
+    ),
+    (
+        "averager nz 1",
+        lambda: ye.ToroidalAverager(**dict(AVG, nz=1)),
+        r"ToroidalAverager\.nz = 1 is invalid: must be >= 3",
+    ),
+    (
+        "averager every_steps 0",
+        lambda: ye.ToroidalAverager(**dict(AVG, every_steps=0)),
+        r"ToroidalAverager\.every_steps = 0 is invalid: must be >= 1",
+    ),
+    (
+        "averager wedge -1",
+        lambda: ye.ToroidalAverager(**dict(AVG, wedge=-1.0)),
+        r"ToroidalAverager\.wedge = -1 is invalid",
+    ),
+    (
+        "averager r_min nan",
+        lambda: ye.ToroidalAverager(**dict(AVG, r_min=math.nan)),
+        r"ToroidalAverager\.r_min = nan is invalid",
+    ),
+    (
+        "averager width inf",
+        lambda: ye.ToroidalAverager(**dict(AVG, width=math.inf)),
+        r"ToroidalAverager\.width = inf is invalid",
+    ),
+    (
+        "averager set_state",
+        lambda: (lambda a: a.set_state(dict(a.get_state(), sums=np.zeros(3))))(ye.ToroidalAverager(**AVG)),
+        r"ToroidalAverager",
+    ),
+    (
+        "vtk wall_segments_per_turn",
+        lambda: setattr(_vtk(), "wall_segments_per_turn", 2),
+        r"VTKRecorder\.wall_segments_per_turn = 2 is invalid: must be >= 4",
+    ),
     # Scene.set_state (checkpoints)
-    ("set_state version", lambda: with_state(state_version=99), r"state_version = 99 is not supported: this build reads version 1"),
-    ("set_state kind", lambda: with_state(kind=np.array([0, 9], dtype=np.uint8)), r"state\.kind contains an invalid value \(allowed 0, 1, 2\)"),
-    ("set_state velocity shape", lambda: with_state(velocity=np.zeros((3, 3))), r"state\.velocity must have shape \(2, 3\)"),
+    (
+        "set_state version",
+        lambda: with_state(state_version=99),
+        r"state_version = 99 is not supported: this build reads version 1",
+    ),
+    (
+        "set_state kind",
+        lambda: with_state(kind=np.array([0, 9], dtype=np.uint8)),
+        r"state\.kind contains an invalid value \(allowed 0, 1, 2\)",
+    ),
+    (
+        "set_state velocity shape",
+        lambda: with_state(velocity=np.zeros((3, 3))),
+        r"state\.velocity must have shape \(2, 3\)",
+    ),
     ("set_state position shape", lambda: with_state(position=np.zeros(6)), r"state\.position must have shape \(2, 3\)"),
     ("set_state wedge", lambda: with_state(wedge=9.0), r"wedge = 9 is invalid"),
     ("set_state radius", lambda: with_state(radius=np.array([A, -1.0])), r"radius = -1 is invalid"),
     ("set_state material", lambda: with_state(material=np.array([0, 5], dtype=np.int32)), r"material = 5 is invalid"),
     ("set_state dt", lambda: with_state(dt=math.nan), r"dt = nan is invalid"),
-    ("set_state history id", lambda: with_state(history_id_i=np.array([9]), history_id_j=np.array([0]),
-                                                history_image=np.zeros(1, np.int32), history_max_overlap=np.zeros(1),
-                                                history_tangential_spring=np.zeros((1, 3)),
-                                                history_rolling_spring=np.zeros((1, 3)),
-                                                history_torsion_spring=np.zeros(1)),
-     r"history refers to a particle id outside \[0, 2\)"),
+    (
+        "set_state history id",
+        lambda: with_state(
+            history_id_i=np.array([9]),
+            history_id_j=np.array([0]),
+            history_image=np.zeros(1, np.int32),
+            history_max_overlap=np.zeros(1),
+            history_tangential_spring=np.zeros((1, 3)),
+            history_rolling_spring=np.zeros((1, 3)),
+            history_torsion_spring=np.zeros(1),
+        ),
+        r"history refers to a particle id outside \[0, 2\)",
+    ),
 ]
 
 
@@ -227,10 +495,16 @@ def test_api_lists_every_problem_at_once_and_adds_nothing():
 def test_refused_setters_leave_the_particle_untouched_and_valid_limits_are_accepted():
     s = scene()
     before, threads = s.get_state(), s.threads
-    for call in (lambda: s.set_velocity(0, (math.nan, 0, 0)), lambda: s.set_position(1, (0, math.inf, 0)),
-                 lambda: s.set_angular_velocity(0, (0, 0, math.nan)), lambda: s.set_velocity(1, (1, 2)),
-                 lambda: setattr(s, "gravity", (0, 0, math.nan)), lambda: setattr(s, "time", math.nan),
-                 lambda: setattr(s, "max_overlap_fraction", 0.0), lambda: setattr(s, "threads", -1)):
+    for call in (
+        lambda: s.set_velocity(0, (math.nan, 0, 0)),
+        lambda: s.set_position(1, (0, math.inf, 0)),
+        lambda: s.set_angular_velocity(0, (0, 0, math.nan)),
+        lambda: s.set_velocity(1, (1, 2)),
+        lambda: setattr(s, "gravity", (0, 0, math.nan)),
+        lambda: setattr(s, "time", math.nan),
+        lambda: setattr(s, "max_overlap_fraction", 0.0),
+        lambda: setattr(s, "threads", -1),
+    ):
         with pytest.raises(ye.ParameterError):
             call()
     after = s.get_state()
@@ -252,6 +526,7 @@ def _fail_half(exc):
     def writer(f):
         f.write(b"half of the new con")
         raise exc
+
     return writer
 
 
@@ -268,7 +543,9 @@ def test_atomic_write_failure_keeps_the_old_file_and_leaves_no_temporary(tmp_pat
     elif failure == "fsync":
         monkeypatch.setattr(sb_files.os, "fsync", lambda fd: (_ for _ in ()).throw(OSError(errno.EIO, "I/O error")))
     else:
-        monkeypatch.setattr(sb_files.os, "replace", lambda a, b: (_ for _ in ()).throw(OSError(errno.EXDEV, "rename failed")))
+        monkeypatch.setattr(
+            sb_files.os, "replace", lambda a, b: (_ for _ in ()).throw(OSError(errno.EXDEV, "rename failed"))
+        )
     with pytest.raises(exc_type):
         sb.atomic_write_bytes(target, writer)
     assert target.read_bytes() == b"old complete content"
@@ -320,8 +597,15 @@ def test_the_checkpoint_holds_the_full_contact_history(tiny):
     st = dict(np.load(tiny / "checkpoint" / "state.npz"))
     assert int(st["checkpoint_version"]) == sb.CHECKPOINT_VERSION and int(st["state_version"]) == 1
     keys = [k for k in st if k.startswith("history_")]
-    assert set(keys) == {"history_id_i", "history_id_j", "history_image", "history_max_overlap",
-                         "history_tangential_spring", "history_rolling_spring", "history_torsion_spring"}
+    assert set(keys) == {
+        "history_id_i",
+        "history_id_j",
+        "history_image",
+        "history_max_overlap",
+        "history_tangential_spring",
+        "history_rolling_spring",
+        "history_torsion_spring",
+    }
     n = len(st["history_id_i"])
     assert n > 50 and all(len(st[k]) == n for k in keys)
     kind = st["kind"]
@@ -422,8 +706,9 @@ def test_a_refused_set_state_leaves_the_scene_untouched():
     s = scene(3)
     s.run(5)
     good = s.get_state()
-    bad = dict(good, radius=np.array([A, A, -1.0]), time=5.0, position=good["position"] + 1.0,
-               velocity=good["velocity"] + 1.0)
+    bad = dict(
+        good, radius=np.array([A, A, -1.0]), time=5.0, position=good["position"] + 1.0, velocity=good["velocity"] + 1.0
+    )
     with pytest.raises(ye.ParameterError):
         s.set_state(bad)
     assert len(s) == 3 and s.time == good["time"] and s.step == good["step"]
@@ -431,10 +716,18 @@ def test_a_refused_set_state_leaves_the_scene_untouched():
     after = s.get_state()
     for k in good:
         assert np.asarray(after[k]).tobytes() == np.asarray(good[k]).tobytes(), k
-    bad_history = dict(good, history_id_i=np.array([9]), history_id_j=np.array([0]),
-                       history_image=np.zeros(1, np.int32), history_max_overlap=np.zeros(1),
-                       history_tangential_spring=np.zeros((1, 3)), history_rolling_spring=np.zeros((1, 3)),
-                       history_torsion_spring=np.zeros(1), time=7.0, position=good["position"] - 1.0)
+    bad_history = dict(
+        good,
+        history_id_i=np.array([9]),
+        history_id_j=np.array([0]),
+        history_image=np.zeros(1, np.int32),
+        history_max_overlap=np.zeros(1),
+        history_tangential_spring=np.zeros((1, 3)),
+        history_rolling_spring=np.zeros((1, 3)),
+        history_torsion_spring=np.zeros(1),
+        time=7.0,
+        position=good["position"] - 1.0,
+    )
     with pytest.raises(ye.ParameterError, match="history"):
         s.set_state(bad_history)
     assert s.time == good["time"] and s.positions.tobytes() == good["position"].tobytes()
@@ -493,10 +786,18 @@ def test_run_stats_counts_the_mobile_particles_on_the_smooth_floor(tiny):
 
 def paper_material():
     """The split-bottom material at kc = 0 (docs/PHYSICS.md §0.2)."""
-    return ye.HystereticAdhesiveMat(density=2000.0, loading_stiffness=100.0, unloading_stiffness_max=500.0,
-                                    adhesion_stiffness=0.0, plasticity_depth=0.05, tangential_stiffness=20.0,
-                                    static_friction=0.01, dynamic_friction=0.01, normal_viscosity=2e-3,
-                                    tangential_viscosity=5e-4)
+    return ye.HystereticAdhesiveMat(
+        density=2000.0,
+        loading_stiffness=100.0,
+        unloading_stiffness_max=500.0,
+        adhesion_stiffness=0.0,
+        plasticity_depth=0.05,
+        tangential_stiffness=20.0,
+        static_friction=0.01,
+        dynamic_friction=0.01,
+        normal_viscosity=2e-3,
+        tangential_viscosity=5e-4,
+    )
 
 
 def test_floor_contact_stats_give_the_weight_share_that_the_floor_carries():
@@ -509,8 +810,14 @@ def test_floor_contact_stats_give_the_weight_share_that_the_floor_carries():
     s.add_wall(ye.Wall.plane_z(0.0, side=+1, material=m))
     s.gravity = (0.0, 0.0, -9.81)
     s.dt = 4e-6
-    s.engines = [ye.ForceResetter(), ye.VerletCollider(skin=0.2 * A, sort_every=0), ye.InteractionLoop(),
-                 ye.GravityEngine(), ye.NewtonIntegrator(damping=0.5), ye.KinematicMotion()]
+    s.engines = [
+        ye.ForceResetter(),
+        ye.VerletCollider(skin=0.2 * A, sort_every=0),
+        ye.InteractionLoop(),
+        ye.GravityEngine(),
+        ye.NewtonIntegrator(damping=0.5),
+        ye.KinematicMotion(),
+    ]
     s.add_sphere((0, 0, A), A, m)  # on the floor
     s.add_sphere((0.01, 0, 3 * A), A, m, kind="fixed")
     s.add_sphere((0.01, 0, 5 * A), A, m)  # on the fixed sphere, high above the floor
@@ -558,8 +865,14 @@ def test_a_particle_between_a_static_and_a_moving_wall_particle_is_squeezed_out_
     s.add_wall(ye.Wall.plane_z(floor_z * z_c, side=+1, material=m))
     s.gravity = (0.0, 0.0, -9.81)
     s.dt = 4e-6
-    s.engines = [ye.ForceResetter(), ye.VerletCollider(skin=0.2 * A, sort_every=0), ye.InteractionLoop(),
-                 ye.GravityEngine(), ye.NewtonIntegrator(), ye.KinematicMotion()]
+    s.engines = [
+        ye.ForceResetter(),
+        ye.VerletCollider(skin=0.2 * A, sort_every=0),
+        ye.InteractionLoop(),
+        ye.GravityEngine(),
+        ye.NewtonIntegrator(),
+        ye.KinematicMotion(),
+    ]
     gap = 2 * a * 0.999  # the free sphere just fits between them
     s.add_sphere((-A - 0.5 * gap, 0, z_c), A, m, kind="fixed")
     k = s.add_sphere((A + 0.5 * gap, 0, z_c), A, m, kind="kinematic")
@@ -599,11 +912,14 @@ def test_ctrl_c_stops_a_long_scene_run_after_a_complete_step():
     of the run (10^12 steps here, a checkpoint interval in split_bottom.py)."""
     import signal
     import subprocess
-    proc = subprocess.Popen(["/usr/bin/python3", "-c", _CHILD, str(ROOT)], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
+
+    proc = subprocess.Popen(
+        ["/usr/bin/python3", "-c", _CHILD, str(ROOT)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
     try:
         assert proc.stdout.readline().strip() == "ready"
         import time
+
         time.sleep(0.5)
         proc.send_signal(signal.SIGINT)
         out, err = proc.communicate(timeout=120)  # a hang guard, not a timing test
@@ -619,6 +935,7 @@ def test_ctrl_c_stops_a_long_scene_run_after_a_complete_step():
 def test_the_kind_codes_of_the_engine_and_of_the_run_directory_are_one_set():
     """particles.npz kind codes (analysis.rundir, docs/RUN_DIRECTORY.md) are the engine's BodyKind."""
     from analysis.rundir import KIND_MOBILE, KIND_ROTATING_WALL, KIND_STATIC_WALL
+
     assert ye.BODY_KINDS == {"free": KIND_MOBILE, "fixed": KIND_STATIC_WALL, "kinematic": KIND_ROTATING_WALL}
     s = ye.Scene()
     m = s.add_material(ye.HystereticAdhesiveMat(density=2000.0))

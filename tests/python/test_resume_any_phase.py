@@ -25,8 +25,21 @@ import kill_point  # noqa: E402
 
 RUN_SH = str(ROOT / "run.sh")
 # A tiny cell (the smoke preset, 250 mobile particles), three checkpoints in 0.24 s of shear.
-TINY = ["--preset", "smoke", "--n-particles", "250", "--t-end", "0.24", "--t-avg-start", "0.08",
-        "--checkpoint-interval", "0.08", "--settle-max-time", "0.3", "--quiet"]
+TINY = [
+    "--preset",
+    "smoke",
+    "--n-particles",
+    "250",
+    "--t-end",
+    "0.24",
+    "--t-avg-start",
+    "0.08",
+    "--checkpoint-interval",
+    "0.08",
+    "--settle-max-time",
+    "0.3",
+    "--quiet",
+]
 # Timing fields: the only ones that may differ between a stopped and an uninterrupted run.
 TIMING = {"wall_time_s", "cpu_time_s", "cpu_time_from_step"}
 
@@ -35,8 +48,7 @@ def run_sh(args, kill_at=None, timeout=600):
     env = {k: v for k, v in os.environ.items() if k != kill_point.ENV}
     if kill_at:
         env[kill_point.ENV] = kill_at
-    return subprocess.run([RUN_SH] + list(args), cwd=ROOT, env=env, capture_output=True, text=True,
-                          timeout=timeout)
+    return subprocess.run([RUN_SH] + list(args), cwd=ROOT, env=env, capture_output=True, text=True, timeout=timeout)
 
 
 def npz(path: Path) -> dict:
@@ -92,8 +104,7 @@ PHASES = [
 
 
 @pytest.mark.parametrize("point,state", PHASES, ids=[p for p, _ in PHASES])
-def test_a_run_killed_in_any_phase_is_finished_by_run_sh_resume_with_the_same_bits(point, state, reference,
-                                                                                tmp_path):
+def test_a_run_killed_in_any_phase_is_finished_by_run_sh_resume_with_the_same_bits(point, state, reference, tmp_path):
     out = tmp_path / "run"
     killed = run_sh(TINY + ["--out", str(out)], kill_at=point)
     assert killed.returncode == 128 + signal.SIGKILL, (point, killed.returncode, killed.stderr[-2000:])
@@ -110,8 +121,9 @@ def test_an_analysis_killed_midway_is_redone_by_resume(reference, tmp_path):
     shutil.copytree(reference, out)
     for name in ("report.md", "summary.json", "yield_locus.csv"):
         (out / name).unlink()
-    proc = subprocess.Popen(["/usr/bin/python3", "-m", "analysis", str(out)], cwd=ROOT,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    proc = subprocess.Popen(
+        ["/usr/bin/python3", "-m", "analysis", str(out)], cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
+    )
     time.sleep(1.5)
     proc.send_signal(signal.SIGKILL)
     proc.wait()
@@ -160,12 +172,15 @@ def test_run_sh_resume_of_a_finished_run_only_analyses_it_again(reference, tmp_p
     assert "report:" in res.stdout
 
 
-@pytest.mark.parametrize("args,status,words", [
-    (["--resume", "{tmp}/nothing"], 2, ["config.json"]),
-    (["--resume", "{ref}", "--kp", "100"], 2, ["--resume", "--threads"]),
-    (["--preset", "nonsense", "--out", "{tmp}/x"], 2, ["preset", "smoke"]),
-    (["--preset", "smoke", "--kp", "-1", "--out", "{tmp}/x"], 2, ["kp", "> 0"]),
-])
+@pytest.mark.parametrize(
+    "args,status,words",
+    [
+        (["--resume", "{tmp}/nothing"], 2, ["config.json"]),
+        (["--resume", "{ref}", "--kp", "100"], 2, ["--resume", "--threads"]),
+        (["--preset", "nonsense", "--out", "{tmp}/x"], 2, ["preset", "smoke"]),
+        (["--preset", "smoke", "--kp", "-1", "--out", "{tmp}/x"], 2, ["kp", "> 0"]),
+    ],
+)
 def test_run_sh_returns_the_scenarios_status_and_analyses_nothing(args, status, words, reference, tmp_path):
     args = [a.format(tmp=tmp_path, ref=reference) for a in args]
     res = run_sh(args)

@@ -49,8 +49,18 @@ def test_smoke_run_writes_config_series_and_summary(smoke_run):
     # I = γ̇ d / sqrt(p0/ρ), d = 2<a>
     assert gamma_dot * 2 * 1.1e-3 / math.sqrt(100 / 2000) == pytest.approx(0.05)
     ts = read_series(smoke_run / "timeseries.csv")
-    for col in ("strain", "sigma_xy", "sigma_yy", "p", "sigma_xy_normal", "p_normal", "phi", "coordination",
-                "kinetic_energy", "elastic_energy"):
+    for col in (
+        "strain",
+        "sigma_xy",
+        "sigma_yy",
+        "p",
+        "sigma_xy_normal",
+        "p_normal",
+        "phi",
+        "coordination",
+        "kinetic_energy",
+        "elastic_energy",
+    ):
         assert np.all(np.isfinite(ts[col])), col
     assert ts["strain"][-1] == pytest.approx(0.3, abs=0.01)
     assert np.all(np.diff(ts["strain"]) > 0)
@@ -78,22 +88,25 @@ def test_one_and_two_threads_give_the_same_series(smoke_run, tmp_path):
     assert (tmp_path / "one" / "timeseries.csv").read_bytes() == (smoke_run / "timeseries.csv").read_bytes()
 
 
-@pytest.mark.parametrize("args, name", [
-    (["--pressure", "-1"], "pressure"),
-    (["--pressure", "nan"], "pressure"),
-    (["--pressure", "abc"], "pressure"),
-    (["--strain", "0"], "strain"),
-    (["--n-particles", "10"], "n_particles"),
-    (["--n-particles", "50", "--polydispersity", "0.99", "--dt", "1e-9"], "n_particles"),  # box too narrow
-    (["--friction", "-0.1"], "friction"),
-    (["--k1", "600"], "k1"),
-    (["--shear-rate", "1", "--inertial-number", "0.01"], "shear_rate"),
-    (["--shear-rate", "-1"], "shear_rate"),
-    (["--control", "pressure"], "control"),
-    (["--steady-strain", "0.5"], "steady_strain"),
-    (["--dt", "1e-3"], "dt"),
-    (["--preset", "huge"], "preset"),
-])
+@pytest.mark.parametrize(
+    "args, name",
+    [
+        (["--pressure", "-1"], "pressure"),
+        (["--pressure", "nan"], "pressure"),
+        (["--pressure", "abc"], "pressure"),
+        (["--strain", "0"], "strain"),
+        (["--n-particles", "10"], "n_particles"),
+        (["--n-particles", "50", "--polydispersity", "0.99", "--dt", "1e-9"], "n_particles"),  # box too narrow
+        (["--friction", "-0.1"], "friction"),
+        (["--k1", "600"], "k1"),
+        (["--shear-rate", "1", "--inertial-number", "0.01"], "shear_rate"),
+        (["--shear-rate", "-1"], "shear_rate"),
+        (["--control", "pressure"], "control"),
+        (["--steady-strain", "0.5"], "steady_strain"),
+        (["--dt", "1e-3"], "dt"),
+        (["--preset", "huge"], "preset"),
+    ],
+)
 def test_bad_input_names_the_parameter_exits_2_and_writes_nothing(tmp_path, args, name):
     out = tmp_path / "run"
     res = run_cli(args + ["--out", str(out)])
@@ -121,15 +134,20 @@ def test_box_stress_equals_sum_over_the_contact_list():
     s.gravity = (0, 0, 0)
     n = 5
     g = [(np.arange(n) + 0.5) * L[k] / n for k in range(3)]
-    P = np.array(np.meshgrid(*g, indexing="ij")).reshape(3, -1).T + rng.normal(0, 1e-4, (n ** 3, 3))
-    s.add_spheres(P, np.full(n ** 3, 0.53 * L.min() / n))
+    P = np.array(np.meshgrid(*g, indexing="ij")).reshape(3, -1).T + rng.normal(0, 1e-4, (n**3, 3))
+    s.add_spheres(P, np.full(n**3, 0.53 * L.min() / n))
     box = s.periodic_box
     box.shear_rate = 20.0
     box.shear_offset = 0.3 * L[0]
     ye.add_streaming_velocity(s)
     s.dt = s.critical_dt()
-    s.engines = [ye.ForceResetter(), ye.PeriodicBoxCollider(), ye.InteractionLoop(),
-                 ye.PeriodicBoxDeformation(measure=True), ye.NewtonIntegrator()]
+    s.engines = [
+        ye.ForceResetter(),
+        ye.PeriodicBoxCollider(),
+        ye.InteractionLoop(),
+        ye.PeriodicBoxDeformation(measure=True),
+        ye.NewtonIntegrator(),
+    ]
     s.run(300)
     # One more step so short that nothing moves: its forces, the stress measured by the engine (before
     # the integrator) and the contact list all belong to the same positions.
@@ -151,10 +169,10 @@ def test_box_stress_equals_sum_over_the_contact_list():
     assert np.allclose(ye.box_stress(s)["contact"], expected, rtol=1e-9, atol=tol)
     assert abs(expected[0, 1]) > 0.01 * expected[1, 1]  # sheared: a real shear stress
     # Normal-only part: (f·n) n ⊗ l.
-    l = xi - xj
-    nrm = l / np.linalg.norm(l, axis=1)[:, None]
+    branch = xi - xj
+    nrm = branch / np.linalg.norm(branch, axis=1)[:, None]
     fn = np.einsum("ci,ci->c", f, nrm)[:, None] * nrm
-    expected_n = np.einsum("ci,cj->ij", fn, l) / V
+    expected_n = np.einsum("ci,cj->ij", fn, branch) / V
     assert np.allclose(measured["contact_normal"], expected_n, rtol=1e-9, atol=tol)
     assert not np.allclose(expected_n, expected, rtol=1e-3, atol=1e-3 * np.abs(expected).max())
 
@@ -165,12 +183,14 @@ def test_resume_after_sigkill_is_bitwise_identical(smoke_run, tmp_path):
     import os
     import signal
     import time
+
     out = tmp_path / "killed"
     # A longer shear than the smoke preset's, so that the kill lands mid-run; the series up to
     # strain 0.3 is the smoke run's (the same steps, the same checkpoints).
     args = ["--preset", "smoke", "--strain", "0.6", "--steady-strain", "0.1", "--quiet", "--out", str(out)]
-    proc = subprocess.Popen([PY, SCRIPT] + args, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            start_new_session=True)
+    proc = subprocess.Popen(
+        [PY, SCRIPT] + args, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True
+    )
     ck = out / "checkpoint" / "state.npz"
     deadline = time.time() + 300
     while not ck.exists() and proc.poll() is None and time.time() < deadline:
@@ -211,9 +231,15 @@ def test_a_run_killed_in_its_preparation_is_finished_by_resume_with_the_same_bit
     import os
     import signal
     import time
+
     out = tmp_path / "killed"
-    proc = subprocess.Popen([PY, SCRIPT, "--preset", "smoke", "--threads", "2", "--quiet", "--out", str(out)],
-                            cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
+    proc = subprocess.Popen(
+        [PY, SCRIPT, "--preset", "smoke", "--threads", "2", "--quiet", "--out", str(out)],
+        cwd=ROOT,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        start_new_session=True,
+    )
     deadline = time.time() + 300
     while not (out / "config.json").exists() and proc.poll() is None and time.time() < deadline:
         time.sleep(0.005)
@@ -237,8 +263,11 @@ def test_a_run_killed_in_its_preparation_is_finished_by_resume_with_the_same_bit
 def test_bad_packing_is_refused_before_anything_is_written(smoke_run, tmp_path):
     bad = tmp_path / "bad.npz"
     bad.write_bytes(b"not an npz")
-    for args in (["--packing", str(bad)], ["--packing", str(tmp_path / "missing.npz")],
-                 ["--packing", str(smoke_run / "packing.npz"), "--n-particles", "200"]):
+    for args in (
+        ["--packing", str(bad)],
+        ["--packing", str(tmp_path / "missing.npz")],
+        ["--packing", str(smoke_run / "packing.npz"), "--n-particles", "200"],
+    ):
         out = tmp_path / "run"
         res = run_cli(["--preset", "smoke"] + args + ["--out", str(out)])
         assert res.returncode == 2, res.stderr
@@ -248,8 +277,19 @@ def test_bad_packing_is_refused_before_anything_is_written(smoke_run, tmp_path):
 
 def test_packing_is_reused_for_another_shear_rate(smoke_run, tmp_path):
     out = tmp_path / "faster"
-    res = run_cli(["--preset", "smoke", "--inertial-number", "0.08", "--packing", str(smoke_run / "packing.npz"),
-                   "--quiet", "--out", str(out)])
+    res = run_cli(
+        [
+            "--preset",
+            "smoke",
+            "--inertial-number",
+            "0.08",
+            "--packing",
+            str(smoke_run / "packing.npz"),
+            "--quiet",
+            "--out",
+            str(out),
+        ]
+    )
     assert res.returncode == 0, res.stderr
     a, b = np.load(smoke_run / "packing.npz"), np.load(out / "packing.npz")
     assert np.array_equal(a["position"], b["position"])
@@ -267,8 +307,23 @@ def test_a_packing_is_sheared_at_the_runs_own_time_step(smoke_run, tmp_path):
     outs = {}
     for name, dt in (("same", ref_dt), ("half", ref_dt / 2)):
         outs[name] = tmp_path / name
-        res = run_cli(["--preset", "smoke", "--strain", "0.05", "--steady-strain", "0.02", "--dt", repr(dt),
-                       "--packing", str(smoke_run / "packing.npz"), "--quiet", "--out", str(outs[name])])
+        res = run_cli(
+            [
+                "--preset",
+                "smoke",
+                "--strain",
+                "0.05",
+                "--steady-strain",
+                "0.02",
+                "--dt",
+                repr(dt),
+                "--packing",
+                str(smoke_run / "packing.npz"),
+                "--quiet",
+                "--out",
+                str(outs[name]),
+            ]
+        )
         assert res.returncode == 0, res.stderr
     s = {k: json.loads((d / "summary.json").read_text()) for k, d in outs.items()}
     assert s["half"]["shear_steps"] == pytest.approx(2 * s["same"]["shear_steps"], rel=0.01)
@@ -304,15 +359,23 @@ def test_power_balance_checks_the_shear_stress(gamma_dot, steps):
     and the work done through the moving images against energies computed without it."""
     rng = np.random.default_rng(5)
     s = ye.Scene()
-    s.add_material(ye.HystereticAdhesiveMat(loading_stiffness=1000, unloading_stiffness_max=1000, normal_viscosity=0,
-                                            tangential_viscosity=0, static_friction=0, dynamic_friction=0))
+    s.add_material(
+        ye.HystereticAdhesiveMat(
+            loading_stiffness=1000,
+            unloading_stiffness_max=1000,
+            normal_viscosity=0,
+            tangential_viscosity=0,
+            static_friction=0,
+            dynamic_friction=0,
+        )
+    )
     L = np.array([0.016, 0.014, 0.015])
     s.set_periodic_box(tuple(L))
     s.gravity = (0, 0, 0)
     n = 6
     g = [(np.arange(n) + 0.5) * L[k] / n for k in range(3)]
-    P = np.array(np.meshgrid(*g, indexing="ij")).reshape(3, -1).T + rng.normal(0, 5e-5, (n ** 3, 3))
-    s.add_spheres(P, 0.52 * L.min() / n * (1 + 0.05 * rng.uniform(-1, 1, n ** 3)))
+    P = np.array(np.meshgrid(*g, indexing="ij")).reshape(3, -1).T + rng.normal(0, 5e-5, (n**3, 3))
+    s.add_spheres(P, 0.52 * L.min() / n * (1 + 0.05 * rng.uniform(-1, 1, n**3)))
     box = s.periodic_box
     box.shear_rate = gamma_dot
     ye.add_streaming_velocity(s)

@@ -24,8 +24,23 @@ import split_bottom as sb  # noqa: E402
 PY = "/usr/bin/python3"
 SCRIPT = str(ROOT / "scenarios" / "split_bottom.py")
 # A tiny cell: 20° wedge of a small ring, fast drive (Ω r ~ 3 cm/s), 0.24 s of shear.
-TINY = ["--preset", "smoke", "--n-particles", "250", "--t-end", "0.24", "--t-avg-start", "0.08",
-        "--checkpoint-interval", "0.08", "--settle-max-time", "0.3", "--sensitivity", "1", "--quiet"]
+TINY = [
+    "--preset",
+    "smoke",
+    "--n-particles",
+    "250",
+    "--t-end",
+    "0.24",
+    "--t-avg-start",
+    "0.08",
+    "--checkpoint-interval",
+    "0.08",
+    "--settle-max-time",
+    "0.3",
+    "--sensitivity",
+    "1",
+    "--quiet",
+]
 
 
 def run_cli(args, timeout=600):
@@ -64,7 +79,7 @@ def test_settled_packing_has_n_and_the_expected_free_surface(tiny_run):
     ri, ro = cfg["r_inner"] + t + 2e-3, cfg["r_outer"] - t - 2e-3
     z0, z1 = 5e-3, 8e-3
     sel = mob & (x[:, 2] > z0) & (x[:, 2] < z1) & (r > ri) & (r < ro)
-    nu = np.sum(4 / 3 * np.pi * a[sel] ** 3) / (0.5 * theta * (ro ** 2 - ri ** 2) * (z1 - z0))
+    nu = np.sum(4 / 3 * np.pi * a[sel] ** 3) / (0.5 * theta * (ro**2 - ri**2) * (z1 - z0))
     assert 0.55 < nu < 0.75  # random packing of radii in [0.5, 1.5] <a>: ~0.64-0.70 (few particles: noisy)
     # Expected surface: the mobile volume spread at that packing fraction over the area inside the
     # cylinder layers, on top of the (mean height of the) rough bottom layer.
@@ -80,7 +95,7 @@ def test_settled_packing_has_n_and_the_expected_free_surface(tiny_run):
 
     def prim(zz):  # ∫ π (a² − (z − zc)²) dz from zc − a to zz, clipped to the sphere
         u = np.clip(zz - zc, -rad, rad)
-        return np.pi * (rad ** 2 * (u + rad) - (u ** 3 + rad ** 3) / 3)
+        return np.pi * (rad**2 * (u + rad) - (u**3 + rad**3) / 3)
 
     vol = np.array([np.sum(prim(z1_) - prim(z0_)) for z0_, z1_ in zip(edges[:-1], edges[1:])])
     nu_z = vol / (area * 0.25e-3)
@@ -158,8 +173,12 @@ def test_sigkill_then_resume_is_bitwise_identical(tiny_run, tmp_path):
     out.mkdir()
     # Same packing as the uninterrupted run (packing.npz is reused when its parameters match).
     (out / "packing.npz").write_bytes((tiny_run / "packing.npz").read_bytes())
-    proc = subprocess.Popen([PY, SCRIPT] + TINY + ["--out", str(out), "--threads", "2"], cwd=ROOT,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    proc = subprocess.Popen(
+        [PY, SCRIPT] + TINY + ["--out", str(out), "--threads", "2"],
+        cwd=ROOT,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+    )
     ck = out / "checkpoint" / "state.npz"
     deadline = time.time() + 300
     while not ck.exists() and time.time() < deadline and proc.poll() is None:
@@ -194,14 +213,19 @@ def test_cpu_time_does_not_count_a_pause(tmp_path):
     """A run stopped with SIGSTOP for 2 s counts the pause in wall_time_s (as before) but not in
     cpu_time_s (the process's CPU seconds, all threads)."""
     out = tmp_path / "paused"
-    proc = subprocess.Popen([PY, SCRIPT] + TINY + ["--out", str(out), "--threads", "1"], cwd=ROOT,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    proc = subprocess.Popen(
+        [PY, SCRIPT] + TINY + ["--out", str(out), "--threads", "1"],
+        cwd=ROOT,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+    )
     # The log line of the first checkpoint is the last thing written before the next chunk of steps:
     # from then on the process is inside the timed loop.
     log = out / "log.txt"
     deadline = time.time() + 300
-    while time.time() < deadline and proc.poll() is None and \
-            not (log.is_file() and "checkpoint t =" in log.read_text()):
+    while (
+        time.time() < deadline and proc.poll() is None and not (log.is_file() and "checkpoint t =" in log.read_text())
+    ):
         time.sleep(0.01)
     assert proc.poll() is None, "the run ended before its first checkpoint could be paused"
     proc.send_signal(signal.SIGSTOP)
@@ -221,8 +245,13 @@ def test_ctrl_c_stops_the_run_promptly_and_it_resumes_bitwise(tiny_run, tmp_path
     (out / "packing.npz").write_bytes((tiny_run / "packing.npz").read_bytes())
     # SIGINT right after the first checkpoint: before the fix it waited for the end of the next
     # checkpoint interval (a checkpoint there, or the whole run).
-    proc = subprocess.Popen([PY, SCRIPT] + TINY + ["--out", str(out), "--threads", "1"], cwd=ROOT,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        [PY, SCRIPT] + TINY + ["--out", str(out), "--threads", "1"],
+        cwd=ROOT,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     ck = out / "checkpoint" / "state.npz"
     deadline = time.time() + 300
     while not ck.exists() and time.time() < deadline and proc.poll() is None:
@@ -247,10 +276,8 @@ def test_sensitivity_averagers_partition_the_window_and_change_only_the_width(ti
     snapshot-weighted mean of their volume fractions is the main one); w/2 and 2w coarse-grain the
     same particles (same total solid volume) with another width."""
     main = np.load(tiny_run / "fields.npz")
-    s = {n: np.load(tiny_run / "sensitivity" / n / "fields.npz")
-         for n in ("w0.5", "w2", "first_half", "second_half")}
-    n1, n2, n = (int(s["first_half"]["n_snapshots"]), int(s["second_half"]["n_snapshots"]),
-                 int(main["n_snapshots"]))
+    s = {n: np.load(tiny_run / "sensitivity" / n / "fields.npz") for n in ("w0.5", "w2", "first_half", "second_half")}
+    n1, n2, n = (int(s["first_half"]["n_snapshots"]), int(s["second_half"]["n_snapshots"]), int(main["n_snapshots"]))
     assert n1 > 0 and n2 > 0 and n1 + n2 == n
     mix = (n1 * s["first_half"]["volume_fraction"] + n2 * s["second_half"]["volume_fraction"]) / n
     np.testing.assert_allclose(mix, main["volume_fraction"], rtol=1e-10, atol=1e-14)
@@ -266,23 +293,26 @@ def test_sensitivity_averagers_partition_the_window_and_change_only_the_width(ti
         assert cfg["sensitivity_variant"] == n_ and cfg["averaging"]["width"] == pytest.approx(float(s[n_]["width"]))
 
 
-@pytest.mark.parametrize("args, words", [
-    (["--preset", "nonsense"], ["preset", "smoke"]),
-    (["--kc-ratio", "-1"], ["kc_ratio", ">= 0"]),
-    (["--phi-f", "1.5"], ["phi_f", "(0, 1]"]),
-    (["--k1", "600"], ["k1", "kp"]),
-    (["--r-split", "0.2"], ["r_inner < r_split < r_outer"]),
-    (["--wedge", "0"], ["wedge", "(0, 360]"]),
-    (["--wedge", "400"], ["wedge", "(0, 360]"]),
-    (["--n-particles", "0"], ["n_particles"]),
-    (["--n-particles", "12.5"], ["n_particles", "integer"]),
-    (["--dt", "1e-3"], ["dt", "stability limit"]),
-    (["--t-avg-start", "5", "--t-end", "1"], ["t_avg_start", "t_end"]),
-    (["--kc-ratios", "0,abc"], ["kc-ratios"]),
-    (["--kc-ratios", "0.1,0.10"], ["kc-ratios", "differ"]),
-    (["--density", "nan"], ["density"]),
-    (["--cg-kernel", "box"], ["cg_kernel", "gauss"]),
-])
+@pytest.mark.parametrize(
+    "args, words",
+    [
+        (["--preset", "nonsense"], ["preset", "smoke"]),
+        (["--kc-ratio", "-1"], ["kc_ratio", ">= 0"]),
+        (["--phi-f", "1.5"], ["phi_f", "(0, 1]"]),
+        (["--k1", "600"], ["k1", "kp"]),
+        (["--r-split", "0.2"], ["r_inner < r_split < r_outer"]),
+        (["--wedge", "0"], ["wedge", "(0, 360]"]),
+        (["--wedge", "400"], ["wedge", "(0, 360]"]),
+        (["--n-particles", "0"], ["n_particles"]),
+        (["--n-particles", "12.5"], ["n_particles", "integer"]),
+        (["--dt", "1e-3"], ["dt", "stability limit"]),
+        (["--t-avg-start", "5", "--t-end", "1"], ["t_avg_start", "t_end"]),
+        (["--kc-ratios", "0,abc"], ["kc-ratios"]),
+        (["--kc-ratios", "0.1,0.10"], ["kc-ratios", "differ"]),
+        (["--density", "nan"], ["density"]),
+        (["--cg-kernel", "box"], ["cg_kernel", "gauss"]),
+    ],
+)
 def test_bad_input_is_refused_with_a_clear_message_and_writes_nothing(tmp_path, args, words):
     out = tmp_path / "bad"
     res = run_cli(args + ["--out", str(out)])
@@ -328,9 +358,13 @@ def test_an_interrupted_sweep_is_continued_with_one_resume(tiny_run, tmp_path):
     out = tmp_path / "sweep"
     out.mkdir()
     (out / "packing.npz").write_bytes((tiny_run / "packing.npz").read_bytes())
-    proc = subprocess.Popen([PY, SCRIPT] + TINY + ["--kc-ratios", "0.5,0,0.25", "--out", str(out),
-                                                   "--threads", "1"], cwd=ROOT,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        [PY, SCRIPT] + TINY + ["--kc-ratios", "0.5,0,0.25", "--out", str(out), "--threads", "1"],
+        cwd=ROOT,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     ck = out / "kc_0" / "checkpoint" / "state.npz"
     deadline = time.time() + 300
     while not ck.exists() and time.time() < deadline and proc.poll() is None:
@@ -370,8 +404,13 @@ def test_checkpoint_speed_bench_measures_a_run_state_without_touching_the_run(ti
     before = {p: p.stat().st_mtime_ns for p in tiny_run.rglob("*")}
     out = {}
     for threads in (1, 2):
-        res = subprocess.run([PY, str(bench), str(tiny_run), "--threads", str(threads), "--steps", "20",
-                              "--reps", "2"], cwd=ROOT, capture_output=True, text=True, timeout=300)
+        res = subprocess.run(
+            [PY, str(bench), str(tiny_run), "--threads", str(threads), "--steps", "20", "--reps", "2"],
+            cwd=ROOT,
+            capture_output=True,
+            text=True,
+            timeout=300,
+        )
         assert res.returncode == 0, res.stderr
         out[threads] = json.loads(res.stdout.strip().splitlines()[-1])
         assert out[threads]["best_steps_per_s"] >= out[threads]["median_steps_per_s"] > 0
@@ -384,6 +423,7 @@ def test_checkpoint_speed_bench_refuses_bad_input(tmp_path):
     bench = ROOT / "bench" / "checkpoint_speed.py"
     res = subprocess.run([PY, str(bench), str(tmp_path)], cwd=ROOT, capture_output=True, text=True, timeout=120)
     assert res.returncode != 0 and "no config.json and checkpoint/state.npz" in res.stderr
-    res = subprocess.run([PY, str(bench), str(tmp_path), "--steps", "0"], cwd=ROOT, capture_output=True,
-                         text=True, timeout=120)
+    res = subprocess.run(
+        [PY, str(bench), str(tmp_path), "--steps", "0"], cwd=ROOT, capture_output=True, text=True, timeout=120
+    )
     assert res.returncode != 0 and "--steps = 0 is invalid: must be >= 1" in res.stderr

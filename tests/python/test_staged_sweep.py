@@ -16,8 +16,23 @@ import staged_sweep as ss  # noqa: E402
 
 PY = "/usr/bin/python3"
 # A tiny sweep whose runs last long enough to be stopped in the middle (a checkpoint every 0.04 s).
-TINY = ["--preset", "smoke", "--n-particles", "250", "--t-end", "0.6", "--t-avg-start", "0.08",
-        "--checkpoint-interval", "0.04", "--settle-max-time", "0.3", "--quiet", "--threads", "1"]
+TINY = [
+    "--preset",
+    "smoke",
+    "--n-particles",
+    "250",
+    "--t-end",
+    "0.6",
+    "--t-avg-start",
+    "0.08",
+    "--checkpoint-interval",
+    "0.04",
+    "--settle-max-time",
+    "0.3",
+    "--quiet",
+    "--threads",
+    "1",
+]
 
 
 def wait_for(cond, timeout=300.0):
@@ -32,8 +47,12 @@ def carried(tmp_path_factory):
     """A sweep stopped after its first checkpoint, carried into a 'repository' directory."""
     root = tmp_path_factory.mktemp("stage")
     first = root / "first"
-    proc = subprocess.Popen([PY, str(ROOT / "scenarios" / "split_bottom.py"), *TINY, "--kc-ratios", "0,0.1",
-                             "--out", str(first)], cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    proc = subprocess.Popen(
+        [PY, str(ROOT / "scenarios" / "split_bottom.py"), *TINY, "--kc-ratios", "0,0.1", "--out", str(first)],
+        cwd=ROOT,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+    )
     wait_for(lambda: (first / "kc_0" / "checkpoint" / "state.npz").is_file() or proc.poll() is not None)
     proc.send_signal(signal.SIGINT)
     assert proc.wait(timeout=120) == 130, proc.stderr.read()
@@ -66,23 +85,30 @@ def test_start_refuses_another_build_and_stop_saves_a_later_checkpoint(carried):
     carried_now = ss.checkpoints(repo)
     assert carried_now["kc_0"] == state["kc_0"]
     assert (repo / "FINGERPRINT").read_text() == good  # notes of the carried directory stay
-    with np.load(run_dir / "kc_0" / "checkpoint" / "state.npz") as a, \
-            np.load(repo / "kc_0" / "checkpoint" / "state.npz") as b:
+    with np.load(run_dir / "kc_0" / "checkpoint" / "state.npz") as a, np.load(
+        repo / "kc_0" / "checkpoint" / "state.npz"
+    ) as b:
         assert int(a["step"]) == int(b["step"])
-    out = subprocess.run([PY, str(ROOT / "scripts" / "staged_sweep.py"), "status", str(run_dir)],
-                         capture_output=True, text=True)
+    out = subprocess.run(
+        [PY, str(ROOT / "scripts" / "staged_sweep.py"), "status", str(run_dir)], capture_output=True, text=True
+    )
     assert out.returncode == 0 and "not running" in out.stdout and "kc_0" in out.stdout
 
 
 def test_bad_input_is_refused(tmp_path):
     script = str(ROOT / "scripts" / "staged_sweep.py")
-    res = subprocess.run([PY, script, "stop", str(tmp_path / "c"), str(tmp_path / "missing")],
-                         capture_output=True, text=True)
+    res = subprocess.run(
+        [PY, script, "stop", str(tmp_path / "c"), str(tmp_path / "missing")], capture_output=True, text=True
+    )
     assert res.returncode == 2 and "is not a directory" in res.stderr
-    res = subprocess.run([PY, script, "start", str(tmp_path / "c"), str(tmp_path / "r"), "--threads", "-2"],
-                         capture_output=True, text=True)
+    res = subprocess.run(
+        [PY, script, "start", str(tmp_path / "c"), str(tmp_path / "r"), "--threads", "-2"],
+        capture_output=True,
+        text=True,
+    )
     assert res.returncode == 2 and "--threads" in res.stderr
-    res = subprocess.run([PY, script, "start", str(tmp_path / "c"), str(tmp_path / "r")],
-                         capture_output=True, text=True)
+    res = subprocess.run(
+        [PY, script, "start", str(tmp_path / "c"), str(tmp_path / "r")], capture_output=True, text=True
+    )
     assert res.returncode == 2 and "FINGERPRINT" in res.stderr
     assert not (tmp_path / "r").exists()

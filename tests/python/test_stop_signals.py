@@ -12,8 +12,22 @@ import pytest
 ROOT = Path(__file__).resolve().parents[2]
 SCRIPT = ROOT / "scenarios" / "split_bottom.py"
 # A run long enough to be caught in its shear phase (smoke cell, 250 particles).
-ARGS = ["--preset", "smoke", "--n-particles", "250", "--t-end", "0.8", "--t-avg-start", "0.1",
-        "--checkpoint-interval", "0.05", "--settle-max-time", "0.3", "--threads", "1"]
+ARGS = [
+    "--preset",
+    "smoke",
+    "--n-particles",
+    "250",
+    "--t-end",
+    "0.8",
+    "--t-avg-start",
+    "0.1",
+    "--checkpoint-interval",
+    "0.05",
+    "--settle-max-time",
+    "0.3",
+    "--threads",
+    "1",
+]
 
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
@@ -21,8 +35,9 @@ def test_a_background_run_stops_on_the_signal_and_resumes(tmp_path, sig):
     out = tmp_path / "run"
     line = " ".join(["/usr/bin/python3", str(SCRIPT)] + ARGS + ["--out", str(out)])
     # `sh -c "... &"`: a non-interactive shell starts the job with SIGINT ignored.
-    sh = subprocess.run(["sh", "-c", f"{line} >{tmp_path}/out.txt 2>&1 & echo $!"], capture_output=True,
-                        text=True, timeout=60)
+    sh = subprocess.run(
+        ["sh", "-c", f"{line} >{tmp_path}/out.txt 2>&1 & echo $!"], capture_output=True, text=True, timeout=60
+    )
     pid = int(sh.stdout.strip())
     deadline = time.time() + 300
     while time.time() < deadline:
@@ -40,7 +55,11 @@ def test_a_background_run_stops_on_the_signal_and_resumes(tmp_path, sig):
     said = (tmp_path / "out.txt").read_text()
     assert "interrupted; continue with --resume DIR" in said and "Traceback" not in said
     assert not (out / "run_stats.json").exists() and (out / "checkpoint" / "state.npz").is_file()
-    res = subprocess.run(["/usr/bin/python3", str(SCRIPT), "--resume", str(out), "--quiet",
-                          "--threads", "1"], capture_output=True, text=True, timeout=600)
+    res = subprocess.run(
+        ["/usr/bin/python3", str(SCRIPT), "--resume", str(out), "--quiet", "--threads", "1"],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert res.returncode == 0, res.stderr[-2000:]
     assert json.loads((out / "run_stats.json").read_text())["steps"] == round(0.8 / 5e-6)

@@ -52,16 +52,19 @@ def test_field_vertical_of_a_hydrostatic_column_balances_its_weight():
     theta = math.radians(30)
     for z0 in (0.005, 0.0123, 0.02):
         up, weight = bal.field_vertical(f, theta, z0)
-        expect = g * rho * (H - z0) * theta * 0.5 * (0.06 ** 2 - 0.02 ** 2)
+        expect = g * rho * (H - z0) * theta * 0.5 * (0.06**2 - 0.02**2)
         assert weight == pytest.approx(expect, rel=1e-12)
         assert up == pytest.approx(expect, rel=2e-3)  # trapezoid in r of σ r: exact; z0 interpolated
 
 
 def test_wall_forces_take_the_force_on_the_mobile_particle_whichever_side_it_is():
     kinds = np.array([0, 0, 1, 2], dtype=np.uint8)  # ids 0, 1 mobile; 2 static; 3 rotating wall particle
-    contacts = dict(id_i=np.array([0, 2, 0, 1]), id_j=np.array([1, 0, -1, 3]),
-                    point=np.array([[1, 0, 0], [2, 0, 0], [3, 0, 0], [4, 0, 0]], float),
-                    force=np.array([[9, 9, 9], [0, 1, 0], [0, 2, 0], [0, 3, 5]], float))
+    contacts = dict(
+        id_i=np.array([0, 2, 0, 1]),
+        id_j=np.array([1, 0, -1, 3]),
+        point=np.array([[1, 0, 0], [2, 0, 0], [3, 0, 0], [4, 0, 0]], float),
+        force=np.array([[9, 9, 9], [0, 1, 0], [0, 2, 0], [0, 3, 5]], float),
+    )
     pts, fs = bal.wall_forces(contacts, kinds)
     # the mobile–mobile contact is left out; the wall-particle-first contact is turned round
     assert sorted(map(tuple, fs)) == sorted([(0, 2, 0), (0, 3, 5), (0, -1, 0)])
@@ -84,18 +87,25 @@ def test_mean_and_error_from_blocks():
     assert e[0] == pytest.approx(np.std([1, 3, 1, 3], ddof=1) / 2)
 
 
-@pytest.mark.parametrize("args, message", [
-    (["--radii", "5"], "--radii"),
-    (["--radii", "abc"], "--radii"),
-    (["--heights", "-1"], "--heights"),
-    (["--param", "friction"], "NAME=VALUE"),
-    (["--param", "nonsense=1"], "unknown"),
-    (["--param", "friction=-1"], "friction"),
-    (["--threads", "x"], "threads"),
-])
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--radii", "5"], "--radii"),
+        (["--radii", "abc"], "--radii"),
+        (["--heights", "-1"], "--heights"),
+        (["--param", "friction"], "NAME=VALUE"),
+        (["--param", "nonsense=1"], "unknown"),
+        (["--param", "friction=-1"], "friction"),
+        (["--threads", "x"], "threads"),
+    ],
+)
 def test_bad_input_is_refused_with_the_parameter_named(tmp_path, args, message):
-    res = subprocess.run([PY, SCRIPT, "--preset", "smoke", "--out", str(tmp_path / "o"), "--quiet"] + args,
-                         capture_output=True, text=True, timeout=120)
+    res = subprocess.run(
+        [PY, SCRIPT, "--preset", "smoke", "--out", str(tmp_path / "o"), "--quiet"] + args,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert res.returncode == 2
     assert message in res.stderr
     assert not (tmp_path / "o").exists()  # nothing half-written
@@ -105,8 +115,12 @@ def test_bad_input_is_refused_with_the_parameter_named(tmp_path, args, message):
 def smoke_balance(tmp_path_factory):
     out = tmp_path_factory.mktemp("balance") / "run"
     # The smoke cell, frictionless contacts: the full and the paper's stress are the same tensor.
-    res = subprocess.run([PY, SCRIPT, "--preset", "smoke", "--out", str(out), "--quiet", "--threads", "0",
-                          "--param", "friction=0"], capture_output=True, text=True, timeout=900)
+    res = subprocess.run(
+        [PY, SCRIPT, "--preset", "smoke", "--out", str(out), "--quiet", "--threads", "0", "--param", "friction=0"],
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )
     assert res.returncode == 0, res.stderr
     return json.loads((out / "stress_balance.json").read_text())
 
@@ -140,8 +154,7 @@ def test_field_radial_of_a_lame_stress_field_is_in_equilibrium():
     # σ_rr = A + B/r², σ_φφ = A − B/r² solves d(r σ_rr)/dr = σ_φφ: no net force on any ring sector;
     # a uniform σ_rr alone (no hoop stress) pushes the sector inward by 2 sin(Θ/2) A H (R_b − R_a).
     A, B, H, theta = 300.0, 0.05, 0.03, math.radians(30)
-    f = grid_fields({(0, 0): lambda R, Z: A + B / R ** 2, (1, 1): lambda R, Z: A - B / R ** 2},
-                    r=(0.02, 0.06, 801))
+    f = grid_fields({(0, 0): lambda R, Z: A + B / R**2, (1, 1): lambda R, Z: A - B / R**2}, r=(0.02, 0.06, 801))
     f["v_phi"] = np.zeros_like(f["density"])
     stress, centripetal, scale = bal.field_radial(f, theta, 0.025, 0.05)
     assert centripetal == 0.0
@@ -158,7 +171,7 @@ def test_field_radial_centripetal_force_of_a_rigid_rotation():
     R = np.linspace(0.02, 0.06, 801)[:, None] * np.ones((1, 31))
     f["v_phi"] = omega * R
     _, centripetal, _ = bal.field_radial(f, theta, 0.03, 0.05)
-    expect = -2 * math.sin(theta / 2) * rho * omega ** 2 * H * (0.05 ** 3 - 0.03 ** 3) / 3
+    expect = -2 * math.sin(theta / 2) * rho * omega**2 * H * (0.05**3 - 0.03**3) / 3
     assert centripetal == pytest.approx(expect, rel=1e-5)
 
 

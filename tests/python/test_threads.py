@@ -47,7 +47,7 @@ def test_switching_the_team_size_every_few_steps_changes_no_bit(packing, tmp_pat
     one = shear(cfg, st, tmp_path / "a", 1, 3000)
     gov = shear(cfg, st, tmp_path / "b", 0, 3000, switch_every_probe=True)
     log = gov.pop_thread_log()
-    switches = [l for l in log if "->" in l]
+    switches = [x for x in log if "->" in x]
     assert len(switches) >= 100, log[:5]  # both team sizes were used, many times
     assert gov.pop_thread_log() == []  # popped
     a, b = one.get_state(), gov.get_state()
@@ -64,17 +64,43 @@ def test_fixed_threads_never_switch(packing, tmp_path):
 
 def test_the_governors_first_choice_is_in_the_run_log(tmp_path):
     out = tmp_path / "run"
-    assert sb.main(["--preset", "smoke", "--n-particles", "250", "--t-end", "0.16", "--t-avg-start", "0.08",
-                    "--checkpoint-interval", "0.08", "--settle-max-time", "0.3", "--quiet",
-                    "--out", str(out)]) == 0
-    lines = [l for l in (out / "log.txt").read_text().splitlines() if "threads:" in l]
+    assert (
+        sb.main(
+            [
+                "--preset",
+                "smoke",
+                "--n-particles",
+                "250",
+                "--t-end",
+                "0.16",
+                "--t-avg-start",
+                "0.08",
+                "--checkpoint-interval",
+                "0.08",
+                "--settle-max-time",
+                "0.3",
+                "--quiet",
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
+    lines = [x for x in (out / "log.txt").read_text().splitlines() if "threads:" in x]
     assert lines and ("keeps" in lines[0] or "->" in lines[0]), lines
     assert "steps/s" in lines[0]
 
 
-@pytest.mark.parametrize("name,value", [("thread_epoch_seconds", -1.0), ("thread_epoch_seconds", float("nan")),
-                                        ("thread_epoch_min_steps", 0), ("thread_switch_margin", -0.5),
-                                        ("threads", -1)])
+@pytest.mark.parametrize(
+    "name,value",
+    [
+        ("thread_epoch_seconds", -1.0),
+        ("thread_epoch_seconds", float("nan")),
+        ("thread_epoch_min_steps", 0),
+        ("thread_switch_margin", -0.5),
+        ("threads", -1),
+    ],
+)
 def test_governor_settings_refuse_bad_values_naming_them(name, value):
     s = ye.Scene()
     with pytest.raises(ValueError, match=name):

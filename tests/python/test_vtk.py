@@ -64,27 +64,38 @@ def make_scene():
             positions.append((r * math.cos(phi), r * math.sin(phi), 0.97 * RADIUS))
     scene.add_spheres(np.array(positions), np.full(len(positions), RADIUS), material=m)
     # A second layer resting on the first.
-    scene.add_sphere(position=(13e-3 * math.cos(0.57), 13e-3 * math.sin(0.57), 2.6 * RADIUS),
-                     radius=RADIUS, material=m)
-    scene.add_sphere(position=(20e-3 * math.cos(1.2), 20e-3 * math.sin(1.2), RADIUS),
-                     radius=RADIUS, material=m, kind="fixed")
+    scene.add_sphere(position=(13e-3 * math.cos(0.57), 13e-3 * math.sin(0.57), 2.6 * RADIUS), radius=RADIUS, material=m)
+    scene.add_sphere(
+        position=(20e-3 * math.cos(1.2), 20e-3 * math.sin(1.2), RADIUS), radius=RADIUS, material=m, kind="fixed"
+    )
     # A mobile sphere touching the static one (a wall-particle contact).
-    scene.add_sphere(position=(20e-3 * math.cos(1.105), 20e-3 * math.sin(1.105), 0.97 * RADIUS),
-                     radius=RADIUS, material=m)
-    scene.add_sphere(position=(20e-3 * math.cos(0.3), 20e-3 * math.sin(0.3), RADIUS),
-                     radius=RADIUS, material=m, kind="kinematic", angular_velocity=OMEGA)
+    scene.add_sphere(
+        position=(20e-3 * math.cos(1.105), 20e-3 * math.sin(1.105), 0.97 * RADIUS), radius=RADIUS, material=m
+    )
+    scene.add_sphere(
+        position=(20e-3 * math.cos(0.3), 20e-3 * math.sin(0.3), RADIUS),
+        radius=RADIUS,
+        material=m,
+        kind="kinematic",
+        angular_velocity=OMEGA,
+    )
     scene.dt = scene.critical_dt()
     return scene
 
 
 def base_engines():
-    return [ye.ForceResetter(), ye.VerletCollider(skin=2e-4), ye.InteractionLoop(),
-            ye.GravityEngine(), ye.NewtonIntegrator(damping=0.0), ye.KinematicMotion()]
+    return [
+        ye.ForceResetter(),
+        ye.VerletCollider(skin=2e-4),
+        ye.InteractionLoop(),
+        ye.GravityEngine(),
+        ye.NewtonIntegrator(damping=0.0),
+        ye.KinematicMotion(),
+    ]
 
 
 def read(path):
-    reader = (vtk_xml.vtkXMLPolyDataReader() if str(path).endswith(".vtp")
-              else vtk_xml.vtkXMLUnstructuredGridReader())
+    reader = vtk_xml.vtkXMLPolyDataReader() if str(path).endswith(".vtp") else vtk_xml.vtkXMLUnstructuredGridReader()
     reader.SetFileName(str(path))
     reader.Update()
     data = reader.GetOutput()
@@ -93,8 +104,9 @@ def read(path):
 
 
 def arrays(attributes):
-    return {attributes.GetArrayName(k): vtk_to_numpy(attributes.GetArray(k))
-            for k in range(attributes.GetNumberOfArrays())}
+    return {
+        attributes.GetArrayName(k): vtk_to_numpy(attributes.GetArray(k)) for k in range(attributes.GetNumberOfArrays())
+    }
 
 
 def pvd_entries(path):
@@ -160,8 +172,7 @@ def test_displacement_per_second(tmp_path):
     np.testing.assert_array_equal(first["displacement_per_second [m/s]"], 0.0)
     phi0, t0 = scene.phi_unwrapped, scene.time
     scene.run(4)
-    dps = arrays(read(tmp_path / "particles_000008.vtu").GetPointData())[
-        "displacement_per_second [m/s]"]
+    dps = arrays(read(tmp_path / "particles_000008.vtu").GetPointData())["displacement_per_second [m/s]"]
     x = scene.positions
     r = np.hypot(x[:, 0], x[:, 1])
     expected = r * (scene.phi_unwrapped - phi0) / (scene.time - t0)
@@ -214,8 +225,9 @@ def test_walls_geometry(recorded):
     assert extent["z_max"] == pytest.approx(scene.positions[:, 2].max() + RADIUS)
     for w, wall in enumerate(scene.walls):
         cells = np.flatnonzero(cd["wall_index"] == w)
-        ids = sorted({poly.GetCell(int(k)).GetPointId(m) for k in cells
-                      for m in range(poly.GetCell(int(k)).GetNumberOfPoints())})
+        ids = sorted(
+            {poly.GetCell(int(k)).GetPointId(m) for k in cells for m in range(poly.GetCell(int(k)).GetNumberOfPoints())}
+        )
         p = pts[ids]
         r = np.hypot(p[:, 0], p[:, 1])
         phi = np.arctan2(p[:, 1], p[:, 0])
@@ -255,13 +267,15 @@ def test_binary_and_ascii_agree(tmp_path):
                 assert b'format="ascii"' not in text
             else:
                 assert b'format="ascii"' in text and b"<AppendedData" not in text
-        out[binary] = {name: read(d / name) for name in
-                       ("particles_000006.vtu", "contacts_000006.vtu", "walls_000006.vtp")}
+        out[binary] = {
+            name: read(d / name) for name in ("particles_000006.vtu", "contacts_000006.vtu", "walls_000006.vtp")
+        }
     for name, data in out[True].items():
         other = out[False][name]
         assert data.GetNumberOfPoints() == other.GetNumberOfPoints()
-        np.testing.assert_allclose(vtk_to_numpy(data.GetPoints().GetData()),
-                                   vtk_to_numpy(other.GetPoints().GetData()), rtol=1e-15)
+        np.testing.assert_allclose(
+            vtk_to_numpy(data.GetPoints().GetData()), vtk_to_numpy(other.GetPoints().GetData()), rtol=1e-15
+        )
         for getter in ("GetPointData", "GetCellData"):
             a, b = arrays(getattr(data, getter)()), arrays(getattr(other, getter)())
             assert a.keys() == b.keys()
@@ -284,7 +298,10 @@ def test_record_initial_state_and_optional_series(tmp_path):
     scene.run(7)
     assert rec.steps == [0, 3, 6]
     assert [f for _, f in pvd_entries(tmp_path / "particles.pvd")] == [
-        "particles_000000.vtu", "particles_000003.vtu", "particles_000006.vtu"]
+        "particles_000000.vtu",
+        "particles_000003.vtu",
+        "particles_000006.vtu",
+    ]
     assert pvd_entries(tmp_path / "particles.pvd")[0][0] == 0.0
     assert not list(tmp_path.glob("contacts*")) and not list(tmp_path.glob("walls*"))
     # Writing a step again replaces its entry.
@@ -323,8 +340,7 @@ def test_one_shot_writers(tmp_path):
     np.testing.assert_array_equal(got["displacement_per_second [m/s]"], dps)
     ye.write_contacts_vtu(scene, tmp_path / "c.vtu", binary=False)
     assert read(tmp_path / "c.vtu").GetNumberOfCells() == 0  # no step yet: no contacts
-    ye.write_walls_vtp(scene, tmp_path / "w.vtp", r_range=(0.0, 0.03), z_range=(0.0, 0.01),
-                       segments_per_turn=16)
+    ye.write_walls_vtp(scene, tmp_path / "w.vtp", r_range=(0.0, 0.03), z_range=(0.0, 0.01), segments_per_turn=16)
     poly = read(tmp_path / "w.vtp")
     # Quarter turn at 16 segments per turn: 4 segments per wall; the plane reaching the axis is a
     # fan of triangles.
@@ -351,8 +367,7 @@ def test_full_ring_closes(tmp_path):
 
 
 def test_bad_input(tmp_path):
-    with pytest.raises(ye.ParameterError,
-                       match=r"VTKRecorder\.every_steps = 0 is invalid: must be >= 1"):
+    with pytest.raises(ye.ParameterError, match=r"VTKRecorder\.every_steps = 0 is invalid: must be >= 1"):
         ye.VTKRecorder(tmp_path, every_steps=0)
     rec = ye.VTKRecorder(tmp_path, every_steps=1)
     with pytest.raises(ye.ParameterError, match=r"VTKRecorder\.every_steps = -3 is invalid"):
@@ -360,11 +375,13 @@ def test_bad_input(tmp_path):
     assert rec.every_steps == 1
     blocker = tmp_path / "a_file"
     blocker.write_text("not a directory")
-    with pytest.raises(ye.ParameterError, match=r"VTKRecorder\.directory = '.*a_file' is "
-                                                 r"invalid: exists and is not a directory"):
+    with pytest.raises(
+        ye.ParameterError, match=r"VTKRecorder\.directory = '.*a_file' is " r"invalid: exists and is not a directory"
+    ):
         ye.VTKRecorder(blocker, every_steps=1)
-    with pytest.raises(ye.ParameterError, match=r"VTKRecorder\.directory = '.*a_file/sub' is "
-                                                 r"invalid: cannot create it"):
+    with pytest.raises(
+        ye.ParameterError, match=r"VTKRecorder\.directory = '.*a_file/sub' is " r"invalid: cannot create it"
+    ):
         ye.VTKRecorder(blocker / "sub", every_steps=1)
     # Every problem at once.
     with pytest.raises(ye.ParameterError) as e:

@@ -30,8 +30,9 @@ YADE_BANNER = ("TCP python prompt", "Running script", "Welcome to Yade", "XMLRPC
 
 
 def run_yade(args, timeout=300):
-    return subprocess.run([YADE, "-j", "1", "-x", "-n", SCRIPT] + args, cwd=ROOT, capture_output=True, text=True,
-                          timeout=timeout)
+    return subprocess.run(
+        [YADE, "-j", "1", "-x", "-n", SCRIPT] + args, cwd=ROOT, capture_output=True, text=True, timeout=timeout
+    )
 
 
 def our_lines(stderr: str) -> list[str]:
@@ -87,9 +88,10 @@ def test_the_checks_of_the_shear_cell_pass():
     routine against f (x) l / V, compression positive, YADE's sign error of the image velocity in its
     law), the kinetic stress, the normal-only stress with friction, a dilute lattice started on the
     affine field (no stress, no fluctuation velocity)."""
-    res = subprocess.run([YADE, "-j", "1", "-x", "-n", SCRIPT, "--check"], cwd=ROOT, capture_output=True, text=True,
-                         timeout=120)
-    text = res.stdout[res.stdout.index("{"):]
+    res = subprocess.run(
+        [YADE, "-j", "1", "-x", "-n", SCRIPT, "--check"], cwd=ROOT, capture_output=True, text=True, timeout=120
+    )
+    text = res.stdout[res.stdout.index("{") :]
     out = json.loads(text[: text.rindex("}") + 1])
     for case in ("face", "kinetic", "friction", "lattice"):
         assert out[case]["ok"], (case, out[case])
@@ -100,16 +102,19 @@ def test_the_checks_of_the_shear_cell_pass():
     assert res.returncode == 0
 
 
-@pytest.mark.parametrize("args, name", [
-    (["--pressure", "-1"], "pressure"),
-    (["--strain", "0"], "strain"),
-    (["--k1", "500"], "k1"),  # LudingMat needs k1 < kp (ours allows k1 = kp)
-    (["--control", "pressure"], "control"),
-    (["--steady-strain", "0.5"], "steady_strain"),
-    (["--shear-rate", "1", "--inertial-number", "0.01"], "shear_rate"),
-    (["--preset", "huge"], "preset"),
-    (["--packing", "no_such_packing.npz"], "--packing"),
-])
+@pytest.mark.parametrize(
+    "args, name",
+    [
+        (["--pressure", "-1"], "pressure"),
+        (["--strain", "0"], "strain"),
+        (["--k1", "500"], "k1"),  # LudingMat needs k1 < kp (ours allows k1 = kp)
+        (["--control", "pressure"], "control"),
+        (["--steady-strain", "0.5"], "steady_strain"),
+        (["--shear-rate", "1", "--inertial-number", "0.01"], "shear_rate"),
+        (["--preset", "huge"], "preset"),
+        (["--packing", "no_such_packing.npz"], "--packing"),
+    ],
+)
 def test_bad_input_names_the_parameter_exits_2_and_writes_nothing(tmp_path, args, name):
     out = tmp_path / "run"
     res = run_yade(args + ["--out", str(out)], timeout=120)
@@ -121,17 +126,38 @@ def test_bad_input_names_the_parameter_exits_2_and_writes_nothing(tmp_path, args
 
 
 def test_a_packing_of_another_size_is_refused(smoke, tmp_path):
-    res = run_yade(["--packing", str(smoke / "packing.npz"), "--n-particles", "200", "--out", str(tmp_path / "r")],
-                   timeout=120)
+    res = run_yade(
+        ["--packing", str(smoke / "packing.npz"), "--n-particles", "200", "--out", str(tmp_path / "r")], timeout=120
+    )
     assert res.returncode == 2 and "150 particles" in our_lines(res.stderr)[0]
     assert not (tmp_path / "r").exists()
 
 
 def test_volume_control_keeps_the_box(smoke, tmp_path):
     out = tmp_path / "vol"
-    res = run_yade(["--packing", str(smoke / "packing.npz"), "--n-particles", "150", "--control", "volume",
-                    "--strain", "0.03", "--steady-strain", "0.01", "--sample-strain", "0.005", "--n-blocks", "2",
-                    "--threads", "1", "--quiet", "--out", str(out)])
+    res = run_yade(
+        [
+            "--packing",
+            str(smoke / "packing.npz"),
+            "--n-particles",
+            "150",
+            "--control",
+            "volume",
+            "--strain",
+            "0.03",
+            "--steady-strain",
+            "0.01",
+            "--sample-strain",
+            "0.005",
+            "--n-blocks",
+            "2",
+            "--threads",
+            "1",
+            "--quiet",
+            "--out",
+            str(out),
+        ]
+    )
     assert res.returncode == 0, res.stderr[-3000:]
     _, ts = read_series(out / "timeseries.csv")
     _, ts_stress = read_series(smoke / "timeseries.csv")
@@ -148,9 +174,25 @@ def test_both_engines_shear_the_same_smoke_packing_alike(smoke, tmp_path):
     by about -0.02 here (summary.json "yade_shift_velocity_error"). Measured: mu 0.236 (YADE) vs
     0.221 (ours), phi 0.6455 vs 0.6457."""
     out = tmp_path / "ours"
-    res = subprocess.run([PY, str(ROOT / "scenarios" / "simple_shear.py"), "--preset", "smoke", "--threads", "1",
-                          "--quiet", "--packing", str(smoke / "packing.npz"), "--out", str(out)],
-                         cwd=ROOT, capture_output=True, text=True, timeout=300)
+    res = subprocess.run(
+        [
+            PY,
+            str(ROOT / "scenarios" / "simple_shear.py"),
+            "--preset",
+            "smoke",
+            "--threads",
+            "1",
+            "--quiet",
+            "--packing",
+            str(smoke / "packing.npz"),
+            "--out",
+            str(out),
+        ],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert res.returncode == 0, res.stderr
     y = json.loads((smoke / "summary.json").read_text())
     o = json.loads((out / "summary.json").read_text())

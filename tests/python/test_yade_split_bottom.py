@@ -21,7 +21,9 @@ PY = "/usr/bin/python3"
 SCRIPT = str(ROOT / "scenarios" / "yade" / "split_bottom_yade.py")
 YADE = shutil.which("yade")
 # YADE is a dependency (scripts/bootstrap.sh installs it): without it these tests fail, not skip.
-assert shutil.which("yade"), "the `yade` command (Debian package yade, installed by scripts/bootstrap.sh) is not on PATH"
+assert shutil.which(
+    "yade"
+), "the `yade` command (Debian package yade, installed by scripts/bootstrap.sh) is not on PATH"
 
 N_TINY, DT_TINY, T_END_TINY = 1000, 2e-5, 0.1
 # The host's smoke preset: a full ring of 1000 particles (R = 5/15/25 mm), 0.1 s of shear.
@@ -29,8 +31,9 @@ TINY = ["--preset", "smoke", "--threads", "1", "--quiet"]
 
 
 def run_yade(args, timeout=300):
-    return subprocess.run([YADE, "-j", "1", "-x", "-n", SCRIPT] + args, cwd=ROOT, capture_output=True,
-                          text=True, timeout=timeout)
+    return subprocess.run(
+        [YADE, "-j", "1", "-x", "-n", SCRIPT] + args, cwd=ROOT, capture_output=True, text=True, timeout=timeout
+    )
 
 
 @pytest.fixture(scope="module")
@@ -42,8 +45,9 @@ def yade_run(tmp_path_factory):
 
 
 def test_analysis_reads_the_yade_run_directory(yade_run):
-    res = subprocess.run([PY, "-m", "analysis", str(yade_run), "--no-figures"], cwd=ROOT, capture_output=True,
-                         text=True, timeout=300)
+    res = subprocess.run(
+        [PY, "-m", "analysis", str(yade_run), "--no-figures"], cwd=ROOT, capture_output=True, text=True, timeout=300
+    )
     assert res.returncode == 0, res.stderr
     summary = json.loads((yade_run / "summary.json").read_text())
     assert "mu_macro" in summary
@@ -85,8 +89,10 @@ def test_ring_mode_scales_n_to_the_full_ring():
     500 x 18 = 9000 particles; --preset smoke is the small ring of the tests: checked without
     running (the argument parsing and resolution only)."""
     import sys
+
     sys.path.insert(0, str(ROOT / "scenarios"))
     import importlib.util
+
     spec = importlib.util.spec_from_file_location("split_bottom_yade", SCRIPT)
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
@@ -136,7 +142,7 @@ def test_particles_mobile_count_and_prescribed_rotation(yade_run):
 def test_stress_sign_two_sphere_compression_gives_positive_pressure():
     res = run_yade(["--sign-check"], timeout=120)
     assert res.returncode == 0, res.stdout[-3000:] + res.stderr[-3000:]
-    text = res.stdout[res.stdout.index("{"):]
+    text = res.stdout[res.stdout.index("{") :]
     out = json.loads(text[: text.rindex("}") + 1])
     assert out["ok"]
     for case in ("mobile_pair", "wall_particle_second", "wall_particle_first"):

@@ -34,16 +34,15 @@ std::string field_unit(const std::string& name) {
   };
   std::string base = name;
   const std::string suffix = "_err";
-  if (base.size() > suffix.size() &&
-      base.compare(base.size() - suffix.size(), suffix.size(), suffix) == 0)
+  if (base.size() > suffix.size() && base.compare(base.size() - suffix.size(), suffix.size(), suffix) == 0)
     base.resize(base.size() - suffix.size());
   for (const auto& u : kUnits)
     if (base == u.first) return u.second;
   return "";
 }
 
-std::vector<double> grid_derivative(const std::vector<double>& f, std::size_t nr, std::size_t nz,
-                                    int axis, double h) {
+std::vector<double> grid_derivative(const std::vector<double>& f, std::size_t nr, std::size_t nz, int axis,
+                                    double h) {
   std::vector<double> d(f.size());
   const std::size_t n = axis == 0 ? nr : nz;
   const std::size_t stride = axis == 0 ? nz : 1;

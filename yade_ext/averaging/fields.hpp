@@ -42,8 +42,8 @@ std::string field_unit(const std::string& name);
 /// Derivative along one axis of a grid function f (nr × nz, C order): central differences inside,
 /// second-order one-sided differences at the two ends (first order if the axis has 2 points).
 /// axis 0 = r (spacing h), axis 1 = z.
-std::vector<double> grid_derivative(const std::vector<double>& f, std::size_t nr, std::size_t nz,
-                                    int axis, double h);
+std::vector<double> grid_derivative(const std::vector<double>& f, std::size_t nr, std::size_t nz, int axis,
+                                    double h);
 
 /// Strain rate γ̇ = k √((∂_r v_φ − v_φ/r)² + (∂_z v_φ)²) on the grid, with k = ½ when
 /// `half` (docs/PHYSICS.md §5, the symmetric strain-rate tensor) and k = 1 otherwise (engineering

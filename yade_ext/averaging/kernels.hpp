@@ -27,9 +27,18 @@ inline const char* kernel_name(KernelType k) {
 }
 /// Returns false if `name` is not a kernel name.
 inline bool parse_kernel(const std::string& name, KernelType& out) {
-  if (name == "gauss") { out = KernelType::Gauss; return true; }
-  if (name == "lucy") { out = KernelType::Lucy; return true; }
-  if (name == "bin") { out = KernelType::Bin; return true; }
+  if (name == "gauss") {
+    out = KernelType::Gauss;
+    return true;
+  }
+  if (name == "lucy") {
+    out = KernelType::Lucy;
+    return true;
+  }
+  if (name == "bin") {
+    out = KernelType::Bin;
+    return true;
+  }
   return false;
 }
 
@@ -100,8 +109,7 @@ inline double lucy_2d(double s, double cutoff) {
 
 /// Lucy kernel as a volume density: φ₂D / (Θ r), r at the grid point (mass-conserving on a grid:
 /// Σ Φ Θ r Δr Δz = Σ φ₂D Δr Δz). Needs r > 0.
-inline double lucy_kernel(double r, double z, double r_s, double z_s, double cutoff,
-                          double wedge) {
+inline double lucy_kernel(double r, double z, double r_s, double z_s, double cutoff, double wedge) {
   const double s = std::hypot(r - r_s, z - z_s);
   return lucy_2d(s, cutoff) / (wedge * r);
 }

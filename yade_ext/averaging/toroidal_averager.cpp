@@ -27,9 +27,7 @@ struct CylBasis {
       s = x.y() / r;
     }
   }
-  Vec3 apply(const Vec3& v) const {
-    return Vec3(c * v.x() + s * v.y(), -s * v.x() + c * v.y(), v.z());
-  }
+  Vec3 apply(const Vec3& v) const { return Vec3(c * v.x() + s * v.y(), -s * v.x() + c * v.y(), v.z()); }
 };
 
 /// Point sources of one kind: (r, z) and nv values per source.
@@ -68,8 +66,8 @@ void push_dyad(Sources& s, const Vec3& x, double weight, const Vec3& f, const Ve
 /// Splits the segment a + s d, s in [0, 1], at every crossing of a bin edge in r or z (exact
 /// line integral of the bin indicator) and pushes one source per piece at its midpoint, weighted
 /// by the piece's length fraction.
-void push_binned_segment(Sources& out, const Vec3& a, const Vec3& d, const Vec3& f,
-                         const AveragerConfig& cfg, std::vector<double>& cuts) {
+void push_binned_segment(Sources& out, const Vec3& a, const Vec3& d, const Vec3& f, const AveragerConfig& cfg,
+                         std::vector<double>& cuts) {
   cuts.clear();
   cuts.push_back(0.0);
   cuts.push_back(1.0);
@@ -117,7 +115,7 @@ void push_binned_segment(Sources& out, const Vec3& a, const Vec3& d, const Vec3&
 
 /// id → kind lookup (dense vector when the ids allow it).
 class KindLookup {
-public:
+ public:
   explicit KindLookup(const ParticleSnapshot& ps) {
     Id max_id = -1;
     bool non_negative = true;
@@ -144,7 +142,7 @@ public:
     return it == map_.end() ? -1 : it->second;
   }
 
-private:
+ private:
   static constexpr std::uint8_t kMissing = 255;
   bool dense_ = false;
   std::vector<std::uint8_t> table_;
@@ -265,8 +263,14 @@ struct DepositScratch {
 };
 
 bool parse_stress_forces(const std::string& name, StressForces& out) {
-  if (name == "normal") { out = StressForces::Normal; return true; }
-  if (name == "full") { out = StressForces::Full; return true; }
+  if (name == "normal") {
+    out = StressForces::Normal;
+    return true;
+  }
+  if (name == "full") {
+    out = StressForces::Full;
+    return true;
+  }
   return false;
 }
 
@@ -291,8 +295,7 @@ const std::array<ParameterSpec, AveragerConfig::kNumFields>& AveragerConfig::spe
       {"t_end", "t_end", "s", kInf, Range(), "end of the averaging window (may be infinite)"},
       {"every_steps", "k", "1", 25000.0, Range::closed(1, kInf),
        "steps between snapshots (25000 = 0.1 s at dt = 4 µs)"},
-      {"n_blocks", "n_b", "1", 4.0, Range::closed(2, kInf),
-       "blocks of the window for the standard errors"},
+      {"n_blocks", "n_b", "1", 4.0, Range::closed(2, kInf), "blocks of the window for the standard errors"},
   }};
   return s;
 }
@@ -338,8 +341,8 @@ void AveragerConfig::validate() const {
   const auto& sp = specs();
   for (int f = 0; f < kNumFields; ++f) {
     const double v = get(static_cast<Field>(f));
-    if (f == kWedge && !wedge_set()) continue;       // unset: taken from the scene
-    if (f == kTEnd && v == kInf) continue;           // open-ended window
+    if (f == kWedge && !wedge_set()) continue;  // unset: taken from the scene
+    if (f == kTEnd && v == kInf) continue;      // open-ended window
     e.check(sp[f], v);
   }
   if (std::isfinite(r_max) && std::isfinite(r_min) && !(r_max > r_min))
@@ -374,8 +377,8 @@ ToroidalAveragerCore::ToroidalAveragerCore(const AveragerConfig& config) : confi
 void ToroidalAveragerCore::reset() {
   // Finite window: n_blocks buckets of equal duration. Open window: 2 n_blocks buckets of
   // block_size snapshots each, pairwise merged (block_size doubled) when all are full.
-  const std::size_t nb = static_cast<std::size_t>(
-      std::isfinite(config_.t_end) ? config_.n_blocks : 2 * config_.n_blocks);
+  const std::size_t nb =
+      static_cast<std::size_t>(std::isfinite(config_.t_end) ? config_.n_blocks : 2 * config_.n_blocks);
   counts_.assign(nb, 0);
   sums_.assign(nb * n_points() * kNumPrimary, 0.0);
   n_snapshots_ = 0;
@@ -391,8 +394,7 @@ void ToroidalAveragerCore::set_wedge(double wedge) {
   Violations e(kOwner);
   if (!(w > 0 && w <= 2 * M_PI + 1e-12)) e.add("wedge", wedge, "must be in [0, 2π]");
   if (config_.wedge_set() && n_snapshots_ > 0)
-    e.add("wedge", wedge,
-          "differs from " + number_text(config_.wedge) + " used by the snapshots so far");
+    e.add("wedge", wedge, "differs from " + number_text(config_.wedge) + " used by the snapshots so far");
   e.throw_if_any();
   config_.wedge = w;
 }
@@ -411,8 +413,8 @@ void ToroidalAveragerCore::check_ready(const ParticleSnapshot& ps, const Contact
   const std::size_t n = ps.size();
   auto check_size = [&](const char* what, std::size_t got, std::size_t want) {
     if (got != want)
-      e.add_message(std::string("snapshot ") + what + " has " + std::to_string(got) +
-                    " entries, expected " + std::to_string(want));
+      e.add_message(std::string("snapshot ") + what + " has " + std::to_string(got) + " entries, expected " +
+                    std::to_string(want));
   };
   check_size("particles.position", ps.position.size(), n);
   check_size("particles.velocity", ps.velocity.size(), n);
@@ -477,13 +479,12 @@ void ToroidalAveragerCore::deposit(const ParticleSnapshot& ps, const ContactSnap
     }
     if (ki != static_cast<int>(BodyKind::Free)) continue;  // wall particle – wall particle
     const Vec3& n = cs.normal[q];
-    const Vec3 f = cfg.stress_forces == StressForces::Normal ? Vec3(cs.force[q].dot(n) * n)
-                                                             : Vec3(cs.force[q]);
+    const Vec3 f =
+        cfg.stress_forces == StressForces::Normal ? Vec3(cs.force[q].dot(n) * n) : Vec3(cs.force[q]);
     // Mobile pair: branch from the centre of j (its image) to the centre of i, b = x_i − x_j.
     // Wall particle or wall: from the contact point to the centre of i, b = x_i − c.
-    const Vec3& start = cs.partner[q] == static_cast<std::uint8_t>(PartnerKind::Mobile)
-                            ? cs.position_j[q]
-                            : cs.point[q];
+    const Vec3& start =
+        cs.partner[q] == static_cast<std::uint8_t>(PartnerKind::Mobile) ? cs.position_j[q] : cs.point[q];
     const Vec3 b = cs.position_i[q] - start;
     if (cfg.kernel == KernelType::Bin) {
       push_binned_segment(branch, start, b, f, cfg, cuts);
@@ -539,8 +540,7 @@ std::vector<double> ToroidalAveragerCore::snapshot_primary(const ParticleSnapsho
   return grid;
 }
 
-bool ToroidalAveragerCore::accumulate(const ParticleSnapshot& ps, const ContactSnapshot& cs,
-                                      double time) {
+bool ToroidalAveragerCore::accumulate(const ParticleSnapshot& ps, const ContactSnapshot& cs, double time) {
   if (!in_window(time)) return false;
   check_ready(ps, cs);
   const std::size_t stride = n_points() * kNumPrimary;
@@ -592,11 +592,10 @@ std::vector<FieldArray> ToroidalAveragerCore::derive(const double* sums, long co
     a.data.assign(np * a.n_components(), kNaN);
     return a;
   };
-  FieldArray nu = make("volume_fraction", {}), rho = make("density", {}),
-             mom = make("momentum", {3}), vr = make("v_r", {}), vphi = make("v_phi", {}),
-             vz = make("v_z", {}), om = make("omega", {}), sig = make("sigma", {3, 3}),
-             sigc = make("sigma_contact", {3, 3}), sigk = make("sigma_kinetic", {3, 3}),
-             p = make("p", {}), tau = make("tau", {});
+  FieldArray nu = make("volume_fraction", {}), rho = make("density", {}), mom = make("momentum", {3}),
+             vr = make("v_r", {}), vphi = make("v_phi", {}), vz = make("v_z", {}), om = make("omega", {}),
+             sig = make("sigma", {3, 3}), sigc = make("sigma_contact", {3, 3}),
+             sigk = make("sigma_kinetic", {3, 3}), p = make("p", {}), tau = make("tau", {});
   if (count > 0) {
     const double inv = 1.0 / static_cast<double>(count);
     for (std::size_t i = 0; i < nr; ++i) {
@@ -733,8 +732,8 @@ void ToroidalAveragerCore::set_state(const AveragerState& s) {
       e.add(sp[f].name, mine, "differs from " + number_text(theirs) + " in the restored state");
   }
   if (config_.kernel != s.config.kernel)
-    e.add_message(std::string("kernel = \"") + kernel_name(config_.kernel) +
-                  "\" differs from \"" + kernel_name(s.config.kernel) + "\" in the restored state");
+    e.add_message(std::string("kernel = \"") + kernel_name(config_.kernel) + "\" differs from \"" +
+                  kernel_name(s.config.kernel) + "\" in the restored state");
   if (config_.stress_forces != s.config.stress_forces)
     e.add_message(std::string("stress_forces = \"") + stress_forces_name(config_.stress_forces) +
                   "\" differs from \"" + stress_forces_name(s.config.stress_forces) +

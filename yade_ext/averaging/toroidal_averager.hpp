@@ -46,7 +46,18 @@ bool parse_stress_forces(const std::string& name, StressForces& out);
 struct AveragerConfig {
   /// Real-valued parameters, declared once (name, symbol, unit, default, range, doc).
   enum Field : int {
-    kRMin, kRMax, kNr, kZMin, kZMax, kNz, kWidth, kWedge, kTStart, kTEnd, kEverySteps, kNBlocks,
+    kRMin,
+    kRMax,
+    kNr,
+    kZMin,
+    kZMax,
+    kNz,
+    kWidth,
+    kWedge,
+    kTStart,
+    kTEnd,
+    kEverySteps,
+    kNBlocks,
     kNumFields
   };
   static const std::array<ParameterSpec, kNumFields>& specs();
@@ -99,14 +110,14 @@ struct AveragerState {
   long current_bucket = 0;  ///< bucket being filled (doubling scheme)
   double t_first = std::numeric_limits<double>::quiet_NaN();
   double t_last = std::numeric_limits<double>::quiet_NaN();
-  std::vector<long> counts;   ///< snapshots per bucket
-  std::vector<double> sums;   ///< [bucket][ir][iz][Primary]
+  std::vector<long> counts;  ///< snapshots per bucket
+  std::vector<double> sums;  ///< [bucket][ir][iz][Primary]
 };
 
 struct DepositScratch;  // work arrays, reused between snapshots (toroidal_averager.cpp)
 
 class ToroidalAveragerCore {
-public:
+ public:
   /// Validates the configuration (ParameterError listing all violations).
   explicit ToroidalAveragerCore(const AveragerConfig& config);
   ~ToroidalAveragerCore();
@@ -149,9 +160,8 @@ public:
   std::size_t n_buckets() const { return counts_.size(); }
   std::size_t n_points() const { return r_.size() * z_.size(); }
 
-private:
-  void deposit(const ParticleSnapshot& particles, const ContactSnapshot& contacts,
-               double* grid) const;
+ private:
+  void deposit(const ParticleSnapshot& particles, const ContactSnapshot& contacts, double* grid) const;
   void check_ready(const ParticleSnapshot& particles, const ContactSnapshot& contacts) const;
   /// Mean primary fields → derived fields, in the fixed key order of finalize().
   std::vector<FieldArray> derive(const double* sums, long count) const;
@@ -171,13 +181,13 @@ private:
 
 /// The engine: every `every_steps` steps with t in [t_start, t_end], snapshot + accumulate.
 class ToroidalAverager : public PeriodicEngine {
-public:
+ public:
   explicit ToroidalAverager(const averaging::AveragerConfig& config);
   void action(Scene& scene) override;
   std::string name() const override { return "ToroidalAverager"; }
   averaging::ToroidalAveragerCore core;
 
-private:
+ private:
   ParticleSnapshot particles_;
   ContactSnapshot contacts_;
 };

@@ -20,15 +20,15 @@ struct BasicContactBatchLane {
   Real ai, aj;
   Real pair_constant;  ///< the model's constant of the material pair (Model::pair_constant)
   const Phys* phys;
-  History* history;    ///< updated
+  History* history;  ///< updated
 };
 
 /// What the engine keeps of each contact, lane l in element [l].
 struct ContactBatchResult {
-  alignas(32) Real force[3][kContactBatchWidth];     ///< on i [N]
-  alignas(32) Real torque_i[3][kContactBatchWidth];  ///< [N m]
-  alignas(32) Real torque_j[3][kContactBatchWidth];  ///< [N m]
-  alignas(32) Real spring_force[kContactBatchWidth];        ///< the normal spring's force f_s [N]
+  alignas(32) Real force[3][kContactBatchWidth];          ///< on i [N]
+  alignas(32) Real torque_i[3][kContactBatchWidth];       ///< [N m]
+  alignas(32) Real torque_j[3][kContactBatchWidth];       ///< [N m]
+  alignas(32) Real spring_force[kContactBatchWidth];      ///< the normal spring's force f_s [N]
   alignas(32) Real normal_stiffness[kContactBatchWidth];  ///< its stiffness k_s [N/m]
   alignas(32) Real overlap[kContactBatchWidth];           ///< δ [m]
   /// Bit l set: lane l trips the engine's blow-up guard (core/blowup_guard_avx2.hpp).

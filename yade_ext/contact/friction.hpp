@@ -23,7 +23,7 @@ template <class R, class V, class M>
 YADE_EXT_INLINE V spring_slider(V& spring, const V& n, const V& slip_velocity, const R& stiffness,
                                 const R& viscosity, const R& mu_s, const R& mu_d, const R& reference_force,
                                 const R& dt, M& sliding) {
-  spring -= spring.dot(n) * n;                            // objectivity: project (§2.6 step 1)
+  spring -= spring.dot(n) * n;                                      // objectivity: project (§2.6 step 1)
   const V trial = -stiffness * spring - viscosity * slip_velocity;  // step 2
   const R limit_s = mu_s * reference_force;
   const R trial_norm = trial.norm();

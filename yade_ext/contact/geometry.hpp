@@ -12,16 +12,16 @@ namespace yade_ext {
 /// Geometry of one contact between body i and partner j (a sphere, an image of a sphere, or a wall).
 /// Conventions (docs/PHYSICS.md §2.1): the normal points from j to i; overlap δ = a_i + a_j − |r_ij|.
 struct ContactGeometry {
-  Vec3 normal = Vec3::UnitZ();              ///< unit normal, from j to i
-  Real overlap = 0;                         ///< δ [m], > 0 in contact
-  Real contact_radius = 0;                  ///< a12 = 2 a_i a_j/(a_i + a_j); 2 a_i for a wall [m]
-  Real branch_i = 0;                        ///< a'_i = a_i − δ/2: centre of i to contact point [m]
-  Real branch_j = 0;                        ///< a'_j = a_j − δ/2; 0 for a wall [m]
-  Real rolling_radius = 0;                  ///< a'_i a'_j/(a'_i + a'_j); a'_i for a wall [m]
-  Vec3 relative_velocity = Vec3::Zero();    ///< v_i − v_j at the centres (wall: v_wall at c) [m/s]
-  Vec3 angular_velocity_i = Vec3::Zero();   ///< ω_i [rad/s]
-  Vec3 angular_velocity_j = Vec3::Zero();   ///< ω_j [rad/s] (0 for a wall)
-  Vec3 contact_point = Vec3::Zero();        ///< c = r_i − a'_i n [m]
+  Vec3 normal = Vec3::UnitZ();             ///< unit normal, from j to i
+  Real overlap = 0;                        ///< δ [m], > 0 in contact
+  Real contact_radius = 0;                 ///< a12 = 2 a_i a_j/(a_i + a_j); 2 a_i for a wall [m]
+  Real branch_i = 0;                       ///< a'_i = a_i − δ/2: centre of i to contact point [m]
+  Real branch_j = 0;                       ///< a'_j = a_j − δ/2; 0 for a wall [m]
+  Real rolling_radius = 0;                 ///< a'_i a'_j/(a'_i + a'_j); a'_i for a wall [m]
+  Vec3 relative_velocity = Vec3::Zero();   ///< v_i − v_j at the centres (wall: v_wall at c) [m/s]
+  Vec3 angular_velocity_i = Vec3::Zero();  ///< ω_i [rad/s]
+  Vec3 angular_velocity_j = Vec3::Zero();  ///< ω_j [rad/s] (0 for a wall)
+  Vec3 contact_point = Vec3::Zero();       ///< c = r_i − a'_i n [m]
 };
 
 /// What a law reads of ContactGeometry, on lanes R (the four-contact path; the scalar path reads
@@ -71,9 +71,8 @@ inline bool ig2_sphere_sphere(const Vec3& xi, Real ai, const Vec3& vi, const Vec
 /// Ig2_Wall_Sphere_ScGeom: sphere i against a smooth wall whose surface point closest to the centre
 /// is `surface_point` and whose normal there (pointing into the material) is `wall_normal`.
 /// `wall_velocity` is the wall's velocity at that point.
-inline bool ig2_wall_sphere(const Vec3& xi, Real ai, const Vec3& vi, const Vec3& wi,
-                            Real signed_distance, const Vec3& wall_normal, const Vec3& wall_velocity,
-                            ContactGeometry& g) {
+inline bool ig2_wall_sphere(const Vec3& xi, Real ai, const Vec3& vi, const Vec3& wi, Real signed_distance,
+                            const Vec3& wall_normal, const Vec3& wall_velocity, ContactGeometry& g) {
   if (signed_distance >= ai) return false;
   g.normal = wall_normal;
   g.overlap = ai - signed_distance;

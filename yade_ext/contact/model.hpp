@@ -83,12 +83,10 @@ struct has_interface<
 
 /// M declares everything the engine calls (the list above).
 template <class M>
-constexpr bool is_contact_model = model_detail::has_interface<M>::value &&
-                                  std::is_same<decltype(M::force(std::declval<const typename M::Phys&>(),
-                                                                 std::declval<typename M::History&>(),
-                                                                 std::declval<const ContactGeometry&>(),
-                                                                 Real(), Real())),
-                                               ContactOutput>::value;
+constexpr bool is_contact_model = model_detail::has_interface<M>::value&& std::is_same<
+    decltype(M::force(std::declval<const typename M::Phys&>(), std::declval<typename M::History&>(),
+                      std::declval<const ContactGeometry&>(), Real(), Real())),
+    ContactOutput>::value;
 
 /// The model's four-contact lane type.
 template <class M>

@@ -46,8 +46,12 @@ struct ModelSet {
   static std::string kind(const Material& m) {
     return with_model(m.index(), [](auto I) { return std::string(ModelAt<I>::kName); });
   }
-  static std::string ip2_name() { return join([](auto I) { return ModelAt<I>::ip2_name(); }); }
-  static std::string law2_name() { return join([](auto I) { return ModelAt<I>::law2_name(); }); }
+  static std::string ip2_name() {
+    return join([](auto I) { return ModelAt<I>::ip2_name(); });
+  }
+  static std::string law2_name() {
+    return join([](auto I) { return ModelAt<I>::law2_name(); });
+  }
 
   static Real density(const Material& m) {
     return with_model(m.index(), [&](auto I) { return ModelAt<I>::density(std::get<I>(m)); });
@@ -62,8 +66,9 @@ struct ModelSet {
                            "') has no contact law; every material of a scene that can touch another "
                            "must use the same model");
     }
-    return with_model(a.index(), [&](auto I) { return Phys(std::in_place_index<I>,
-                                                            ModelAt<I>::ip2(std::get<I>(a), std::get<I>(b))); });
+    return with_model(a.index(), [&](auto I) {
+      return Phys(std::in_place_index<I>, ModelAt<I>::ip2(std::get<I>(a), std::get<I>(b)));
+    });
   }
   static Real critical_stiffness(const Phys& p) {
     return with_model(p.index(), [&](auto I) { return ModelAt<I>::critical_stiffness(*std::get_if<I>(&p)); });
@@ -73,7 +78,8 @@ struct ModelSet {
     return with_model(p.index(), [&](auto I) { return ModelAt<I>::pair_constant(*std::get_if<I>(&p)); });
   }
   static YADE_EXT_INLINE bool needs_rolling_radius(const Phys& p) {
-    return with_model(p.index(), [&](auto I) { return ModelAt<I>::needs_rolling_radius(*std::get_if<I>(&p)); });
+    return with_model(p.index(),
+                      [&](auto I) { return ModelAt<I>::needs_rolling_radius(*std::get_if<I>(&p)); });
   }
   static YADE_EXT_INLINE ContactOutput force(const Phys& p, History& h, const ContactGeometry& g, Real dt,
                                              Real pair_constant) {
@@ -97,14 +103,16 @@ struct ModelSet {
 
   // ---- four-contact path: M0's, for the pairs of M0 -------------------------------------------
   static bool batch_available() { return M0::batch_available(); }
-  static bool batch_eligible(const Phys& p) { return p.index() == 0 && M0::batch_eligible(*std::get_if<0>(&p)); }
+  static bool batch_eligible(const Phys& p) {
+    return p.index() == 0 && M0::batch_eligible(*std::get_if<0>(&p));
+  }
   static const BatchPhys* batch_phys(const Phys& p) { return M0::batch_phys(*std::get_if<0>(&p)); }
-  static void batch_force(const BasicContactBatchLane<BatchPhys, History> (&lanes)[kContactBatchWidth], Real dt,
-                          Real max_overlap_fraction, ContactBatchResult& result) {
+  static void batch_force(const BasicContactBatchLane<BatchPhys, History> (&lanes)[kContactBatchWidth],
+                          Real dt, Real max_overlap_fraction, ContactBatchResult& result) {
     M0::batch_force(lanes, dt, max_overlap_fraction, result);
   }
 
-private:
+ private:
   template <class F, std::size_t... I>
   static std::string join_impl(F&& f, std::index_sequence<I...>) {
     std::string s;

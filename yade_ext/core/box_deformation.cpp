@@ -17,7 +17,8 @@ void PeriodicBoxDeformation::action(Scene& s) {
     Violations e("PeriodicBoxDeformation");
     if (!strain_rate.allFinite()) e.add_message("strain_rate must be finite");
     if (servo.mode != StressServo::Mode::None) {
-      if (!(servo.gain >= 0) || !std::isfinite(servo.gain)) e.add("gain", servo.gain, "must be >= 0 [1/(Pa s)]");
+      if (!(servo.gain >= 0) || !std::isfinite(servo.gain))
+        e.add("gain", servo.gain, "must be >= 0 [1/(Pa s)]");
       if (!(servo.max_strain_rate >= 0) || !std::isfinite(servo.max_strain_rate))
         e.add("max_strain_rate", servo.max_strain_rate, "must be >= 0 [1/s]");
       if (!std::isfinite(servo.target)) e.add("target_stress", servo.target, "must be finite [Pa]");
@@ -37,8 +38,8 @@ void PeriodicBoxDeformation::action(Scene& s) {
   const Vec3 L_old = box.size;
   const Vec3 factor = Vec3::Ones() + rate * dt;
   if (!(factor.minCoeff() > 0)) {
-    throw SimulationError("PeriodicBoxDeformation: strain rate " + num(rate.minCoeff()) + " 1/s with dt = " +
-                          num(dt) + " s would invert the box");
+    throw SimulationError("PeriodicBoxDeformation: strain rate " + num(rate.minCoeff()) +
+                          " 1/s with dt = " + num(dt) + " s would invert the box");
   }
   // Shear offset first, with the old box height: dΔ/dt = ε̇_x Δ + γ̇ L_y (explicit step).
   box.shear_offset = box.shear_offset * factor.x() + box.shear_rate * L_old.y() * dt;

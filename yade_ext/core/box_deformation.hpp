@@ -16,12 +16,12 @@
 namespace yade_ext {
 
 class PeriodicBoxDeformation : public Engine {
-public:
+ public:
   StressServo servo;
   Vec3 strain_rate = Vec3::Zero();  ///< prescribed ε̇ for the axes the servo leaves alone [1/s]
   bool measure = false;             ///< accumulate the box stress of every step even without a servo
 
-  BoxStress last_stress;            ///< measured at the last step (servo on or measure)
+  BoxStress last_stress;  ///< measured at the last step (servo on or measure)
   // Sums for time averages (reset by the caller): Σ σ, Σ σ_normal-only, number of steps.
   Mat3 stress_sum = Mat3::Zero();
   Mat3 stress_normal_sum = Mat3::Zero();

@@ -76,7 +76,9 @@ void build_pairs_from_entries(Scene& s, const int dims[3], const CellOf& cell_of
   }
   for (std::size_t i = 0; i < n; ++i) count[i + 1] += count[i];
   const std::size_t np = static_cast<std::size_t>(count[n]);
-  I.pair_i.resize(np); I.pair_j.resize(np); I.pair_image.resize(np);
+  I.pair_i.resize(np);
+  I.pair_j.resize(np);
+  I.pair_image.resize(np);
   I.pair_history.assign(np, EngineModel::History{});
   I.pair_out.assign(np, PairOutput{});
   I.pair_spring.assign(np, NormalSpringState{});

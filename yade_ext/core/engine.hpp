@@ -9,7 +9,7 @@ namespace yade_ext {
 class Scene;
 
 class Engine {
-public:
+ public:
   virtual ~Engine() = default;
   /// Do this engine's work for the current step.
   virtual void action(Scene& scene) = 0;
@@ -18,13 +18,13 @@ public:
   /// Role in the list check (exactly one integrator, one collider, one interaction loop).
   enum class Role { Other, ForceReset, Collider, InteractionLoop, Integrator };
   virtual Role role() const { return Role::Other; }
-  bool dead = false;  ///< skipped when true (YADE's Engine.dead)
+  bool dead = false;   ///< skipped when true (YADE's Engine.dead)
   double seconds = 0;  ///< wall time spent in action() (for the per-engine profile)
 };
 
 /// An engine that acts every `every_steps` steps (step counter after the step's integration).
 class PeriodicEngine : public Engine {
-public:
+ public:
   long every_steps = 1;
   bool due(long step) const { return every_steps > 0 && step % every_steps == 0; }
 };

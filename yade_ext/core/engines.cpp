@@ -38,8 +38,7 @@ inline Real cundall(Real f, Real v, Real damping) {
 
 void NewtonIntegrator::action(Scene& s) {
   if (!(damping >= 0 && damping < 1)) {
-    throw ParameterError("NewtonIntegrator.damping = " + num(damping) +
-                         " is invalid: must be in [0, 1)");
+    throw ParameterError("NewtonIntegrator.damping = " + num(damping) + " is invalid: must be in [0, 1)");
   }
   const long n = static_cast<long>(s.size());
   const Real dt = s.dt;
@@ -74,10 +73,10 @@ void NewtonIntegrator::action(Scene& s) {
     if (!all_finite(x, v, w)) bad = std::min(bad, p);
   }
   if (bad != std::numeric_limits<long>::max()) {
-    throw SimulationError("blow-up at step " + std::to_string(s.step) + " (t = " +
-                          num(s.time) + " s): particle id " + std::to_string(s.id[bad]) +
-                          " has a non-finite position or velocity; reduce dt (critical_dt = " +
-                          num(s.critical_dt()) + " s)");
+    throw SimulationError(
+        "blow-up at step " + std::to_string(s.step) + " (t = " + num(s.time) + " s): particle id " +
+        std::to_string(s.id[bad]) +
+        " has a non-finite position or velocity; reduce dt (critical_dt = " + num(s.critical_dt()) + " s)");
   }
 }
 

@@ -7,7 +7,7 @@
 namespace yade_ext {
 
 class ForceResetter : public Engine {
-public:
+ public:
   void action(Scene& scene) override;
   std::string name() const override { return "ForceResetter"; }
   Role role() const override { return Role::ForceReset; }
@@ -15,7 +15,7 @@ public:
 
 /// Adds m g to every free particle (g = scene.gravity).
 class GravityEngine : public Engine {
-public:
+ public:
   void action(Scene& scene) override;
   std::string name() const override { return "GravityEngine"; }
 };
@@ -25,7 +25,7 @@ public:
 /// (f_k ← f_k − λ |f_k| sign(v_k)), 0 by default; only for preparation. Stops the run with a
 /// SimulationError naming the particle if a position or velocity becomes non-finite.
 class NewtonIntegrator : public Engine {
-public:
+ public:
   Real damping = 0;
   void action(Scene& scene) override;
   std::string name() const override { return "NewtonIntegrator"; }
@@ -35,7 +35,7 @@ public:
 /// Kinematic particles: with Ω ≠ 0, exact rotation about e_z, x(t) = R(Ω t − wrap Θ) x(0),
 /// v = Ω e_z × x, ω = Ω e_z; with Ω = 0, translation at their prescribed velocity.
 class KinematicMotion : public Engine {
-public:
+ public:
   void action(Scene& scene) override;
   std::string name() const override { return "KinematicMotion"; }
 };

@@ -17,7 +17,7 @@ namespace yade_ext {
 
 template <class M>
 class BasicInteractionLoop : public Engine {
-public:
+ public:
   void action(Scene& scene) override;  // interaction_loop_impl.hpp
   std::string name() const override {
     return "InteractionLoop([Ig2_Sphere_Sphere_ScGeom, Ig2_Wall_Sphere_ScGeom], [" + M::ip2_name() + "], [" +
@@ -25,7 +25,7 @@ public:
   }
   Role role() const override { return Role::InteractionLoop; }
 
-private:
+ private:
   std::vector<Real> pair_constant_;       ///< M::pair_constant per material pair, refreshed every step
   std::vector<std::uint8_t> batch_pair_;  ///< per material pair: through the four-contact path
   std::vector<const typename M::BatchPhys*> batch_phys_;  ///< per material pair: its lanes' constants
@@ -34,7 +34,7 @@ private:
     std::vector<std::int32_t> touching;  ///< its touching pairs this step
     std::vector<std::int32_t> opened;    ///< its pairs that opened this step
   };
-  std::vector<PairLists> lists_;  ///< per thread
+  std::vector<PairLists> lists_;                                   ///< per thread
   Vec3 box_shift_[kBoxImageCodes], box_velocity_[kBoxImageCodes];  ///< periodic box images T, U
 };
 

@@ -75,7 +75,7 @@ void BasicInteractionLoop<M>::action(Scene& s) {
   // The scene's tables as local pointers: the lane stores below could otherwise alias the scene,
   // and the compiler would reload its members for every pair.
   const typename M::BatchPhys* const* __restrict batch_phys = batch_phys_.data();  // [a * nmat + b]
-  const Mat3* __restrict image_rot = &s.image_rotation(-3);            // [image + 3]
+  const Mat3* __restrict image_rot = &s.image_rotation(-3);                        // [image + 3]
 #ifdef _OPENMP
   const int nthreads = omp_get_max_threads();
 #else
@@ -129,7 +129,8 @@ void BasicInteractionLoop<M>::action(Scene& s) {
       ContactGeometry g;
       ig2_sphere_sphere(pos[i], radius[i], vel[i], angvel[i], xj, radius[j], vj, wj, g,
                         M::needs_rolling_radius(phys));  // touching (pass 1)
-      const ContactOutput out = M::force(phys, history[c], g, dt, pair_constant[material[i] * nmat + material[j]]);
+      const ContactOutput out =
+          M::force(phys, history[c], g, dt, pair_constant[material[i] * nmat + material[j]]);
       if (contact_blown_up(g.overlap, frac, radius[i], radius[j], out.force, out.torque_i, out.torque_j))
         bad = std::min(bad, c);
       pair_out[c].force = out.force;
@@ -150,7 +151,7 @@ void BasicInteractionLoop<M>::action(Scene& s) {
       const long block_end = std::min(end, block + kPairBlock);
       const TouchingCounts counts =
           simd ? find_touching_pairs(view, block, block_end, pair_active, list, own.opened.data())
-                : find_touching_pairs_scalar(view, block, block_end, pair_active, list, own.opened.data());
+               : find_touching_pairs_scalar(view, block, block_end, pair_active, list, own.opened.data());
       // A contact that opened forgets all its history (docs/PHYSICS.md §2.2, "contact breaks").
       for (std::size_t q = 0; q < counts.opened; ++q) {
         const std::int32_t c = opened[q];
@@ -223,8 +224,8 @@ void BasicInteractionLoop<M>::action(Scene& s) {
     const Real dist = w.distance(s.pos[i], nrm);
     ContactGeometry g;
     const Vec3 surface = s.pos[i] - dist * nrm;
-    if (!ig2_wall_sphere(s.pos[i], s.radius[i], s.vel[i], s.angvel[i], dist, nrm,
-                         w.surface_velocity(surface), g)) {
+    if (!ig2_wall_sphere(s.pos[i], s.radius[i], s.vel[i], s.angvel[i], dist, nrm, w.surface_velocity(surface),
+                         g)) {
       if (I.wall_active[c]) {
         I.wall_history[c] = History{};
         I.wall_force[c].setZero();
@@ -250,8 +251,8 @@ void BasicInteractionLoop<M>::action(Scene& s) {
       const Index i = I.pair_i[bad], j = I.pair_j[bad];
       what = "contact between particle ids " + std::to_string(s.id[i]) + " and " + std::to_string(s.id[j]);
     } else {
-      what = "contact of particle id " + std::to_string(s.id[I.wall_particle[bad_wall]]) +
-             " with wall " + std::to_string(I.wall_index[bad_wall]);
+      what = "contact of particle id " + std::to_string(s.id[I.wall_particle[bad_wall]]) + " with wall " +
+             std::to_string(I.wall_index[bad_wall]);
     }
     throw SimulationError("blow-up at step " + std::to_string(s.step) + ": " + what +
                           " overlaps by more than max_overlap_fraction = " + num(frac) +

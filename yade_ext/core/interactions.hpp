@@ -33,7 +33,7 @@ struct BasicInteractions {
   std::vector<Index> pair_i, pair_j;
   std::vector<std::int8_t> pair_image;  ///< s: partner position is R(sΘ) x_j
   std::vector<History> pair_history;
-  std::vector<PairOutput> pair_out;          ///< force and torques at the last evaluation
+  std::vector<PairOutput> pair_out;            ///< force and torques at the last evaluation
   std::vector<NormalSpringState> pair_spring;  ///< for the elastic energy on demand
   /// 0: the pair was open at its last evaluation, so its history and slots above are zero and the
   /// per-particle sums skip it; 1: touching (or not evaluated yet since the build).

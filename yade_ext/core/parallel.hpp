@@ -7,7 +7,6 @@
 
 namespace yade_ext {
 
-
 /// Threads OpenMP would use by default: OMP_NUM_THREADS, else the cores this process may run on.
 inline int available_threads() {
 #ifdef _OPENMP
@@ -28,7 +27,7 @@ inline void set_team_size(int threads) {
 
 /// Sets the OpenMP thread count for the lifetime of the object (0 = leave unchanged).
 class ThreadScope {
-public:
+ public:
   explicit ThreadScope(int threads) {
 #ifdef _OPENMP
     previous_ = omp_get_max_threads();
@@ -45,7 +44,7 @@ public:
   ThreadScope(const ThreadScope&) = delete;
   ThreadScope& operator=(const ThreadScope&) = delete;
 
-private:
+ private:
   int previous_ = 1;
 };
 

@@ -20,7 +20,7 @@ inline std::string num(double v) {
 
 /// Thrown for any invalid input. Becomes `yade_ext.ParameterError` (a ValueError) in Python.
 class ParameterError : public std::invalid_argument {
-public:
+ public:
   using std::invalid_argument::invalid_argument;
 };
 
@@ -64,7 +64,7 @@ struct ParameterSpec {
 
 /// Collects every violation so that all of them are reported at once.
 class Violations {
-public:
+ public:
   explicit Violations(std::string owner) : owner_(std::move(owner)) {}
   void check(const ParameterSpec& spec, double value) {
     if (!spec.range.contains(value)) {
@@ -88,7 +88,7 @@ public:
     throw ParameterError(all);
   }
 
-private:
+ private:
   std::string owner_;
   std::vector<std::string> messages_;
 };

@@ -44,11 +44,11 @@ inline void box_image_indices(int code, int& nx, int& ny, int& nz) {
 
 struct PeriodicBox {
   bool enabled = false;
-  Vec3 size = Vec3::Ones();          ///< L = (L_x, L_y, L_z) [m]
-  Real shear_rate = 0;               ///< γ̇ = ∂u_x/∂y [1/s]
-  Real shear_offset = 0;             ///< Δ: x shift of the image across the top face [m]
-  Vec3 strain_rate = Vec3::Zero();   ///< (ε̇_x, ε̇_y, ε̇_z) = L̇_k / L_k of the last step [1/s]
-  Real shear_strain = 0;             ///< γ = ∫ γ̇ dt [1]
+  Vec3 size = Vec3::Ones();         ///< L = (L_x, L_y, L_z) [m]
+  Real shear_rate = 0;              ///< γ̇ = ∂u_x/∂y [1/s]
+  Real shear_offset = 0;            ///< Δ: x shift of the image across the top face [m]
+  Vec3 strain_rate = Vec3::Zero();  ///< (ε̇_x, ε̇_y, ε̇_z) = L̇_k / L_k of the last step [1/s]
+  Real shear_strain = 0;            ///< γ = ∫ γ̇ dt [1]
 
   Real volume() const { return size.x() * size.y() * size.z(); }
   /// T(n) of image code `code` [m].

@@ -47,11 +47,13 @@ Real PeriodicBoxCollider::effective_skin(const Scene& s) const {
 
 void PeriodicBoxCollider::action(Scene& s) {
   if (!(skin >= 0) || !std::isfinite(skin)) {
-    throw ParameterError("PeriodicBoxCollider.skin = " + num(skin) + " is invalid: must be >= 0 (0 = automatic)");
+    throw ParameterError("PeriodicBoxCollider.skin = " + num(skin) +
+                         " is invalid: must be >= 0 (0 = automatic)");
   }
   if (!s.box.enabled) {
-    throw ParameterError("PeriodicBoxCollider needs the periodic box: call enable_periodic_box (Python: "
-                         "Scene.set_periodic_box) first");
+    throw ParameterError(
+        "PeriodicBoxCollider needs the periodic box: call enable_periodic_box (Python: "
+        "Scene.set_periodic_box) first");
   }
   if (s.wedge_angle() != 0) {
     throw ParameterError("PeriodicBoxCollider: the periodic box has no wedge (Scene.wedge = " +
@@ -127,7 +129,8 @@ void PeriodicBoxCollider::rebuild(Scene& s) {
       ny += wy[pj] - wy[pi];
       nz += wz[pj] - wz[pi];
       // Out of range: the pair is now farther apart than the reach (no build can find it).
-      r.image = box_image_in_range(nx, ny, nz) ? box_image_code(nx, ny, nz) : std::numeric_limits<std::int32_t>::max();
+      r.image = box_image_in_range(nx, ny, nz) ? box_image_code(nx, ny, nz)
+                                               : std::numeric_limits<std::int32_t>::max();
     }
   }
   sort_history(records_);
@@ -165,9 +168,8 @@ void PeriodicBoxCollider::rebuild(Scene& s) {
     }
     std::vector<Index> order(n);
     std::iota(order.begin(), order.end(), 0);
-    std::sort(order.begin(), order.end(), [&](Index a, Index b) {
-      return key[a] != key[b] ? key[a] < key[b] : s.id[a] < s.id[b];
-    });
+    std::sort(order.begin(), order.end(),
+              [&](Index a, Index b) { return key[a] != key[b] ? key[a] < key[b] : s.id[a] < s.id[b]; });
     reorder_particles(s, order);
   }
   ++rebuilds_since_sort_;
@@ -213,8 +215,13 @@ void PeriodicBoxCollider::rebuild(Scene& s) {
   build_pairs_from_entries(s, dims, cell_of, linear, entry_pos, entry_particle, entry_image, sk, records_);
 
   // 8. No walls; incidence lists for the per-particle sums.
-  I.wall_particle.clear(); I.wall_index.clear(); I.wall_history.clear();
-  I.wall_force.clear(); I.wall_torque.clear(); I.wall_spring.clear(); I.wall_active.clear();
+  I.wall_particle.clear();
+  I.wall_index.clear();
+  I.wall_history.clear();
+  I.wall_force.clear();
+  I.wall_torque.clear();
+  I.wall_spring.clear();
+  I.wall_active.clear();
   build_incidence(I, n);
 
   s.ref_pos = s.pos;

@@ -23,16 +23,16 @@
 namespace yade_ext {
 
 class PeriodicBoxCollider : public Engine {
-public:
-  Real skin = 0;       ///< [m]; 0 = automatic (0.2 × mean radius of free particles)
-  int sort_every = 10; ///< spatial sort every that many builds (0 = never)
+ public:
+  Real skin = 0;        ///< [m]; 0 = automatic (0.2 × mean radius of free particles)
+  int sort_every = 10;  ///< spatial sort every that many builds (0 = never)
   void action(Scene& scene) override;
   std::string name() const override { return "PeriodicBoxCollider"; }
   Role role() const override { return Role::Collider; }
   void rebuild(Scene& scene);
   Real effective_skin(const Scene& scene) const;
 
-private:
+ private:
   std::vector<HistoryRecord> records_;
   long rebuilds_since_sort_ = 0;
   Vec3 size_at_build_ = Vec3::Zero();  ///< box lengths at the last build [m]

@@ -1,11 +1,11 @@
 #include "yade_ext/core/scene.hpp"
 
-#include <stdexcept>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <stdexcept>
 
 #include "yade_ext/core/parallel.hpp"
 
@@ -24,8 +24,9 @@ void Scene::check_sphere(Violations& errors, const Vec3& position, Real r, int m
                          Real angular_velocity) const {
   if (!(r > 0) || !std::isfinite(r)) errors.add("radius", r, "must be > 0");
   if (mat < 0 || mat >= static_cast<int>(materials.size())) {
-    errors.add("material", mat, "must be a material index in [0, " +
-                                    std::to_string(static_cast<int>(materials.size()) - 1) + "]");
+    errors.add(
+        "material", mat,
+        "must be a material index in [0, " + std::to_string(static_cast<int>(materials.size()) - 1) + "]");
   }
   if (!position.allFinite()) errors.add_message("position must be finite");
   if (!std::isfinite(angular_velocity)) errors.add("angular_velocity", angular_velocity, "must be finite");
@@ -127,7 +128,8 @@ int Scene::add_wall(const Wall& w) {
   if (w.type == Wall::Type::Cylinder && !(w.position > 0)) {
     errors.add("position", w.position, "must be > 0 (cylinder radius)");
   }
-  if (!std::isfinite(w.angular_velocity)) errors.add("angular_velocity", w.angular_velocity, "must be finite");
+  if (!std::isfinite(w.angular_velocity))
+    errors.add("angular_velocity", w.angular_velocity, "must be finite");
   errors.throw_if_any();
   walls.push_back(w);
   force_rebuild = true;
@@ -166,7 +168,8 @@ Real Scene::critical_dt(Real fraction) const {
 
 void Scene::rebuild_index_of_id() {
   index_of_id.assign(size(), -1);
-  for (std::size_t p = 0; p < size(); ++p) index_of_id[static_cast<std::size_t>(id[p])] = static_cast<Index>(p);
+  for (std::size_t p = 0; p < size(); ++p)
+    index_of_id[static_cast<std::size_t>(id[p])] = static_cast<Index>(p);
 }
 
 void Scene::check() const {
@@ -184,9 +187,14 @@ void Scene::check() const {
       default: break;
     }
   }
-  if (colliders != 1) errors.add_message("engines must contain exactly one collider (VerletCollider), found " + std::to_string(colliders));
-  if (loops != 1) errors.add_message("engines must contain exactly one InteractionLoop, found " + std::to_string(loops));
-  if (integrators != 1) errors.add_message("engines must contain exactly one integrator (NewtonIntegrator), found " + std::to_string(integrators));
+  if (colliders != 1)
+    errors.add_message("engines must contain exactly one collider (VerletCollider), found " +
+                       std::to_string(colliders));
+  if (loops != 1)
+    errors.add_message("engines must contain exactly one InteractionLoop, found " + std::to_string(loops));
+  if (integrators != 1)
+    errors.add_message("engines must contain exactly one integrator (NewtonIntegrator), found " +
+                       std::to_string(integrators));
   if (!(dt > 0) || !std::isfinite(dt)) errors.add("dt", dt, "must be > 0 (see Scene.critical_dt())");
   if (materials.empty()) errors.add_message("no material: call add_material first");
   if (static_cast<int>(phys_table_.size()) != n_materials_ * n_materials_) {
@@ -250,7 +258,8 @@ void Scene::run(long n, long progress_every, const std::function<bool()>& interr
     if (progress_every > 0 && (step - step0) % progress_every == 0) {
       // The rate since the previous line (the team size may have changed), the ETA of the phase.
       const auto now = std::chrono::steady_clock::now();
-      const double rate = (step - line_step) / std::max(std::chrono::duration<double>(now - last_line).count(), 1e-9);
+      const double rate =
+          (step - line_step) / std::max(std::chrono::duration<double>(now - last_line).count(), 1e-9);
       last_line = now;
       line_step = step;
       const double eta_end = (end_step - step) / std::max(rate, 1e-9);
@@ -271,7 +280,8 @@ Real Scene::kinetic_energy() const {
   Real e = 0;
   for (std::size_t p = 0; p < size(); ++p) {
     if (kind[p] != BodyKind::Free) continue;
-    e += 0.5 * mass[p] * vel[p].squaredNorm() + 0.5 * (0.4 * mass[p] * radius[p] * radius[p]) * angvel[p].squaredNorm();
+    e += 0.5 * mass[p] * vel[p].squaredNorm() +
+         0.5 * (0.4 * mass[p] * radius[p] * radius[p]) * angvel[p].squaredNorm();
   }
   return e;
 }
@@ -305,8 +315,14 @@ std::size_t Scene::contact_count() const {
 
 void Scene::particle_snapshot(ParticleSnapshot& out) const {
   const std::size_t n = size();
-  out.id.resize(n); out.position.resize(n); out.velocity.resize(n); out.angular_velocity.resize(n);
-  out.radius.resize(n); out.mass.resize(n); out.kind.resize(n); out.phi_unwrapped.resize(n);
+  out.id.resize(n);
+  out.position.resize(n);
+  out.velocity.resize(n);
+  out.angular_velocity.resize(n);
+  out.radius.resize(n);
+  out.mass.resize(n);
+  out.kind.resize(n);
+  out.phi_unwrapped.resize(n);
   for (std::size_t q = 0; q < n; ++q) {
     const std::size_t p = static_cast<std::size_t>(index_of_id[q]);
     out.id[q] = id[p];
@@ -325,8 +341,9 @@ void Scene::contact_snapshot(ContactSnapshot& out) const {
   const Interactions& I = interactions;
   // The forces are those of the last step: a state just restored (set_state) has none yet.
   if (I.pair_out.size() != I.pairs() || I.wall_force.size() != I.wall_particle.size()) {
-    throw std::runtime_error("contacts(): no forces evaluated since the contact list was set (set_state); "
-                          "run at least one step first");
+    throw std::runtime_error(
+        "contacts(): no forces evaluated since the contact list was set (set_state); "
+        "run at least one step first");
   }
   out.reserve(I.pairs() / 2 + I.wall_particle.size());
   for (std::size_t c = 0; c < I.pairs(); ++c) {
@@ -361,8 +378,9 @@ void Scene::contact_snapshot(ContactSnapshot& out) const {
     out.normal_force.push_back(f.dot(nrm));
     out.overlap.push_back(overlap);
     out.max_overlap.push_back(EngineModel::max_overlap(h));
-    out.partner.push_back(static_cast<std::uint8_t>(
-        (kind[i] == BodyKind::Free && kind[j] == BodyKind::Free) ? PartnerKind::Mobile : PartnerKind::WallParticle));
+    out.partner.push_back(static_cast<std::uint8_t>((kind[i] == BodyKind::Free && kind[j] == BodyKind::Free)
+                                                        ? PartnerKind::Mobile
+                                                        : PartnerKind::WallParticle));
   }
   for (std::size_t c = 0; c < I.wall_particle.size(); ++c) {
     const auto& h = I.wall_history[c];

@@ -18,12 +18,12 @@ namespace yade_ext {
 
 /// Raised when the run becomes unphysical (non-finite state, excessive overlap). Python: BlowUpError.
 class SimulationError : public std::runtime_error {
-public:
+ public:
   using std::runtime_error::runtime_error;
 };
 
 class Scene {
-public:
+ public:
   Scene();
 
   // ---- particles (storage order changes when the collider sorts; ids never change) ----------
@@ -31,20 +31,19 @@ public:
   std::vector<Real> radius, mass, inv_mass, inv_inertia;
   std::vector<int> material;
   std::vector<BodyKind> kind;
-  std::vector<Real> kin_omega;     ///< prescribed Ω about e_z of kinematic particles [rad/s]
-  std::vector<Vec3> kin_origin;    ///< position of a kinematic particle at t = 0 (unwrapped) [m]
-  std::vector<int> wrap;           ///< net number of −Θ rotations applied by the periodic wedge
+  std::vector<Real> kin_omega;   ///< prescribed Ω about e_z of kinematic particles [rad/s]
+  std::vector<Vec3> kin_origin;  ///< position of a kinematic particle at t = 0 (unwrapped) [m]
+  std::vector<int> wrap;         ///< net number of −Θ rotations applied by the periodic wedge
   std::vector<Id> id;
   std::vector<Vec3> ref_pos;       ///< positions at the last neighbour-list build
   std::vector<Index> index_of_id;  ///< id → current storage index
 
   std::size_t size() const { return pos.size(); }
   /// Adds a sphere; returns its id. Mass and moment of inertia from the material density.
-  Id add_sphere(const Vec3& position, Real radius, int material, BodyKind kind,
-                Real angular_velocity = 0);
+  Id add_sphere(const Vec3& position, Real radius, int material, BodyKind kind, Real angular_velocity = 0);
   /// The checks of add_sphere, added to `errors` (so a caller can report more problems at once).
-  void check_sphere(Violations& errors, const Vec3& position, Real radius, int material,
-                    BodyKind kind, Real angular_velocity) const;
+  void check_sphere(Violations& errors, const Vec3& position, Real radius, int material, BodyKind kind,
+                    Real angular_velocity) const;
 
   // ---- materials, walls, periodicity -----------------------------------------------------------
   /// The contact model's material and material-pair constants (contact/models.hpp).
@@ -102,8 +101,8 @@ public:
   Progress progress;
 
   // ---- diagnostics ------------------------------------------------------------------------------
-  Real kinetic_energy() const;   ///< of free particles, translation + rotation [J]
-  Real elastic_energy() const;   ///< stored in the contact springs at the last evaluation [J]
+  Real kinetic_energy() const;  ///< of free particles, translation + rotation [J]
+  Real elastic_energy() const;  ///< stored in the contact springs at the last evaluation [J]
   std::size_t contact_count() const;
   /// Largest overlap allowed, as a fraction of the smaller radius (blow-up guard).
   Real max_overlap_fraction = 0.5;
@@ -128,7 +127,7 @@ public:
   void rebuild_index_of_id();
   void refresh_phys_table();
 
-private:
+ private:
   Id add_sphere_unchecked(const Vec3& position, Real radius, int material, BodyKind kind,
                           Real angular_velocity);
   Real wedge_ = 0;

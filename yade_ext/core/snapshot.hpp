@@ -37,14 +37,14 @@ enum class PartnerKind : std::uint8_t {
 
 struct ContactSnapshot {
   std::vector<Id> id_i, id_j;
-  std::vector<Vec3> position_i;  ///< centre of i [m]
-  std::vector<Vec3> position_j;  ///< centre of j, or its periodic image in i's frame [m]
-  std::vector<Vec3> point;       ///< contact point c [m]
-  std::vector<Vec3> normal;      ///< unit normal from j to i
-  std::vector<Vec3> force;       ///< total force on i [N]
-  std::vector<Real> normal_force;  ///< f_n (> 0 repulsive) [N]
-  std::vector<Real> overlap;       ///< δ [m]
-  std::vector<Real> max_overlap;   ///< δmax [m]
+  std::vector<Vec3> position_i;       ///< centre of i [m]
+  std::vector<Vec3> position_j;       ///< centre of j, or its periodic image in i's frame [m]
+  std::vector<Vec3> point;            ///< contact point c [m]
+  std::vector<Vec3> normal;           ///< unit normal from j to i
+  std::vector<Vec3> force;            ///< total force on i [N]
+  std::vector<Real> normal_force;     ///< f_n (> 0 repulsive) [N]
+  std::vector<Real> overlap;          ///< δ [m]
+  std::vector<Real> max_overlap;      ///< δmax [m]
   std::vector<std::uint8_t> partner;  ///< PartnerKind
   std::size_t size() const { return id_i.size(); }
   void clear();

@@ -20,9 +20,9 @@ namespace yade_ext {
 struct StressServo {
   enum class Mode { None, NormalStress, MeanStress };
   Mode mode = Mode::None;
-  Real target = 0;          ///< σ_target [Pa]
-  Real gain = 0;            ///< g [1/(Pa s)]
-  Real max_strain_rate = 0; ///< ε̇_max [1/s]; the rate is clamped to ±ε̇_max
+  Real target = 0;           ///< σ_target [Pa]
+  Real gain = 0;             ///< g [1/(Pa s)]
+  Real max_strain_rate = 0;  ///< ε̇_max [1/s]; the rate is clamped to ±ε̇_max
 
   /// Strain rates for the measured stress σ; `prescribed` for the axes the servo leaves alone.
   Vec3 strain_rate(const Mat3& stress, const Vec3& prescribed) const {

@@ -36,9 +36,9 @@ void ThreadGovernor::record_step(double seconds, long step) {
   if (!active()) return;
   epoch_seconds_ += seconds;
   ++epoch_steps_;
-  const bool lost_probe = trial_ != current_ && current_rate_ > 0 &&
-                          epoch_seconds_ > options.probe_abort_factor * epoch_steps_ / current_rate_ +
-                                               options.probe_abort_slack;
+  const bool lost_probe =
+      trial_ != current_ && current_rate_ > 0 &&
+      epoch_seconds_ > options.probe_abort_factor * epoch_steps_ / current_rate_ + options.probe_abort_slack;
   if (!lost_probe && (epoch_seconds_ < options.epoch_seconds || epoch_steps_ < options.min_epoch_steps))
     return;
   const double rate = epoch_steps_ / std::max(epoch_seconds_, 1e-12);
@@ -70,8 +70,9 @@ void ThreadGovernor::end_epoch(double rate, long step) {
   if (rate > options.switch_margin * current_rate_) {
     std::snprintf(line, sizeof line, "step %ld: %d -> %d: %s against %s%s", step, current_, probed,
                   rate_text(probed, rate).c_str(), rate_text(current_, current_rate_).c_str(),
-                  probed < current_ ? " (fewer threads are faster: a small scene, or another program on a core)"
-                                    : " (more threads are faster: a core is free)");
+                  probed < current_
+                      ? " (fewer threads are faster: a small scene, or another program on a core)"
+                      : " (more threads are faster: a core is free)");
     note(line);
     // Keep the direction: a further step the same way is tried next (hill climb). Where there is
     // none (the end of the range), the next probe would only re-test the team just left: later.

@@ -21,13 +21,14 @@
 namespace yade_ext {
 
 class ThreadGovernor {
-public:
+ public:
   struct Options {
     double epoch_seconds = 0.25;   ///< wall time of one measurement epoch
     long min_epoch_steps = 8;      ///< and at least this many steps
     int max_probe_interval = 120;  ///< longest wait between probes, in epochs (30 s)
     double switch_margin = 1.05;   ///< switch when the probe's rate exceeds the current's by this factor
-    double drop_trigger = 0.7;     ///< probe at once when the rate falls below this share of the last confirmed one
+    double drop_trigger =
+        0.7;  ///< probe at once when the rate falls below this share of the last confirmed one
     /// A probe ends early, as lost, once it has taken this many times the current team's time for
     /// its steps (plus probe_abort_slack): a team that waits for a descheduled thread at every
     /// barrier can be 100x slower, and a full epoch of it would cost more than all else.
@@ -53,15 +54,15 @@ public:
 
   Options options;
 
-private:
+ private:
   void end_epoch(double rate, long step);
   void start_probe();
   void note(const std::string& line);
 
   int max_threads_ = 1;
-  int current_ = 1;       // chosen team size
-  int trial_ = 1;         // team size of the running epoch (== current_ except in a probe)
-  int direction_ = -1;    // next probe: current_ - 1 (-1) or current_ + 1 (+1)
+  int current_ = 1;     // chosen team size
+  int trial_ = 1;       // team size of the running epoch (== current_ except in a probe)
+  int direction_ = -1;  // next probe: current_ - 1 (-1) or current_ + 1 (+1)
   double epoch_seconds_ = 0;
   long epoch_steps_ = 0;
   double current_rate_ = 0;    // steps/s of the last normal epoch

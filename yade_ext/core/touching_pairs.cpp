@@ -75,7 +75,8 @@ TouchingCounts find_touching_pairs(const PairListView& v, long begin, long end, 
 
 bool touching_batch_available() { return false; }
 
-TouchingCounts find_touching_pairs(const PairListView&, long, long, std::uint8_t*, std::int32_t*, std::int32_t*) {
+TouchingCounts find_touching_pairs(const PairListView&, long, long, std::uint8_t*, std::int32_t*,
+                                   std::int32_t*) {
   throw std::logic_error("find_touching_pairs: not compiled in (touching_batch_available() is false)");
 }
 

@@ -33,7 +33,7 @@ struct TouchingCounts {
 inline bool pair_touching(const PairListView& v, long c) {
   const std::int32_t i = v.pair_i[c], j = v.pair_j[c];
   const int img = v.pair_image[c];
-  const Vec3 xj = img == 0 ? v.pos[j]
+  const Vec3 xj = img == 0        ? v.pos[j]
                   : v.image_shift ? Vec3(v.pos[j] + v.image_shift[img + kBoxImageOffset])
                                   : Vec3(v.image_rotation[img + 3] * v.pos[j]);
   const Real d2 = (v.pos[i] - xj).squaredNorm();

@@ -19,7 +19,5 @@ inline bool all_finite(const Vec3& a, const Vec3& b, const Vec3& c) {
 }
 
 /// Rotation about e_z by angle [rad].
-inline Mat3 rotation_z(Real angle) {
-  return Eigen::AngleAxisd(angle, Vec3::UnitZ()).toRotationMatrix();
-}
+inline Mat3 rotation_z(Real angle) { return Eigen::AngleAxisd(angle, Vec3::UnitZ()).toRotationMatrix(); }
 }  // namespace yade_ext

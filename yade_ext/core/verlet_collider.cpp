@@ -12,9 +12,7 @@ namespace yade_ext {
 namespace {
 
 /// Distance from x to the half-plane {y = 0, x >= 0} (the seam φ = 0), infinite in z.
-inline Real seam_distance(const Vec3& x) {
-  return x.x() >= 0 ? std::abs(x.y()) : std::hypot(x.x(), x.y());
-}
+inline Real seam_distance(const Vec3& x) { return x.x() >= 0 ? std::abs(x.y()) : std::hypot(x.x(), x.y()); }
 
 template <class T>
 void permute(std::vector<T>& v, const std::vector<Index>& order) {
@@ -26,11 +24,21 @@ void permute(std::vector<T>& v, const std::vector<Index>& order) {
 }  // namespace
 
 void reorder_particles(Scene& s, const std::vector<Index>& order) {
-  permute(s.pos, order); permute(s.vel, order); permute(s.angvel, order);
-  permute(s.force, order); permute(s.torque, order); permute(s.radius, order);
-  permute(s.mass, order); permute(s.inv_mass, order); permute(s.inv_inertia, order);
-  permute(s.material, order); permute(s.kind, order); permute(s.kin_omega, order);
-  permute(s.kin_origin, order); permute(s.wrap, order); permute(s.id, order);
+  permute(s.pos, order);
+  permute(s.vel, order);
+  permute(s.angvel, order);
+  permute(s.force, order);
+  permute(s.torque, order);
+  permute(s.radius, order);
+  permute(s.mass, order);
+  permute(s.inv_mass, order);
+  permute(s.inv_inertia, order);
+  permute(s.material, order);
+  permute(s.kind, order);
+  permute(s.kin_omega, order);
+  permute(s.kin_origin, order);
+  permute(s.wrap, order);
+  permute(s.id, order);
   s.rebuild_index_of_id();
 }
 
@@ -51,12 +59,14 @@ void build_incidence(Interactions& I, std::size_t n) {
     }
   }
   I.wall_incidence_offset.assign(n + 1, 0);
-  for (std::size_t c = 0; c < nw; ++c) ++I.wall_incidence_offset[static_cast<std::size_t>(I.wall_particle[c]) + 1];
+  for (std::size_t c = 0; c < nw; ++c)
+    ++I.wall_incidence_offset[static_cast<std::size_t>(I.wall_particle[c]) + 1];
   for (std::size_t p = 0; p < n; ++p) I.wall_incidence_offset[p + 1] += I.wall_incidence_offset[p];
   I.wall_incidence.resize(nw);
   {
     std::vector<std::int32_t> pos(I.wall_incidence_offset.begin(), I.wall_incidence_offset.end() - 1);
-    for (std::size_t c = 0; c < nw; ++c) I.wall_incidence[pos[I.wall_particle[c]]++] = static_cast<std::int32_t>(c);
+    for (std::size_t c = 0; c < nw; ++c)
+      I.wall_incidence[pos[I.wall_particle[c]]++] = static_cast<std::int32_t>(c);
   }
 }
 
@@ -82,7 +92,8 @@ void VerletCollider::action(Scene& s) {
     throw ParameterError("VerletCollider.skin = " + num(skin) + " is invalid: must be >= 0 (0 = automatic)");
   }
   if (s.box.enabled) {
-    throw ParameterError("VerletCollider does not handle the periodic box (Scene.box): use PeriodicBoxCollider");
+    throw ParameterError(
+        "VerletCollider does not handle the periodic box (Scene.box): use PeriodicBoxCollider");
   }
   if (s.force_rebuild || s.interactions.incidence_offset.size() != s.size() + 1) {
     rebuild(s);
@@ -199,7 +210,8 @@ void VerletCollider::rebuild(Scene& s) {
     cell *= 1.26;
   }
   auto cell_of = [&](const Vec3& x, int c[3]) {
-    for (int k = 0; k < 3; ++k) c[k] = std::min(dims[k] - 1, std::max(0, static_cast<int>((x[k] - lo[k]) / cell)));
+    for (int k = 0; k < 3; ++k)
+      c[k] = std::min(dims[k] - 1, std::max(0, static_cast<int>((x[k] - lo[k]) / cell)));
   };
   auto linear = [&](int cx, int cy, int cz) { return (static_cast<long>(cz) * dims[1] + cy) * dims[0] + cx; };
 
@@ -216,9 +228,8 @@ void VerletCollider::rebuild(Scene& s) {
     }
     std::vector<Index> order(n);
     std::iota(order.begin(), order.end(), 0);
-    std::sort(order.begin(), order.end(), [&](Index a, Index b) {
-      return key[a] != key[b] ? key[a] < key[b] : s.id[a] < s.id[b];
-    });
+    std::sort(order.begin(), order.end(),
+              [&](Index a, Index b) { return key[a] != key[b] ? key[a] < key[b] : s.id[a] < s.id[b]; });
     reorder_particles(s, order);
     make_entries();  // same set of entries, now in the new storage order
   }

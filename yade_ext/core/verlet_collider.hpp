@@ -14,16 +14,16 @@
 namespace yade_ext {
 
 class VerletCollider : public Engine {
-public:
-  Real skin = 0;       ///< [m]; 0 = automatic (0.2 × mean radius of free particles)
-  int sort_every = 10; ///< spatial sort every that many rebuilds (0 = never)
+ public:
+  Real skin = 0;        ///< [m]; 0 = automatic (0.2 × mean radius of free particles)
+  int sort_every = 10;  ///< spatial sort every that many rebuilds (0 = never)
   void action(Scene& scene) override;
   std::string name() const override { return "VerletCollider"; }
   Role role() const override { return Role::Collider; }
   void rebuild(Scene& scene);
   Real effective_skin(const Scene& scene) const;
 
-private:
+ private:
   std::vector<HistoryRecord> records_;
   std::vector<int> wrap_increment_;
   long rebuilds_since_sort_ = 0;

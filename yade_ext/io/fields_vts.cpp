@@ -24,7 +24,7 @@ std::string array_label(const averaging::FieldArray& a) {
 
 /// Copies a (nr, nz, comps) C-order array into VTK point order (x = r fastest, then z).
 vtkSmartPointer<vtkDoubleArray> to_vtk(const std::string& label, const std::vector<double>& data,
-                              std::size_t nr, std::size_t nz, int comps) {
+                                       std::size_t nr, std::size_t nz, int comps) {
   auto arr = vtkSmartPointer<vtkDoubleArray>::New();
   arr->SetName(label.c_str());
   arr->SetNumberOfComponents(comps);
@@ -43,8 +43,8 @@ void write_fields_vts(const std::string& path, const averaging::FieldSet& fields
   if (nr < 1 || nz < 1) e.add_message("the grid is empty (r or z has no points)");
   for (const auto& a : fields.arrays)
     if (a.data.size() != nr * nz * a.n_components())
-      e.add_message("array '" + a.name + "' has " + std::to_string(a.data.size()) +
-                    " values, expected " + std::to_string(nr * nz * a.n_components()));
+      e.add_message("array '" + a.name + "' has " + std::to_string(a.data.size()) + " values, expected " +
+                    std::to_string(nr * nz * a.n_components()));
   e.throw_if_any();
 
   vtkNew<vtkStructuredGrid> grid;
@@ -63,8 +63,7 @@ void write_fields_vts(const std::string& path, const averaging::FieldSet& fields
   }
   // A velocity vector for glyphs and stream lines, when the components are there.
   const auto *vr = fields.find("v_r"), *vp = fields.find("v_phi"), *vz = fields.find("v_z");
-  if (vr && vp && vz && vr->components.empty() && vp->components.empty() &&
-      vz->components.empty()) {
+  if (vr && vp && vz && vr->components.empty() && vp->components.empty() && vz->components.empty()) {
     std::vector<double> v(nr * nz * 3);
     for (std::size_t q = 0; q < nr * nz; ++q) {
       v[3 * q] = vr->data[q];

@@ -34,10 +34,9 @@ bool step_of(const std::string& file, long& step) {
 
 }  // namespace
 
-VTKRecorder::VTKRecorder(std::string directory, long every_steps_, bool binary_, bool contacts_,
-                         bool walls_, bool append)
-    : binary(binary_), contacts(contacts_), walls(walls_), directory_(std::move(directory)),
-      append_(append) {
+VTKRecorder::VTKRecorder(std::string directory, long every_steps_, bool binary_, bool contacts_, bool walls_,
+                         bool append)
+    : binary(binary_), contacts(contacts_), walls(walls_), directory_(std::move(directory)), append_(append) {
   // Report every problem at once.
   std::vector<std::string> problems;
   if (every_steps_ < 1) problems.push_back(every_steps_error(every_steps_));
@@ -111,18 +110,17 @@ void VTKRecorder::write(const Scene& scene, long step, double time) {
   scene.particle_snapshot(particles_);
   // The displacement per second over the interval since the previous call; a repeated call for
   // the same time (record() right after the engine wrote that step) keeps the previous interval.
-  const bool same_time = has_previous_ && time == previous_time_ &&
-                         last_displacement_.size() == particles_.size();
+  const bool same_time =
+      has_previous_ && time == previous_time_ && last_displacement_.size() == particles_.size();
   if (!same_time) {
-    last_displacement_ = has_previous_ ? vtk_io::displacement_per_second(
-                                             particles_, previous_phi_, time - previous_time_)
-                                       : std::vector<Real>(particles_.size(), 0.0);
+    last_displacement_ =
+        has_previous_ ? vtk_io::displacement_per_second(particles_, previous_phi_, time - previous_time_)
+                      : std::vector<Real>(particles_.size(), 0.0);
     previous_phi_ = particles_.phi_unwrapped;
     previous_time_ = time;
     has_previous_ = true;
   }
-  vtk_io::write_particles_vtu((dir / particles_file(step)).string(), particles_,
-                              last_displacement_, options);
+  vtk_io::write_particles_vtu((dir / particles_file(step)).string(), particles_, last_displacement_, options);
   particles_pvd_[step] = {time, particles_file(step)};
 
   if (contacts) {
@@ -132,8 +130,8 @@ void VTKRecorder::write(const Scene& scene, long step, double time) {
   }
   if (walls) {
     const vtk_io::WallExtent extent = vtk_io::wall_extent(particles_, scene.walls);
-    vtk_io::write_walls_vtp((dir / walls_file(step)).string(), scene.walls, scene.wedge_angle(),
-                            extent, options, wall_segments_per_turn);
+    vtk_io::write_walls_vtp((dir / walls_file(step)).string(), scene.walls, scene.wedge_angle(), extent,
+                            options, wall_segments_per_turn);
     walls_pvd_[step] = {time, walls_file(step)};
   }
   // Collections last: a .pvd never lists a file that is not complete on disk.

@@ -24,7 +24,7 @@
 namespace yade_ext {
 
 class VTKRecorder : public PeriodicEngine {
-public:
+ public:
   /// Validates everything at once and creates `directory` (ParameterError, form
   /// `VTKRecorder.every_steps = 0 is invalid: must be >= 1`). `append` keeps the entries of .pvd
   /// files already in the directory whose step precedes the first step this recorder writes
@@ -44,9 +44,9 @@ public:
   /// Steps written so far (ascending; includes kept entries of an appended collection).
   std::vector<long> steps() const;
 
-  bool binary = true;    ///< raw binary appended + zlib; false: ASCII
-  bool contacts = true;  ///< write contacts_NNNNNN.vtu
-  bool walls = true;     ///< write walls_NNNNNN.vtp
+  bool binary = true;                ///< raw binary appended + zlib; false: ASCII
+  bool contacts = true;              ///< write contacts_NNNNNN.vtu
+  bool walls = true;                 ///< write walls_NNNNNN.vtp
   int wall_segments_per_turn = 128;  ///< azimuthal resolution of the wall surfaces
 
   /// File names of one step, relative to directory().
@@ -54,11 +54,10 @@ public:
   static std::string contacts_file(long step);
   static std::string walls_file(long step);
 
-private:
+ private:
   void write(const Scene& scene, long step, double time);
   void load_existing(long first_step);
-  void rewrite_pvd(const std::string& series,
-                   const std::map<long, vtk_io::PvdEntry>& entries) const;
+  void rewrite_pvd(const std::string& series, const std::map<long, vtk_io::PvdEntry>& entries) const;
 
   std::string directory_;
   bool append_ = false;

@@ -1,17 +1,6 @@
 #include "yade_ext/io/vtk_writer.hpp"
 
 #include <unistd.h>
-
-#include <algorithm>
-#include <cerrno>
-#include <cmath>
-#include <cstdio>
-#include <cstring>
-#include <filesystem>
-#include <fstream>
-#include <limits>
-#include <sstream>
-
 #include <vtkCellArray.h>
 #include <vtkCellData.h>
 #include <vtkDoubleArray.h>
@@ -24,6 +13,16 @@
 #include <vtkUnstructuredGrid.h>
 #include <vtkXMLPolyDataWriter.h>
 #include <vtkXMLUnstructuredGridWriter.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <sstream>
 
 #include "yade_ext/core/parameter.hpp"
 
@@ -188,8 +187,7 @@ void ensure_writable_directory(const std::string& directory, const std::string& 
 // ---- particles ----------------------------------------------------------------------------------
 
 std::vector<Real> displacement_per_second(const ParticleSnapshot& current,
-                                          const std::vector<Real>& previous_phi_unwrapped,
-                                          Real dt) {
+                                          const std::vector<Real>& previous_phi_unwrapped, Real dt) {
   std::vector<Real> out(current.size(), 0.0);
   if (!(dt > 0)) return out;
   const std::size_t n = std::min(current.size(), previous_phi_unwrapped.size());
@@ -201,8 +199,7 @@ std::vector<Real> displacement_per_second(const ParticleSnapshot& current,
 }
 
 void write_particles_vtu(const std::string& path, const ParticleSnapshot& p,
-                         const std::vector<Real>& displacement_per_second,
-                         const WriteOptions& options) {
+                         const std::vector<Real>& displacement_per_second, const WriteOptions& options) {
   const vtkIdType n = static_cast<vtkIdType>(p.size());
   if (!displacement_per_second.empty() && displacement_per_second.size() != p.size()) {
     throw ParameterError("write_particles_vtu: displacement_per_second has " +
@@ -253,8 +250,7 @@ void write_particles_vtu(const std::string& path, const ParticleSnapshot& p,
 
 // ---- contacts -----------------------------------------------------------------------------------
 
-void write_contacts_vtu(const std::string& path, const ContactSnapshot& c,
-                        const WriteOptions& options) {
+void write_contacts_vtu(const std::string& path, const ContactSnapshot& c, const WriteOptions& options) {
   const vtkIdType n = static_cast<vtkIdType>(c.size());
   vtkNew<vtkPoints> points;
   points->SetDataTypeToDouble();
@@ -323,12 +319,16 @@ WallExtent wall_extent(const ParticleSnapshot& p, const std::vector<Wall>& walls
   Real floor = -inf, lid = inf, inner = -inf, outer = inf, cyl_hi = -inf, plane_lo = inf;
   for (const Wall& w : walls) {
     if (w.type == Wall::Type::PlaneZ) {
-      if (w.side > 0) floor = std::max(floor, w.position);
-      else lid = std::min(lid, w.position);
+      if (w.side > 0)
+        floor = std::max(floor, w.position);
+      else
+        lid = std::min(lid, w.position);
       plane_lo = std::min(plane_lo, w.position);
     } else {
-      if (w.side > 0) inner = std::max(inner, w.position);
-      else outer = std::min(outer, w.position);
+      if (w.side > 0)
+        inner = std::max(inner, w.position);
+      else
+        outer = std::min(outer, w.position);
       cyl_hi = std::max(cyl_hi, w.position);
     }
   }
@@ -350,8 +350,7 @@ WallExtent wall_extent(const ParticleSnapshot& p, const std::vector<Wall>& walls
 }
 
 void write_walls_vtp(const std::string& path, const std::vector<Wall>& walls, Real wedge_angle,
-                     const WallExtent& extent, const WriteOptions& options,
-                     int segments_per_turn) {
+                     const WallExtent& extent, const WriteOptions& options, int segments_per_turn) {
   Violations errors("write_walls_vtp");
   if (segments_per_turn < 4) errors.add("segments_per_turn", segments_per_turn, "must be >= 4");
   if (!(extent.r_min >= 0) || !(extent.r_max > extent.r_min))
@@ -361,8 +360,7 @@ void write_walls_vtp(const std::string& path, const std::vector<Wall>& walls, Re
 
   const Real theta = resolved_wedge(wedge_angle);
   const bool full = theta >= 2 * M_PI;
-  const int n_seg =
-      std::max(4, static_cast<int>(std::ceil(segments_per_turn * theta / (2 * M_PI))));
+  const int n_seg = std::max(4, static_cast<int>(std::ceil(segments_per_turn * theta / (2 * M_PI))));
   const int n_col = full ? n_seg : n_seg + 1;  // azimuthal point columns (a full ring closes up)
   auto column = [&](int k) { return k % n_col; };
 
@@ -462,8 +460,8 @@ void write_pvd(const std::string& path, const std::vector<PvdEntry>& entries) {
       << "<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n"
       << "  <Collection>\n";
     for (const auto& e : entries) {
-      f << "    <DataSet timestep=\"" << e.time << "\" group=\"\" part=\"0\" file=\""
-        << xml_escape(e.file) << "\"/>\n";
+      f << "    <DataSet timestep=\"" << e.time << "\" group=\"\" part=\"0\" file=\"" << xml_escape(e.file)
+        << "\"/>\n";
     }
     f << "  </Collection>\n</VTKFile>\n";
     f.flush();

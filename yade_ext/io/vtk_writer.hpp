@@ -22,7 +22,7 @@ namespace vtk_io {
 /// Raised when a file cannot be written (disk full, directory removed during the run). Input
 /// errors found before writing (bad paths given by the user) are ParameterError instead.
 class WriteError : public std::runtime_error {
-public:
+ public:
   using std::runtime_error::runtime_error;
 };
 
@@ -39,15 +39,13 @@ struct WriteOptions {
 ///   "displacement_per_second [m/s]".
 /// `displacement_per_second` is indexed like the snapshot (id order); empty means all zero.
 void write_particles_vtu(const std::string& path, const ParticleSnapshot& particles,
-                         const std::vector<Real>& displacement_per_second,
-                         const WriteOptions& options = {});
+                         const std::vector<Real>& displacement_per_second, const WriteOptions& options = {});
 
 /// Tangential displacement per second r·Δφ/Δt [m/s] between two snapshots, from the unwrapped
 /// azimuth (periodic-wedge wraps included), r the current distance from the axis. Particles with
 /// no previous value (ids beyond previous.size()) and a non-positive dt give 0.
 std::vector<Real> displacement_per_second(const ParticleSnapshot& current,
-                                          const std::vector<Real>& previous_phi_unwrapped,
-                                          Real dt);
+                                          const std::vector<Real>& previous_phi_unwrapped, Real dt);
 
 // ---- contacts -----------------------------------------------------------------------------------
 /// One VTK_LINE cell per active contact, with its own two points: centre of i to centre of j
@@ -80,8 +78,7 @@ WallExtent wall_extent(const ParticleSnapshot& particles, const std::vector<Wall
 /// (surface velocity Ω e_z × x) and "Normals". `wedge_angle` 0 means the full ring.
 /// `segments_per_turn` is the azimuthal resolution of a full turn (at least 4 segments per wall).
 void write_walls_vtp(const std::string& path, const std::vector<Wall>& walls, Real wedge_angle,
-                     const WallExtent& extent, const WriteOptions& options = {},
-                     int segments_per_turn = 128);
+                     const WallExtent& extent, const WriteOptions& options = {}, int segments_per_turn = 128);
 
 // ---- collections --------------------------------------------------------------------------------
 struct PvdEntry {

@@ -54,16 +54,15 @@ std::vector<T> list1(const py::handle& h, const std::string& what, long n) {
   if (a.size() == 0 && n <= 0) return {};
   if (a.ndim() != 1) input_error(what, "must be one-dimensional");
   if (n >= 0 && a.shape(0) != n)
-    input_error(what,
-                "has " + std::to_string(a.shape(0)) + " entries, expected " + std::to_string(n));
+    input_error(what, "has " + std::to_string(a.shape(0)) + " entries, expected " + std::to_string(n));
   const auto v = a.template unchecked<1>();
   std::vector<T> out(static_cast<std::size_t>(a.shape(0)));
   for (py::ssize_t q = 0; q < a.shape(0); ++q) out[q] = static_cast<T>(v(q));
   return out;
 }
 
-std::vector<std::uint8_t> small_codes(const py::handle& h, const std::string& what, long n,
-                                      int max_code, const char* meaning) {
+std::vector<std::uint8_t> small_codes(const py::handle& h, const std::string& what, long n, int max_code,
+                                      const char* meaning) {
   const auto v = list1<std::int64_t, LArr>(h, what, n);
   std::vector<std::uint8_t> out(v.size());
   for (std::size_t q = 0; q < v.size(); ++q) {
@@ -85,9 +84,9 @@ ParticleSnapshot particles_from_arrays(const py::object& position, const py::obj
   ps.velocity = vec3_list(velocity, "accumulate_arrays.velocity", n);
   ps.radius = list1<double, DArr>(radius, "accumulate_arrays.radius", n);
   ps.mass = list1<double, DArr>(mass, "accumulate_arrays.mass", n);
-  ps.kind = kind.is_none() ? std::vector<std::uint8_t>(n, 0)
-                           : small_codes(kind, "accumulate_arrays.kind", n, 2,
-                                         "0 (free), 1 (fixed) or 2 (kinematic)");
+  ps.kind = kind.is_none()
+                ? std::vector<std::uint8_t>(n, 0)
+                : small_codes(kind, "accumulate_arrays.kind", n, 2, "0 (free), 1 (fixed) or 2 (kinematic)");
   if (ids.is_none()) {
     ps.id.resize(n);
     for (long q = 0; q < n; ++q) ps.id[q] = q;
@@ -98,8 +97,7 @@ ParticleSnapshot particles_from_arrays(const py::object& position, const py::obj
                             ? std::vector<Vec3>(n, Vec3::Zero())
                             : vec3_list(angular_velocity, "accumulate_arrays.angular_velocity", n);
   ps.phi_unwrapped.resize(n);
-  for (long q = 0; q < n; ++q)
-    ps.phi_unwrapped[q] = std::atan2(ps.position[q].y(), ps.position[q].x());
+  for (long q = 0; q < n; ++q) ps.phi_unwrapped[q] = std::atan2(ps.position[q].y(), ps.position[q].x());
   return ps;
 }
 
@@ -107,12 +105,10 @@ ContactSnapshot contacts_from_dict(const py::object& contacts) {
   ContactSnapshot cs;
   if (contacts.is_none()) return cs;
   const py::dict d = py::cast<py::dict>(contacts);
-  for (const char* key :
-       {"id_i", "id_j", "position_i", "position_j", "point", "normal", "force", "partner"})
+  for (const char* key : {"id_i", "id_j", "position_i", "position_j", "point", "normal", "force", "partner"})
     if (!d.contains(key))
-      throw ParameterError(
-          std::string("ToroidalAverager.accumulate_arrays: contacts has no key '") + key +
-          "' (needs id_i, id_j, position_i, position_j, point, normal, force, partner)");
+      throw ParameterError(std::string("ToroidalAverager.accumulate_arrays: contacts has no key '") + key +
+                           "' (needs id_i, id_j, position_i, position_j, point, normal, force, partner)");
   cs.id_i = list1<Id, LArr>(d["id_i"], "contacts.id_i", -1);
   const long m = static_cast<long>(cs.id_i.size());
   cs.id_j = list1<Id, LArr>(d["id_j"], "contacts.id_j", m);
@@ -121,8 +117,8 @@ ContactSnapshot contacts_from_dict(const py::object& contacts) {
   cs.point = vec3_list(d["point"], "contacts.point", m);
   cs.normal = vec3_list(d["normal"], "contacts.normal", m);
   cs.force = vec3_list(d["force"], "contacts.force", m);
-  cs.partner = small_codes(d["partner"], "contacts.partner", m, 2,
-                           "0 (mobile), 1 (wall particle) or 2 (wall)");
+  cs.partner =
+      small_codes(d["partner"], "contacts.partner", m, 2, "0 (mobile), 1 (wall particle) or 2 (wall)");
   cs.normal_force.resize(m);
   for (long q = 0; q < m; ++q) cs.normal_force[q] = cs.force[q].dot(cs.normal[q]);
   cs.overlap = d.contains("overlap") ? list1<double, DArr>(d["overlap"], "contacts.overlap", m)
@@ -146,8 +142,7 @@ py::dict fields_to_dict(const FieldSet& f) {
   d["r"] = py::array_t<double>(static_cast<py::ssize_t>(f.nr()), f.r.data());
   d["z"] = py::array_t<double>(static_cast<py::ssize_t>(f.nz()), f.z.data());
   for (const auto& a : f.arrays) {
-    std::vector<py::ssize_t> shape = {static_cast<py::ssize_t>(f.nr()),
-                                      static_cast<py::ssize_t>(f.nz())};
+    std::vector<py::ssize_t> shape = {static_cast<py::ssize_t>(f.nr()), static_cast<py::ssize_t>(f.nz())};
     for (auto c : a.components) shape.push_back(static_cast<py::ssize_t>(c));
     d[py::str(a.name)] = py::array_t<double>(shape, a.data.data());
   }
@@ -188,8 +183,7 @@ FieldSet fields_from_dict(const py::dict& d) {
     FieldArray fa;
     fa.name = key;
     fa.unit = averaging::field_unit(key);
-    for (py::ssize_t k = 2; k < a.ndim(); ++k)
-      fa.components.push_back(static_cast<std::size_t>(a.shape(k)));
+    for (py::ssize_t k = 2; k < a.ndim(); ++k) fa.components.push_back(static_cast<std::size_t>(a.shape(k)));
     DArr c = py::cast<DArr>(a);
     fa.data.assign(c.data(), c.data() + c.size());
     f.arrays.push_back(std::move(fa));
@@ -207,11 +201,9 @@ py::dict state_to_dict(const AveragerState& s, std::size_t nr, std::size_t nz) {
   d["format"] = np.attr("asarray")(py::str(kStateFormat));
   const auto& sp = AveragerConfig::specs();
   for (int f = 0; f < AveragerConfig::kNumFields; ++f)
-    d[sp[f].name] =
-        np.attr("asarray")(s.config.get(static_cast<AveragerConfig::Field>(f)), "float64");
+    d[sp[f].name] = np.attr("asarray")(s.config.get(static_cast<AveragerConfig::Field>(f)), "float64");
   d["kernel"] = np.attr("asarray")(py::str(averaging::kernel_name(s.config.kernel)));
-  d["stress_forces"] =
-      np.attr("asarray")(py::str(averaging::stress_forces_name(s.config.stress_forces)));
+  d["stress_forces"] = np.attr("asarray")(py::str(averaging::stress_forces_name(s.config.stress_forces)));
   d["strain_rate_half"] = np.attr("asarray")(s.config.strain_rate_half, "bool");
   d["n_snapshots"] = np.attr("asarray")(s.n_snapshots, "int64");
   d["block_size"] = np.attr("asarray")(s.block_size, "int64");
@@ -221,8 +213,8 @@ py::dict state_to_dict(const AveragerState& s, std::size_t nr, std::size_t nz) {
   std::vector<std::int64_t> counts(s.counts.begin(), s.counts.end());
   d["counts"] = py::array_t<std::int64_t>(static_cast<py::ssize_t>(counts.size()), counts.data());
   const std::vector<py::ssize_t> shape = {static_cast<py::ssize_t>(s.counts.size()),
-                                          static_cast<py::ssize_t>(nr),
-                                          static_cast<py::ssize_t>(nz), averaging::kNumPrimary};
+                                          static_cast<py::ssize_t>(nr), static_cast<py::ssize_t>(nz),
+                                          averaging::kNumPrimary};
   d["sums"] = py::array_t<double>(shape, s.sums.data());
   return d;
 }
@@ -230,21 +222,19 @@ py::dict state_to_dict(const AveragerState& s, std::size_t nr, std::size_t nz) {
 AveragerState state_from_dict(const py::dict& d) {
   auto need = [&](const char* key) -> py::object {
     if (!d.contains(key))
-      throw ParameterError(std::string("ToroidalAverager.set_state: state has no key '") + key +
-                           "'");
+      throw ParameterError(std::string("ToroidalAverager.set_state: state has no key '") + key + "'");
     return d[key];
   };
   py::module_ np = py::module_::import("numpy");
   auto as_np = [&](const char* key) { return py::object(np.attr("asarray")(need(key))); };
   const std::string format = py::cast<std::string>(py::str(as_np("format").attr("item")()));
   if (format != kStateFormat)
-    throw ParameterError("ToroidalAverager.set_state: state format '" + format + "' is not '" +
-                         kStateFormat + "'");
+    throw ParameterError("ToroidalAverager.set_state: state format '" + format + "' is not '" + kStateFormat +
+                         "'");
   AveragerState s;
   const auto& sp = AveragerConfig::specs();
   for (int f = 0; f < AveragerConfig::kNumFields; ++f)
-    s.config.set(static_cast<AveragerConfig::Field>(f),
-                 py::cast<double>(as_np(sp[f].name).attr("item")()));
+    s.config.set(static_cast<AveragerConfig::Field>(f), py::cast<double>(as_np(sp[f].name).attr("item")()));
   const std::string kernel = py::cast<std::string>(py::str(as_np("kernel").attr("item")()));
   const std::string forces = py::cast<std::string>(py::str(as_np("stress_forces").attr("item")()));
   if (!averaging::parse_kernel(kernel, s.config.kernel))
@@ -265,9 +255,9 @@ AveragerState state_from_dict(const py::dict& d) {
 }
 
 AveragerConfig make_config(double r_min, double r_max, long nr, double z_min, double z_max, long nz,
-                           double width, const std::string& kernel, const py::object& wedge,
-                           double t_start, double t_end, long every_steps,
-                           const std::string& stress_forces, bool strain_rate_half, long n_blocks) {
+                           double width, const std::string& kernel, const py::object& wedge, double t_start,
+                           double t_end, long every_steps, const std::string& stress_forces,
+                           bool strain_rate_half, long n_blocks) {
   AveragerConfig c;
   c.r_min = r_min;
   c.r_max = r_max;
@@ -285,8 +275,7 @@ AveragerConfig make_config(double r_min, double r_max, long nr, double z_min, do
   // Every violation at once: the two names, then the numeric parameters.
   std::string problems;
   if (!averaging::parse_kernel(kernel, c.kernel))
-    problems +=
-        "ToroidalAverager.kernel = '" + kernel + "' is invalid: must be 'gauss', 'lucy' or 'bin'";
+    problems += "ToroidalAverager.kernel = '" + kernel + "' is invalid: must be 'gauss', 'lucy' or 'bin'";
   if (!averaging::parse_stress_forces(stress_forces, c.stress_forces))
     problems += std::string(problems.empty() ? "" : "; ") + "ToroidalAverager.stress_forces = '" +
                 stress_forces + "' is invalid: must be 'normal' or 'full'";
@@ -341,22 +330,20 @@ Raises ParameterError (a ValueError) listing every invalid parameter.
 }  // namespace
 
 void bind_averaging(py::module_& m) {
-  py::class_<ToroidalAverager, PeriodicEngine, std::shared_ptr<ToroidalAverager>> cls(
-      m, "ToroidalAverager", kClassDoc);
-  cls.def(py::init([](double r_min, double r_max, long nr, double z_min, double z_max, long nz,
-                      double width, const std::string& kernel, const py::object& wedge,
-                      double t_start, double t_end, long every_steps,
-                      const std::string& stress_forces, bool strain_rate_half, long n_blocks) {
-            return std::make_shared<ToroidalAverager>(
-                make_config(r_min, r_max, nr, z_min, z_max, nz, width, kernel, wedge, t_start,
-                            t_end, every_steps, stress_forces, strain_rate_half, n_blocks));
-          }),
-          py::arg("r_min"), py::arg("r_max"), py::arg("nr"), py::arg("z_min"), py::arg("z_max"),
-          py::arg("nz"), py::arg("width"), py::arg("kernel") = "gauss",
-          py::arg("wedge") = py::none(), py::arg("t_start") = 0.0,
-          py::arg("t_end") = std::numeric_limits<double>::infinity(),
-          py::arg("every_steps") = 25000, py::arg("stress_forces") = "normal",
-          py::arg("strain_rate_half") = true, py::arg("n_blocks") = 4);
+  py::class_<ToroidalAverager, PeriodicEngine, std::shared_ptr<ToroidalAverager>> cls(m, "ToroidalAverager",
+                                                                                      kClassDoc);
+  cls.def(
+      py::init([](double r_min, double r_max, long nr, double z_min, double z_max, long nz, double width,
+                  const std::string& kernel, const py::object& wedge, double t_start, double t_end,
+                  long every_steps, const std::string& stress_forces, bool strain_rate_half, long n_blocks) {
+        return std::make_shared<ToroidalAverager>(make_config(r_min, r_max, nr, z_min, z_max, nz, width,
+                                                              kernel, wedge, t_start, t_end, every_steps,
+                                                              stress_forces, strain_rate_half, n_blocks));
+      }),
+      py::arg("r_min"), py::arg("r_max"), py::arg("nr"), py::arg("z_min"), py::arg("z_max"), py::arg("nz"),
+      py::arg("width"), py::arg("kernel") = "gauss", py::arg("wedge") = py::none(), py::arg("t_start") = 0.0,
+      py::arg("t_end") = std::numeric_limits<double>::infinity(), py::arg("every_steps") = 25000,
+      py::arg("stress_forces") = "normal", py::arg("strain_rate_half") = true, py::arg("n_blocks") = 4);
   cls.def_static(
       "parameters",
       []() {
@@ -374,9 +361,7 @@ void bind_averaging(py::module_& m) {
         return out;
       },
       "list of dicts (name, symbol, unit, default, range, doc) of the numeric parameters");
-  const auto cfg = [](const ToroidalAverager& a) -> const AveragerConfig& {
-    return a.core.config();
-  };
+  const auto cfg = [](const ToroidalAverager& a) -> const AveragerConfig& { return a.core.config(); };
   cls.def_property_readonly(
          "r_min", [cfg](const ToroidalAverager& a) { return cfg(a).r_min; }, "[m]")
       .def_property_readonly(
@@ -391,19 +376,16 @@ void bind_averaging(py::module_& m) {
           "width", [cfg](const ToroidalAverager& a) { return cfg(a).width; }, "[m]")
       .def_property_readonly(
           "cutoff", [cfg](const ToroidalAverager& a) { return cfg(a).cutoff(); }, "[m]")
-      .def_property_readonly("kernel",
-                             [cfg](const ToroidalAverager& a) {
-                               return std::string(averaging::kernel_name(cfg(a).kernel));
-                             })
       .def_property_readonly(
-          "stress_forces",
-          [cfg](const ToroidalAverager& a) {
-            return std::string(averaging::stress_forces_name(cfg(a).stress_forces));
-          })
+          "kernel",
+          [cfg](const ToroidalAverager& a) { return std::string(averaging::kernel_name(cfg(a).kernel)); })
+      .def_property_readonly("stress_forces",
+                             [cfg](const ToroidalAverager& a) {
+                               return std::string(averaging::stress_forces_name(cfg(a).stress_forces));
+                             })
       .def_property_readonly("strain_rate_half",
                              [cfg](const ToroidalAverager& a) { return cfg(a).strain_rate_half; })
-      .def_property_readonly("n_blocks",
-                             [cfg](const ToroidalAverager& a) { return cfg(a).n_blocks; })
+      .def_property_readonly("n_blocks", [cfg](const ToroidalAverager& a) { return cfg(a).n_blocks; })
       .def_property_readonly(
           "t_start", [cfg](const ToroidalAverager& a) { return cfg(a).t_start; }, "[s]")
       .def_property_readonly(
@@ -411,8 +393,7 @@ void bind_averaging(py::module_& m) {
       .def_property(
           "wedge",
           [cfg](const ToroidalAverager& a) -> py::object {
-            return cfg(a).wedge_set() ? py::object(py::float_(cfg(a).wedge))
-                                      : py::object(py::none());
+            return cfg(a).wedge_set() ? py::object(py::float_(cfg(a).wedge)) : py::object(py::none());
           },
           [](ToroidalAverager& a, double w) { a.core.set_wedge(w); },
           "wedge angle [rad] (None until set; 0 means 2*pi); fixed once a snapshot is in")
@@ -425,25 +406,19 @@ void bind_averaging(py::module_& m) {
           "steps between snapshots (>= 1)")
       .def_property_readonly(
           "r",
-          [](const ToroidalAverager& a) {
-            return py::array_t<double>(a.core.r().size(), a.core.r().data());
-          },
+          [](const ToroidalAverager& a) { return py::array_t<double>(a.core.r().size(), a.core.r().data()); },
           "grid radii [m]")
       .def_property_readonly(
           "z",
-          [](const ToroidalAverager& a) {
-            return py::array_t<double>(a.core.z().size(), a.core.z().data());
-          },
+          [](const ToroidalAverager& a) { return py::array_t<double>(a.core.z().size(), a.core.z().data()); },
           "grid heights [m]")
-      .def_property_readonly("n_snapshots",
-                             [](const ToroidalAverager& a) { return a.core.n_snapshots(); });
+      .def_property_readonly("n_snapshots", [](const ToroidalAverager& a) { return a.core.n_snapshots(); });
 
   cls.def(
       "accumulate_arrays",
       [](ToroidalAverager& a, const py::object& position, const py::object& velocity,
          const py::object& radius, const py::object& mass, double time, const py::object& kind,
-         const py::object& ids, const py::object& angular_velocity, const py::object& contacts,
-         int threads) {
+         const py::object& ids, const py::object& angular_velocity, const py::object& contacts, int threads) {
         const ParticleSnapshot ps =
             particles_from_arrays(position, velocity, radius, mass, kind, ids, angular_velocity);
         const ContactSnapshot cs = contacts_from_dict(contacts);
@@ -452,9 +427,8 @@ void bind_averaging(py::module_& m) {
         return a.core.accumulate(ps, cs, time);
       },
       py::arg("position"), py::arg("velocity"), py::arg("radius"), py::arg("mass"), py::arg("time"),
-      py::arg("kind") = py::none(), py::arg("ids") = py::none(),
-      py::arg("angular_velocity") = py::none(), py::arg("contacts") = py::none(),
-      py::arg("threads") = 0, R"doc(
+      py::arg("kind") = py::none(), py::arg("ids") = py::none(), py::arg("angular_velocity") = py::none(),
+      py::arg("contacts") = py::none(), py::arg("threads") = 0, R"doc(
 The NumPy host: accumulate one snapshot given as arrays (YADE scripts). Returns False (and does
 nothing) when ``time`` is outside [t_start, t_end].
 
@@ -501,8 +475,7 @@ nothing) when ``time`` is outside [t_start, t_end].
       },
       "everything needed to continue exactly (dict of NumPy arrays; savable with np.savez)");
   cls.def(
-      "set_state",
-      [](ToroidalAverager& a, const py::dict& d) { a.core.set_state(state_from_dict(d)); },
+      "set_state", [](ToroidalAverager& a, const py::dict& d) { a.core.set_state(state_from_dict(d)); },
       py::arg("state"),
       "restore get_state(); the configuration must match (ParameterError naming the differences)");
   cls.def(
@@ -511,8 +484,7 @@ nothing) when ``time`` is outside [t_start, t_end].
     const auto& c = a.core.config();
     return "ToroidalAverager(kernel='" + std::string(averaging::kernel_name(c.kernel)) +
            "', width=" + std::to_string(c.width) + ", nr=" + std::to_string(c.nr) +
-           ", nz=" + std::to_string(c.nz) +
-           ", n_snapshots=" + std::to_string(a.core.n_snapshots()) + ")";
+           ", nz=" + std::to_string(c.nz) + ", n_snapshots=" + std::to_string(a.core.n_snapshots()) + ")";
   });
 
   m.def(

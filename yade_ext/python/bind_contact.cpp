@@ -46,7 +46,9 @@ CoulombReference parse_reference(const py::handle& v, const std::string& owner) 
                        "'absolute' (mu |f_n|, YADE and MercuryDPM)");
 }
 
-double to_real(const py::handle& v, const char* name) { return binding::to_real(v, "HystereticAdhesiveMat", name); }
+double to_real(const py::handle& v, const char* name) {
+  return binding::to_real(v, "HystereticAdhesiveMat", name);
+}
 using binding::spec_doc;
 
 py::dict spec_dict(const ParameterSpec& s) {
@@ -95,8 +97,8 @@ py::dict material_values(const Mat& m) {
 std::string material_repr(const Mat& m) {
   std::string s = "HystereticAdhesiveMat(";
   for (int f = 0; f < Mat::kNumFields; ++f) {
-    s += std::string(Mat::specs()[f].name) + "=" +
-         py::cast<std::string>(py::repr(py::float_(m.values[f]))) + ", ";
+    s += std::string(Mat::specs()[f].name) + "=" + py::cast<std::string>(py::repr(py::float_(m.values[f]))) +
+         ", ";
   }
   return s + "coulomb_reference='" + reference_name(m.coulomb_reference) + "')";
 }
@@ -115,7 +117,8 @@ EngineModel::Phys as_phys(const py::handle& law) {
 }
 
 /// One evaluation of the engine's model with its pair constant, as the engine's loop does it.
-ContactOutput model_force(const EngineModel::Phys& p, EngineModel::History& h, const ContactGeometry& g, Real dt) {
+ContactOutput model_force(const EngineModel::Phys& p, EngineModel::History& h, const ContactGeometry& g,
+                          Real dt) {
   return EngineModel::force(p, h, g, dt, EngineModel::pair_constant(p));
 }
 
@@ -131,8 +134,7 @@ void check_positive(const char* owner, const char* name, double v, bool allow_in
 
 std::vector<double> list1(const py::handle& h, const char* owner, const char* name, long n = -1) {
   DArr a = py::cast<DArr>(h);
-  if (a.ndim() != 1)
-    throw ParameterError(std::string(owner) + "." + name + " must be one-dimensional");
+  if (a.ndim() != 1) throw ParameterError(std::string(owner) + "." + name + " must be one-dimensional");
   if (n >= 0 && a.shape(0) != n) {
     throw ParameterError(std::string(owner) + "." + name + " has " + std::to_string(a.shape(0)) +
                          " entries, expected " + std::to_string(n));
@@ -141,8 +143,7 @@ std::vector<double> list1(const py::handle& h, const char* owner, const char* na
   std::vector<double> out(static_cast<size_t>(a.shape(0)));
   for (py::ssize_t q = 0; q < a.shape(0); ++q) {
     if (!std::isfinite(v(q))) {
-      throw ParameterError(std::string(owner) + "." + name + "[" + std::to_string(q) +
-                           "] is not finite");
+      throw ParameterError(std::string(owner) + "." + name + "[" + std::to_string(q) + "] is not finite");
     }
     out[q] = v(q);
   }
@@ -157,16 +158,15 @@ std::vector<Vec3> list3(const py::handle& h, const char* owner, const char* name
     return std::vector<Vec3>(static_cast<size_t>(n), Vec3(v(0), v(1), v(2)));
   }
   if (a.ndim() != 2 || a.shape(1) != 3 || a.shape(0) != n) {
-    throw ParameterError(std::string(owner) + "." + name + " must have shape (" +
-                         std::to_string(n) + ", 3) or (3,)");
+    throw ParameterError(std::string(owner) + "." + name + " must have shape (" + std::to_string(n) +
+                         ", 3) or (3,)");
   }
   const auto v = a.unchecked<2>();
   std::vector<Vec3> out(static_cast<size_t>(n));
   for (py::ssize_t q = 0; q < n; ++q) {
     out[q] = Vec3(v(q, 0), v(q, 1), v(q, 2));
     if (!out[q].allFinite()) {
-      throw ParameterError(std::string(owner) + "." + name + "[" + std::to_string(q) +
-                           "] is not finite");
+      throw ParameterError(std::string(owner) + "." + name + "[" + std::to_string(q) + "] is not finite");
     }
   }
   return out;
@@ -198,14 +198,14 @@ py::tuple normal_force_path(const py::handle& law, const py::handle& overlaps, d
   check_positive(owner, "dt", dt);
   const std::vector<double> d = list1(overlaps, owner, "overlaps");
   const long n = static_cast<long>(d.size());
-  const std::vector<double> rate =
-      approach_velocities.is_none() ? std::vector<double>(d.size(), 0.0)
-                                    : list1(approach_velocities, owner, "approach_velocities", n);
+  const std::vector<double> rate = approach_velocities.is_none()
+                                       ? std::vector<double>(d.size(), 0.0)
+                                       : list1(approach_velocities, owner, "approach_velocities", n);
   const bool wall = std::isinf(radius_j);
   for (long k = 0; k < n; ++k) {
     if (d[k] >= (wall ? radius_i : std::min(radius_i, radius_j))) {
-      throw ParameterError(std::string(owner) + ".overlaps[" + std::to_string(k) + "] = " +
-                           std::to_string(d[k]) + " is invalid: must be < the smaller radius");
+      throw ParameterError(std::string(owner) + ".overlaps[" + std::to_string(k) +
+                           "] = " + std::to_string(d[k]) + " is invalid: must be < the smaller radius");
     }
   }
   std::vector<double> fn(d.size(), 0.0), dmax(d.size(), 0.0);
@@ -244,10 +244,9 @@ py::tuple normal_force_path(const py::handle& law, const py::handle& overlaps, d
 
 /// General probe: sphere i and sphere j through prescribed states (positions, velocities, spins per
 /// step), with the Ig2 and the kernel of the engine. Returns a dict of arrays, one row per step.
-py::dict contact_probe(const py::handle& law, double radius_i, double radius_j,
-                       const py::handle& positions_i, const py::handle& positions_j, double dt,
-                       const py::handle& velocities_i, const py::handle& velocities_j,
-                       const py::handle& angular_velocities_i,
+py::dict contact_probe(const py::handle& law, double radius_i, double radius_j, const py::handle& positions_i,
+                       const py::handle& positions_j, double dt, const py::handle& velocities_i,
+                       const py::handle& velocities_j, const py::handle& angular_velocities_i,
                        const py::handle& angular_velocities_j) {
   const char* owner = "contact_probe";
   const EngineModel::Phys p = as_phys(law);
@@ -267,8 +266,8 @@ py::dict contact_probe(const py::handle& law, double radius_i, double radius_j,
   const auto wj = list3(angular_velocities_j, owner, "angular_velocities_j", n);
   std::vector<double> overlap(n, 0.0), fn(n, 0.0), dmax(n, 0.0), energy(n, 0.0);
   std::vector<char> sliding(n, 0);
-  std::vector<Vec3> force(n, Vec3::Zero()), ft(n, Vec3::Zero()), ti(n, Vec3::Zero()),
-      tj(n, Vec3::Zero()), normal(n, Vec3::Zero()), spring(n, Vec3::Zero());
+  std::vector<Vec3> force(n, Vec3::Zero()), ft(n, Vec3::Zero()), ti(n, Vec3::Zero()), tj(n, Vec3::Zero()),
+      normal(n, Vec3::Zero()), spring(n, Vec3::Zero());
   {
     py::gil_scoped_release release;
     EngineModel::History h;
@@ -325,10 +324,8 @@ void bind_contact(py::module_& m) {
       "are "
       "validated together (all violations in one ParameterError) and again on every set.\n\n"
       "Parameters (SI):\n";
-  for (const auto& s : Mat::specs())
-    mat_doc += std::string("  ") + s.name + ": " + spec_doc(s) + "\n";
-  mat_doc +=
-      "  coulomb_reference: 'shifted' (mu (f_n + kc delta), default) or 'absolute' (mu |f_n|)\n";
+  for (const auto& s : Mat::specs()) mat_doc += std::string("  ") + s.name + ": " + spec_doc(s) + "\n";
+  mat_doc += "  coulomb_reference: 'shifted' (mu (f_n + kc delta), default) or 'absolute' (mu |f_n|)\n";
 
   py::class_<Mat> cls(m, "HystereticAdhesiveMat", mat_doc.c_str());
   cls.def(py::init([](const py::kwargs& kw) {
@@ -362,8 +359,7 @@ void bind_contact(py::module_& m) {
       .def_property_readonly("rolling_enabled", &Mat::rolling_enabled)
       .def_property_readonly("torsion_enabled", &Mat::torsion_enabled)
       .def_property(
-          "coulomb_reference",
-          [](const Mat& a) { return std::string(reference_name(a.coulomb_reference)); },
+          "coulomb_reference", [](const Mat& a) { return std::string(reference_name(a.coulomb_reference)); },
           [](Mat& a, const py::object& v) {
             a.coulomb_reference = parse_reference(v, "HystereticAdhesiveMat");
           },
@@ -381,9 +377,7 @@ void bind_contact(py::module_& m) {
     const std::string doc = spec_doc(s);
     cls.def_property(
         s.name, [field](const Mat& a) { return a.get(field); },
-        [field](Mat& a, const py::object& v) {
-          a.set(field, to_real(v, Mat::specs()[field].name));
-        },
+        [field](Mat& a, const py::object& v) { a.set(field, to_real(v, Mat::specs()[field].name)); },
         doc.c_str());
   }
 
@@ -405,14 +399,12 @@ void bind_contact(py::module_& m) {
       .def_readonly("torsion_stiffness", &Phys::torsion_stiffness, "ko [N/m]")
       .def_readonly("torsion_friction", &Phys::torsion_friction, "mu_o [1]")
       .def_readonly("torsion_viscosity", &Phys::torsion_viscosity, "gamma_o [kg/s]")
-      .def_property_readonly(
-          "coulomb_reference",
-          [](const Phys& p) { return std::string(reference_name(p.coulomb_reference)); })
+      .def_property_readonly("coulomb_reference",
+                             [](const Phys& p) { return std::string(reference_name(p.coulomb_reference)); })
       .def(
           "plastic_flow_overlap",
           [](const Phys& p, double contact_radius) {
-            check_positive("HystereticAdhesivePhys.plastic_flow_overlap", "contact_radius",
-                           contact_radius);
+            check_positive("HystereticAdhesivePhys.plastic_flow_overlap", "contact_radius", contact_radius);
             return plastic_flow_overlap(p, contact_radius);
           },
           py::arg("contact_radius"),
@@ -420,12 +412,12 @@ void bind_contact(py::module_& m) {
       .def("__repr__", [](const Phys& p) {
         std::ostringstream o;
         o.precision(12);
-        o << "HystereticAdhesivePhys(k1=" << p.loading_stiffness
-          << ", kp=" << p.unloading_stiffness_max << ", kc=" << p.adhesion_stiffness
-          << ", phi_f=" << p.plasticity_depth << ", kt=" << p.tangential_stiffness
-          << ", mu_s=" << p.static_friction << ", mu_d=" << p.dynamic_friction
-          << ", gamma_n=" << p.normal_viscosity << ", gamma_t=" << p.tangential_viscosity
-          << ", coulomb_reference='" << reference_name(p.coulomb_reference) << "')";
+        o << "HystereticAdhesivePhys(k1=" << p.loading_stiffness << ", kp=" << p.unloading_stiffness_max
+          << ", kc=" << p.adhesion_stiffness << ", phi_f=" << p.plasticity_depth
+          << ", kt=" << p.tangential_stiffness << ", mu_s=" << p.static_friction
+          << ", mu_d=" << p.dynamic_friction << ", gamma_n=" << p.normal_viscosity
+          << ", gamma_t=" << p.tangential_viscosity << ", coulomb_reference='"
+          << reference_name(p.coulomb_reference) << "')";
         return o.str();
       });
 
@@ -434,23 +426,21 @@ void bind_contact(py::module_& m) {
         "materials into contact constants (stiffnesses and viscosities 2ab/(a+b), friction min, "
         "plasticity depth mean; coulomb_reference must agree)");
 
-  m.def("normal_force_path", &normal_force_path, py::arg("law"), py::arg("overlaps"),
-        py::arg("radius_i"), py::arg("radius_j"), py::arg("dt") = 1e-6,
-        py::arg("approach_velocities") = py::none(),
+  m.def("normal_force_path", &normal_force_path, py::arg("law"), py::arg("overlaps"), py::arg("radius_i"),
+        py::arg("radius_j"), py::arg("dt") = 1e-6, py::arg("approach_velocities") = py::none(),
         "Drive one contact through the overlaps delta_k [m] (approach rates [m/s], default 0) with "
         "the engine's kernel; law: a HystereticAdhesiveMat or LinearSpringDashpotMat (mixed with "
         "itself) or their Phys; radius_j = inf for a wall. History is erased where delta <= 0. "
         "Returns (normal_force [N], > 0 repulsive; max_overlap [m]) as NumPy arrays.");
 
-  m.def(
-      "contact_probe", &contact_probe, py::arg("law"), py::arg("radius_i"), py::arg("radius_j"),
-      py::arg("positions_i"), py::arg("positions_j"), py::arg("dt"),
-      py::arg("velocities_i") = py::none(), py::arg("velocities_j") = py::none(),
-      py::arg("angular_velocities_i") = py::none(), py::arg("angular_velocities_j") = py::none(),
-      "Drive one sphere pair through prescribed states (arrays (N,3); velocities and spins (N,3), "
-      "(3,) or None = 0) with Ig2_Sphere_Sphere and the law's kernel. Returns a dict of arrays: "
-      "overlap, normal, normal_force, force (on i), tangential_force, torque_i, torque_j, "
-      "elastic_energy, sliding, max_overlap, tangential_spring.");
+  m.def("contact_probe", &contact_probe, py::arg("law"), py::arg("radius_i"), py::arg("radius_j"),
+        py::arg("positions_i"), py::arg("positions_j"), py::arg("dt"), py::arg("velocities_i") = py::none(),
+        py::arg("velocities_j") = py::none(), py::arg("angular_velocities_i") = py::none(),
+        py::arg("angular_velocities_j") = py::none(),
+        "Drive one sphere pair through prescribed states (arrays (N,3); velocities and spins (N,3), "
+        "(3,) or None = 0) with Ig2_Sphere_Sphere and the law's kernel. Returns a dict of arrays: "
+        "overlap, normal, normal_force, force (on i), tangential_force, torque_i, torque_j, "
+        "elastic_energy, sliding, max_overlap, tangential_spring.");
 }
 
 }  // namespace yade_ext

@@ -21,7 +21,8 @@ BodyKind parse_kind(const std::string& k) {
   if (k == "free") return BodyKind::Free;
   if (k == "fixed") return BodyKind::Fixed;
   if (k == "kinematic") return BodyKind::Kinematic;
-  throw ParameterError("Scene.add_sphere: kind = '" + k + "' is invalid: must be 'free', 'fixed' or 'kinematic'");
+  throw ParameterError("Scene.add_sphere: kind = '" + k +
+                       "' is invalid: must be 'free', 'fixed' or 'kinematic'");
 }
 
 Vec3 to_vec3(const py::object& o, const char* what) {
@@ -53,7 +54,8 @@ template <class T, class U = T>
 py::array_t<U> scalar_array(const Scene& s, const std::vector<T>& v) {
   py::array_t<U> out(static_cast<py::ssize_t>(s.size()));
   auto m = out.template mutable_unchecked<1>();
-  for (std::size_t q = 0; q < s.size(); ++q) m(q) = static_cast<U>(v[static_cast<std::size_t>(s.index_of_id[q])]);
+  for (std::size_t q = 0; q < s.size(); ++q)
+    m(q) = static_cast<U>(v[static_cast<std::size_t>(s.index_of_id[q])]);
   return out;
 }
 
@@ -179,7 +181,9 @@ py::dict get_state(const Scene& s) {
   std::vector<Id> a, b;
   std::vector<std::int32_t> img;
   for (const auto& r : rec) {
-    a.push_back(r.id_i); b.push_back(r.id_j); img.push_back(r.image);
+    a.push_back(r.id_i);
+    b.push_back(r.id_j);
+    img.push_back(r.image);
   }
   d["history_id_i"] = to_numpy(a);
   d["history_id_j"] = to_numpy(b);
@@ -225,10 +229,23 @@ void set_state_into(Scene& s, const py::dict& d) {
     if (k > 2) throw ParameterError("state.kind contains an invalid value (allowed 0, 1, 2)");
   }
   s.set_wedge(py::cast<double>(d["wedge"]));
-  s.pos.clear(); s.vel.clear(); s.angvel.clear(); s.force.clear(); s.torque.clear();
-  s.radius.clear(); s.mass.clear(); s.inv_mass.clear(); s.inv_inertia.clear(); s.material.clear();
-  s.kind.clear(); s.kin_omega.clear(); s.kin_origin.clear(); s.wrap.clear(); s.id.clear();
-  s.ref_pos.clear(); s.index_of_id.clear();
+  s.pos.clear();
+  s.vel.clear();
+  s.angvel.clear();
+  s.force.clear();
+  s.torque.clear();
+  s.radius.clear();
+  s.mass.clear();
+  s.inv_mass.clear();
+  s.inv_inertia.clear();
+  s.material.clear();
+  s.kind.clear();
+  s.kin_omega.clear();
+  s.kin_origin.clear();
+  s.wrap.clear();
+  s.id.clear();
+  s.ref_pos.clear();
+  s.index_of_id.clear();
   for (std::size_t q = 0; q < n; ++q) {
     const BodyKind k = static_cast<BodyKind>(kind[q]);
     s.add_sphere(origin[q], rad[q], mat[q], k, om[q]);
@@ -251,7 +268,8 @@ void set_state_into(Scene& s, const py::dict& d) {
   for (std::size_t k = 0; k < nh; ++k) {
     const EngineModel::History& h = histories[k];
     if (a[k] < 0 || static_cast<std::size_t>(a[k]) >= n || b[k] >= static_cast<Id>(n)) {
-      throw ParameterError("checkpoint history refers to a particle id outside [0, " + std::to_string(n) + ")");
+      throw ParameterError("checkpoint history refers to a particle id outside [0, " + std::to_string(n) +
+                           ")");
     }
     if (b[k] >= 0) {
       I.pair_i.push_back(static_cast<Index>(a[k]));
@@ -287,29 +305,35 @@ void bind_core(py::module_& m) {
 
   py::class_<ForceResetter, Engine, std::shared_ptr<ForceResetter>>(m, "ForceResetter").def(py::init<>());
   py::class_<GravityEngine, Engine, std::shared_ptr<GravityEngine>>(m, "GravityEngine",
-      "adds m*scene.gravity to free particles").def(py::init<>());
-  py::class_<InteractionLoop, Engine, std::shared_ptr<InteractionLoop>>(m, "InteractionLoop",
-      "Ig2/Ip2/Law2 for the engine's contact model(s), chosen per material pair").def(py::init<>());
-  py::class_<KinematicMotion, Engine, std::shared_ptr<KinematicMotion>>(m, "KinematicMotion",
-      "prescribed rotation about e_z (or translation) of kinematic particles").def(py::init<>());
-  py::class_<NewtonIntegrator, Engine, std::shared_ptr<NewtonIntegrator>>(m, "NewtonIntegrator",
-      "leapfrog integrator; damping = Cundall non-viscous damping in [0, 1)")
+                                                                    "adds m*scene.gravity to free particles")
+      .def(py::init<>());
+  py::class_<InteractionLoop, Engine, std::shared_ptr<InteractionLoop>>(
+      m, "InteractionLoop", "Ig2/Ip2/Law2 for the engine's contact model(s), chosen per material pair")
+      .def(py::init<>());
+  py::class_<KinematicMotion, Engine, std::shared_ptr<KinematicMotion>>(
+      m, "KinematicMotion", "prescribed rotation about e_z (or translation) of kinematic particles")
+      .def(py::init<>());
+  py::class_<NewtonIntegrator, Engine, std::shared_ptr<NewtonIntegrator>>(
+      m, "NewtonIntegrator", "leapfrog integrator; damping = Cundall non-viscous damping in [0, 1)")
       .def(py::init([](double damping) {
              if (!(damping >= 0 && damping < 1))
-               throw ParameterError("NewtonIntegrator.damping = " + num(damping) + " is invalid: must be in [0, 1)");
+               throw ParameterError("NewtonIntegrator.damping = " + num(damping) +
+                                    " is invalid: must be in [0, 1)");
              auto e = std::make_shared<NewtonIntegrator>();
              e->damping = damping;
              return e;
            }),
            py::arg("damping") = 0.0)
       .def_readwrite("damping", &NewtonIntegrator::damping);
-  py::class_<VerletCollider, Engine, std::shared_ptr<VerletCollider>>(m, "VerletCollider",
+  py::class_<VerletCollider, Engine, std::shared_ptr<VerletCollider>>(
+      m, "VerletCollider",
       "linked cells + Verlet list; skin [m] (0 = 0.2 mean radius), spatial sort every sort_every rebuilds")
       .def(py::init([](double skin, int sort_every) {
              if (!(skin >= 0) || !std::isfinite(skin))
                throw ParameterError("VerletCollider.skin = " + num(skin) + " is invalid: must be >= 0");
              if (sort_every < 0)
-               throw ParameterError("VerletCollider.sort_every = " + std::to_string(sort_every) + " is invalid: must be >= 0");
+               throw ParameterError("VerletCollider.sort_every = " + std::to_string(sort_every) +
+                                    " is invalid: must be >= 0");
              auto e = std::make_shared<VerletCollider>();
              e->skin = skin;
              e->sort_every = sort_every;
@@ -320,165 +344,243 @@ void bind_core(py::module_& m) {
       .def_readwrite("sort_every", &VerletCollider::sort_every);
 
   py::class_<Wall>(m, "Wall", "smooth analytic wall (plane z = z0 or cylinder r = R about e_z)")
-      .def_static("plane_z", [](double z0, int side, int material, double angular_velocity) {
-            Wall w; w.type = Wall::Type::PlaneZ; w.position = z0; w.side = side; w.material = material;
-            w.angular_velocity = angular_velocity; return w; },
+      .def_static(
+          "plane_z",
+          [](double z0, int side, int material, double angular_velocity) {
+            Wall w;
+            w.type = Wall::Type::PlaneZ;
+            w.position = z0;
+            w.side = side;
+            w.material = material;
+            w.angular_velocity = angular_velocity;
+            return w;
+          },
           py::arg("z0"), py::arg("side") = 1, py::arg("material") = 0, py::arg("angular_velocity") = 0.0)
-      .def_static("cylinder", [](double radius, int side, int material, double angular_velocity) {
-            Wall w; w.type = Wall::Type::Cylinder; w.position = radius; w.side = side; w.material = material;
-            w.angular_velocity = angular_velocity; return w; },
+      .def_static(
+          "cylinder",
+          [](double radius, int side, int material, double angular_velocity) {
+            Wall w;
+            w.type = Wall::Type::Cylinder;
+            w.position = radius;
+            w.side = side;
+            w.material = material;
+            w.angular_velocity = angular_velocity;
+            return w;
+          },
           py::arg("radius"), py::arg("side") = -1, py::arg("material") = 0, py::arg("angular_velocity") = 0.0)
       .def_readonly("position", &Wall::position)
       .def_readonly("side", &Wall::side)
       .def_readonly("material", &Wall::material)
       .def_readonly("angular_velocity", &Wall::angular_velocity)
-      .def_property_readonly("type", [](const Wall& w) { return w.type == Wall::Type::PlaneZ ? "plane_z" : "cylinder"; });
+      .def_property_readonly(
+          "type", [](const Wall& w) { return w.type == Wall::Type::PlaneZ ? "plane_z" : "cylinder"; });
 
   py::class_<Scene, std::shared_ptr<Scene>>(m, "Scene", "particles, materials, walls, engines")
       .def(py::init<>())
       .def("add_material", &Scene::add_material, py::arg("material"))
       .def("set_material", &Scene::set_material, py::arg("index"), py::arg("material"))
       .def_property_readonly("materials", [](const Scene& s) { return s.materials; })
-      .def("add_sphere",
-           [](Scene& s, py::object position, double radius, int material, const std::string& kind,
-              py::object velocity, double angular_velocity) {
-             // Convert and check everything before adding anything (no half-added sphere), and
-             // report every problem at once.
-             Violations errors("Scene.add_sphere");
-             Vec3 x = Vec3::Zero(), v = Vec3::Zero();
-             try { x = to_vec3(position, "position"); } catch (const ParameterError& e) { errors.add_message(e.what()); }
-             if (!velocity.is_none()) {
-               try { v = to_vec3(velocity, "velocity"); } catch (const ParameterError& e) { errors.add_message(e.what()); }
-             }
-             BodyKind k = BodyKind::Free;
-             try { k = parse_kind(kind); } catch (const ParameterError& e) { errors.add_message(e.what()); }
-             s.check_sphere(errors, x, radius, material, k, angular_velocity);
-             errors.throw_if_any();
-             const Id i = s.add_sphere(x, radius, material, k, angular_velocity);
-             if (!velocity.is_none()) s.vel[s.index_of_id[i]] = v;
-             return i;
-           },
-           py::arg("position"), py::arg("radius"), py::arg("material") = 0, py::arg("kind") = "free",
-           py::arg("velocity") = py::none(), py::arg("angular_velocity") = 0.0)
-      .def("add_spheres",
-           [](Scene& s, Arr positions, Arr radii, int material, const std::string& kind, double angular_velocity) {
-             if (positions.ndim() != 2 || positions.shape(1) != 3)
-               throw ParameterError("Scene.add_spheres: positions must have shape (N, 3)");
-             if (radii.ndim() != 1 || radii.shape(0) != positions.shape(0))
-               throw ParameterError("Scene.add_spheres: radii must have shape (N,) matching positions");
-             const BodyKind k = parse_kind(kind);
-             const auto P = positions.unchecked<2>();
-             const auto R = radii.unchecked<1>();
-             // Validate everything before adding anything (nothing half-done).
-             for (py::ssize_t q = 0; q < R.shape(0); ++q) {
-               if (!(R(q) > 0) || !std::isfinite(R(q)))
-                 throw ParameterError("Scene.add_spheres: radii[" + std::to_string(q) + "] = " + num(R(q)) + " is invalid: must be > 0");
-             }
-             std::vector<Id> ids;
-             for (py::ssize_t q = 0; q < P.shape(0); ++q)
-               ids.push_back(s.add_sphere(Vec3(P(q, 0), P(q, 1), P(q, 2)), R(q), material, k, angular_velocity));
-             return to_numpy(ids);
-           },
-           py::arg("positions"), py::arg("radii"), py::arg("material") = 0, py::arg("kind") = "free",
-           py::arg("angular_velocity") = 0.0)
-      .def("set_velocity", [](Scene& s, Id i, py::object v) {
-             if (i < 0 || i >= static_cast<Id>(s.size())) throw ParameterError("Scene.set_velocity: id out of range");
-             s.vel[s.index_of_id[i]] = to_vec3(v, "velocity"); },
-           py::arg("id"), py::arg("velocity"))
-      .def("set_angular_velocity", [](Scene& s, Id i, py::object v) {
-             if (i < 0 || i >= static_cast<Id>(s.size())) throw ParameterError("Scene.set_angular_velocity: id out of range");
-             s.angvel[s.index_of_id[i]] = to_vec3(v, "angular_velocity"); },
-           py::arg("id"), py::arg("angular_velocity"))
-      .def("set_position", [](Scene& s, Id i, py::object x) {
-             if (i < 0 || i >= static_cast<Id>(s.size())) throw ParameterError("Scene.set_position: id out of range");
-             const Index p = s.index_of_id[i];
-             s.pos[p] = to_vec3(x, "position");
-             s.kin_origin[p] = s.pos[p];
-             s.force_rebuild = true; },
-           py::arg("id"), py::arg("position"))
+      .def(
+          "add_sphere",
+          [](Scene& s, py::object position, double radius, int material, const std::string& kind,
+             py::object velocity, double angular_velocity) {
+            // Convert and check everything before adding anything (no half-added sphere), and
+            // report every problem at once.
+            Violations errors("Scene.add_sphere");
+            Vec3 x = Vec3::Zero(), v = Vec3::Zero();
+            try {
+              x = to_vec3(position, "position");
+            } catch (const ParameterError& e) {
+              errors.add_message(e.what());
+            }
+            if (!velocity.is_none()) {
+              try {
+                v = to_vec3(velocity, "velocity");
+              } catch (const ParameterError& e) {
+                errors.add_message(e.what());
+              }
+            }
+            BodyKind k = BodyKind::Free;
+            try {
+              k = parse_kind(kind);
+            } catch (const ParameterError& e) {
+              errors.add_message(e.what());
+            }
+            s.check_sphere(errors, x, radius, material, k, angular_velocity);
+            errors.throw_if_any();
+            const Id i = s.add_sphere(x, radius, material, k, angular_velocity);
+            if (!velocity.is_none()) s.vel[s.index_of_id[i]] = v;
+            return i;
+          },
+          py::arg("position"), py::arg("radius"), py::arg("material") = 0, py::arg("kind") = "free",
+          py::arg("velocity") = py::none(), py::arg("angular_velocity") = 0.0)
+      .def(
+          "add_spheres",
+          [](Scene& s, Arr positions, Arr radii, int material, const std::string& kind,
+             double angular_velocity) {
+            if (positions.ndim() != 2 || positions.shape(1) != 3)
+              throw ParameterError("Scene.add_spheres: positions must have shape (N, 3)");
+            if (radii.ndim() != 1 || radii.shape(0) != positions.shape(0))
+              throw ParameterError("Scene.add_spheres: radii must have shape (N,) matching positions");
+            const BodyKind k = parse_kind(kind);
+            const auto P = positions.unchecked<2>();
+            const auto R = radii.unchecked<1>();
+            // Validate everything before adding anything (nothing half-done).
+            for (py::ssize_t q = 0; q < R.shape(0); ++q) {
+              if (!(R(q) > 0) || !std::isfinite(R(q)))
+                throw ParameterError("Scene.add_spheres: radii[" + std::to_string(q) + "] = " + num(R(q)) +
+                                     " is invalid: must be > 0");
+            }
+            std::vector<Id> ids;
+            for (py::ssize_t q = 0; q < P.shape(0); ++q)
+              ids.push_back(
+                  s.add_sphere(Vec3(P(q, 0), P(q, 1), P(q, 2)), R(q), material, k, angular_velocity));
+            return to_numpy(ids);
+          },
+          py::arg("positions"), py::arg("radii"), py::arg("material") = 0, py::arg("kind") = "free",
+          py::arg("angular_velocity") = 0.0)
+      .def(
+          "set_velocity",
+          [](Scene& s, Id i, py::object v) {
+            if (i < 0 || i >= static_cast<Id>(s.size()))
+              throw ParameterError("Scene.set_velocity: id out of range");
+            s.vel[s.index_of_id[i]] = to_vec3(v, "velocity");
+          },
+          py::arg("id"), py::arg("velocity"))
+      .def(
+          "set_angular_velocity",
+          [](Scene& s, Id i, py::object v) {
+            if (i < 0 || i >= static_cast<Id>(s.size()))
+              throw ParameterError("Scene.set_angular_velocity: id out of range");
+            s.angvel[s.index_of_id[i]] = to_vec3(v, "angular_velocity");
+          },
+          py::arg("id"), py::arg("angular_velocity"))
+      .def(
+          "set_position",
+          [](Scene& s, Id i, py::object x) {
+            if (i < 0 || i >= static_cast<Id>(s.size()))
+              throw ParameterError("Scene.set_position: id out of range");
+            const Index p = s.index_of_id[i];
+            s.pos[p] = to_vec3(x, "position");
+            s.kin_origin[p] = s.pos[p];
+            s.force_rebuild = true;
+          },
+          py::arg("id"), py::arg("position"))
       .def("add_wall", &Scene::add_wall, py::arg("wall"))
       .def_readonly("walls", &Scene::walls)
       .def_property("wedge", &Scene::wedge_angle, &Scene::set_wedge, "periodic wedge angle [rad]; 0 = none")
-      .def_property("time", [](const Scene& s) { return s.time; },
-                    [](Scene& s, double t) {
-                      if (!std::isfinite(t)) throw ParameterError("Scene.time = " + num(t) + " is invalid: must be finite");
-                      s.time = t; })
+      .def_property(
+          "time", [](const Scene& s) { return s.time; },
+          [](Scene& s, double t) {
+            if (!std::isfinite(t))
+              throw ParameterError("Scene.time = " + num(t) + " is invalid: must be finite");
+            s.time = t;
+          })
       .def_readwrite("step", &Scene::step)
-      .def_property("dt", [](const Scene& s) { return s.dt; },
-                    [](Scene& s, double dt) {
-                      if (!(dt > 0) || !std::isfinite(dt))
-                        throw ParameterError("Scene.dt = " + num(dt) + " is invalid: must be > 0");
-                      s.dt = dt; })
-      .def_property("gravity", [](const Scene& s) { return std::vector<double>{s.gravity.x(), s.gravity.y(), s.gravity.z()}; },
-                    [](Scene& s, py::object g) { s.gravity = to_vec3(g, "gravity"); })
-      .def_property("threads", [](const Scene& s) { return s.threads; },
-                    [](Scene& s, int t) {
-                      if (t < 0) throw ParameterError("Scene.threads = " + std::to_string(t) + " is invalid: must be >= 0 (0 = chosen at run time)");
-                      s.threads = t; },
-                    "OpenMP threads of run(); 0 = chosen at run time from the measured step rate (1 to the "
-                    "available cores; switches never change a bit of the results)")
-      .def_property_readonly("thread_team", [](const Scene& s) {
-                               return s.threads > 0 ? s.threads : s.thread_governor.chosen(); },
-                             "team size in use: Scene.threads, or the governor's current choice")
-      .def("pop_thread_log", [](Scene& s) { return s.thread_governor.pop_log(); },
-           "the thread governor's decisions since the last call (switches and the first choice), one line each")
-      .def_property("thread_epoch_seconds", [](const Scene& s) { return s.thread_governor.options.epoch_seconds; },
-                    [](Scene& s, double v) {
-                      if (!(v >= 0) || !std::isfinite(v))
-                        throw ParameterError("Scene.thread_epoch_seconds = " + num(v) + " is invalid: must be >= 0");
-                      s.thread_governor.options.epoch_seconds = v; },
-                    "wall time of one measurement epoch of the thread governor [s]")
-      .def_property("thread_epoch_min_steps", [](const Scene& s) { return s.thread_governor.options.min_epoch_steps; },
-                    [](Scene& s, long v) {
-                      if (v < 1) throw ParameterError("Scene.thread_epoch_min_steps = " + std::to_string(v) + " is invalid: must be >= 1");
-                      s.thread_governor.options.min_epoch_steps = v; },
-                    "fewest steps of one measurement epoch of the thread governor")
-      .def_property("thread_switch_margin", [](const Scene& s) { return s.thread_governor.options.switch_margin; },
-                    [](Scene& s, double v) {
-                      if (!(v >= 0) || !std::isfinite(v))
-                        throw ParameterError("Scene.thread_switch_margin = " + num(v) + " is invalid: must be >= 0");
-                      s.thread_governor.options.switch_margin = v; },
-                    "the governor switches when a probe's step rate exceeds the current one by this factor "
-                    "(0: at every probe, for tests)")
+      .def_property(
+          "dt", [](const Scene& s) { return s.dt; },
+          [](Scene& s, double dt) {
+            if (!(dt > 0) || !std::isfinite(dt))
+              throw ParameterError("Scene.dt = " + num(dt) + " is invalid: must be > 0");
+            s.dt = dt;
+          })
+      .def_property(
+          "gravity",
+          [](const Scene& s) {
+            return std::vector<double>{s.gravity.x(), s.gravity.y(), s.gravity.z()};
+          },
+          [](Scene& s, py::object g) { s.gravity = to_vec3(g, "gravity"); })
+      .def_property(
+          "threads", [](const Scene& s) { return s.threads; },
+          [](Scene& s, int t) {
+            if (t < 0)
+              throw ParameterError("Scene.threads = " + std::to_string(t) +
+                                   " is invalid: must be >= 0 (0 = chosen at run time)");
+            s.threads = t;
+          },
+          "OpenMP threads of run(); 0 = chosen at run time from the measured step rate (1 to the "
+          "available cores; switches never change a bit of the results)")
+      .def_property_readonly(
+          "thread_team",
+          [](const Scene& s) { return s.threads > 0 ? s.threads : s.thread_governor.chosen(); },
+          "team size in use: Scene.threads, or the governor's current choice")
+      .def(
+          "pop_thread_log", [](Scene& s) { return s.thread_governor.pop_log(); },
+          "the thread governor's decisions since the last call (switches and the first choice), one line "
+          "each")
+      .def_property(
+          "thread_epoch_seconds", [](const Scene& s) { return s.thread_governor.options.epoch_seconds; },
+          [](Scene& s, double v) {
+            if (!(v >= 0) || !std::isfinite(v))
+              throw ParameterError("Scene.thread_epoch_seconds = " + num(v) + " is invalid: must be >= 0");
+            s.thread_governor.options.epoch_seconds = v;
+          },
+          "wall time of one measurement epoch of the thread governor [s]")
+      .def_property(
+          "thread_epoch_min_steps", [](const Scene& s) { return s.thread_governor.options.min_epoch_steps; },
+          [](Scene& s, long v) {
+            if (v < 1)
+              throw ParameterError("Scene.thread_epoch_min_steps = " + std::to_string(v) +
+                                   " is invalid: must be >= 1");
+            s.thread_governor.options.min_epoch_steps = v;
+          },
+          "fewest steps of one measurement epoch of the thread governor")
+      .def_property(
+          "thread_switch_margin", [](const Scene& s) { return s.thread_governor.options.switch_margin; },
+          [](Scene& s, double v) {
+            if (!(v >= 0) || !std::isfinite(v))
+              throw ParameterError("Scene.thread_switch_margin = " + num(v) + " is invalid: must be >= 0");
+            s.thread_governor.options.switch_margin = v;
+          },
+          "the governor switches when a probe's step rate exceeds the current one by this factor "
+          "(0: at every probe, for tests)")
       .def_readwrite("parallel_min", &Scene::parallel_min, "loops shorter than this run serially")
       .def_readwrite("batch_kernel", &Scene::batch_kernel,
                      "evaluate touching contacts four at a time with the AVX2 kernel where the CPU has it "
                      "(the same bits as the scalar kernel; False: scalar only)")
-      .def_property_readonly_static("batch_kernel_available", [](py::object) { return touching_batch_available() && EngineModel::batch_available(); },
-                                    "whether this build and CPU have the AVX2 four-contact kernel")
-      .def_property("max_overlap_fraction", [](const Scene& s) { return s.max_overlap_fraction; },
-                    [](Scene& s, double f) {
-                      if (!(f > 0 && f <= 2))
-                        throw ParameterError("Scene.max_overlap_fraction = " + num(f) + " is invalid: must be in (0, 2]");
-                      s.max_overlap_fraction = f; },
-                    "blow-up guard: largest overlap as a fraction of the smaller radius")
+      .def_property_readonly_static(
+          "batch_kernel_available",
+          [](py::object) { return touching_batch_available() && EngineModel::batch_available(); },
+          "whether this build and CPU have the AVX2 four-contact kernel")
+      .def_property(
+          "max_overlap_fraction", [](const Scene& s) { return s.max_overlap_fraction; },
+          [](Scene& s, double f) {
+            if (!(f > 0 && f <= 2))
+              throw ParameterError("Scene.max_overlap_fraction = " + num(f) +
+                                   " is invalid: must be in (0, 2]");
+            s.max_overlap_fraction = f;
+          },
+          "blow-up guard: largest overlap as a fraction of the smaller radius")
       .def_readwrite("force_rebuild", &Scene::force_rebuild)
       .def_readwrite("engines", &Scene::engines)
       .def("critical_dt", &Scene::critical_dt, py::arg("fraction") = 1.0 / 50)
       .def("check", &Scene::check)
-      .def("run",
-           [](Scene& s, long n, long progress_every, long progress_end_step, const std::string& progress_label) {
-             s.progress.end_step = progress_end_step;
-             s.progress.label = progress_label;
-             // Ctrl-C: the loop polls Python's signal handlers (GIL taken briefly, at most every
-             // 0.2 s) and stops after a complete step; KeyboardInterrupt is then raised here.
-             bool interrupted = false;
-             {
-               py::gil_scoped_release release;
-               s.run(n, progress_every, [&interrupted] {
-                 py::gil_scoped_acquire acquire;
-                 interrupted = PyErr_CheckSignals() != 0;
-                 return interrupted;
-               });
-             }
-             if (interrupted) throw py::error_already_set();
-           },
-           py::arg("steps"), py::arg("progress_every") = 0, py::arg("progress_end_step") = 0,
-           py::arg("progress_label") = "",
-           "Run `steps` steps in C++ with the GIL released; a progress line every `progress_every` steps "
-           "(0: none), labelled `progress_label`, with the ETA to step `progress_end_step` (the end of the "
-           "phase; 0: of this call) and to the end of this call. Ctrl-C (SIGINT) stops it within about 0.2 s, after a complete step, and raises "
-           "KeyboardInterrupt.")
+      .def(
+          "run",
+          [](Scene& s, long n, long progress_every, long progress_end_step,
+             const std::string& progress_label) {
+            s.progress.end_step = progress_end_step;
+            s.progress.label = progress_label;
+            // Ctrl-C: the loop polls Python's signal handlers (GIL taken briefly, at most every
+            // 0.2 s) and stops after a complete step; KeyboardInterrupt is then raised here.
+            bool interrupted = false;
+            {
+              py::gil_scoped_release release;
+              s.run(n, progress_every, [&interrupted] {
+                py::gil_scoped_acquire acquire;
+                interrupted = PyErr_CheckSignals() != 0;
+                return interrupted;
+              });
+            }
+            if (interrupted) throw py::error_already_set();
+          },
+          py::arg("steps"), py::arg("progress_every") = 0, py::arg("progress_end_step") = 0,
+          py::arg("progress_label") = "",
+          "Run `steps` steps in C++ with the GIL released; a progress line every `progress_every` steps "
+          "(0: none), labelled `progress_label`, with the ETA to step `progress_end_step` (the end of the "
+          "phase; 0: of this call) and to the end of this call. Ctrl-C (SIGINT) stops it within about 0.2 s, "
+          "after a complete step, and raises "
+          "KeyboardInterrupt.")
       .def("__len__", &Scene::size)
       .def_property_readonly("positions", [](const Scene& s) { return vec_array(s, s.pos); })
       .def_property_readonly("velocities", [](const Scene& s) { return vec_array(s, s.vel); })
@@ -488,17 +590,26 @@ void bind_core(py::module_& m) {
       .def_property_readonly("radii", [](const Scene& s) { return scalar_array(s, s.radius); })
       .def_property_readonly("masses", [](const Scene& s) { return scalar_array(s, s.mass); })
       .def_property_readonly("ids", [](const Scene& s) { return scalar_array<Id>(s, s.id); })
-      .def_property_readonly("kinds", [](const Scene& s) { return scalar_array<BodyKind, std::uint8_t>(s, s.kind); })
-      .def_property_readonly("phi_unwrapped", [](const Scene& s) {
-             ParticleSnapshot ps; s.particle_snapshot(ps); return to_numpy(ps.phi_unwrapped); })
+      .def_property_readonly("kinds",
+                             [](const Scene& s) { return scalar_array<BodyKind, std::uint8_t>(s, s.kind); })
+      .def_property_readonly("phi_unwrapped",
+                             [](const Scene& s) {
+                               ParticleSnapshot ps;
+                               s.particle_snapshot(ps);
+                               return to_numpy(ps.phi_unwrapped);
+                             })
       .def("contacts", &contacts_dict, "active contacts as a dict of NumPy arrays")
       .def("kinetic_energy", &Scene::kinetic_energy)
       .def("elastic_energy", &Scene::elastic_energy)
       .def("contact_count", &Scene::contact_count)
       .def_property_readonly("n_pairs", [](const Scene& s) { return s.interactions.pairs(); })
       .def_property_readonly("n_rebuilds", [](const Scene& s) { return s.interactions.rebuilds; })
-      .def("engine_seconds", [](const Scene& s) {
-             py::dict d; for (const auto& e : s.engines) d[py::str(e->name())] = e->seconds; return d; })
+      .def("engine_seconds",
+           [](const Scene& s) {
+             py::dict d;
+             for (const auto& e : s.engines) d[py::str(e->name())] = e->seconds;
+             return d;
+           })
       .def("get_state", &get_state, "full restart state (dict of arrays), with contact history")
       .def("set_state", &set_state, py::arg("state"));
 }

@@ -20,7 +20,9 @@ namespace {
 using Mat = LinearSpringDashpotMat;
 using Phys = LinearSpringDashpotPhys;
 
-double to_real(const py::handle& v, const char* name) { return binding::to_real(v, "LinearSpringDashpotMat", name); }
+double to_real(const py::handle& v, const char* name) {
+  return binding::to_real(v, "LinearSpringDashpotMat", name);
+}
 using binding::spec_doc;
 
 void apply_keywords(Mat& m, const py::dict& kw) {
@@ -30,7 +32,8 @@ void apply_keywords(Mat& m, const py::dict& kw) {
     if (f < 0) {
       std::string names;
       for (const auto& s : Mat::specs()) names += std::string(names.empty() ? "" : ", ") + s.name;
-      throw py::type_error("LinearSpringDashpotMat got an unexpected keyword argument '" + key + "'; valid: " + names);
+      throw py::type_error("LinearSpringDashpotMat got an unexpected keyword argument '" + key +
+                           "'; valid: " + names);
     }
     m.values[f] = to_real(item.second, Mat::specs()[f].name);
   }
@@ -90,7 +93,8 @@ void bind_linear(py::module_& m) {
       .def("validate", &Mat::validate, "raise ParameterError if any value is invalid")
       .def("copy", [](const Mat& a) { return a; })
       .def("__copy__", [](const Mat& a) { return a; })
-      .def("__deepcopy__", [](const Mat& a, const py::dict&) { return a; }, py::arg("memo"))
+      .def(
+          "__deepcopy__", [](const Mat& a, const py::dict&) { return a; }, py::arg("memo"))
       .def("__repr__", &material_repr)
       .def("__eq__",
            [](const Mat& a, const py::object& b) {
@@ -108,7 +112,8 @@ void bind_linear(py::module_& m) {
     const std::string fdoc = spec_doc(Mat::specs()[f]);
     cls.def_property(
         Mat::specs()[f].name, [field](const Mat& a) { return a.get(field); },
-        [field](Mat& a, const py::object& v) { a.set(field, to_real(v, Mat::specs()[field].name)); }, fdoc.c_str());
+        [field](Mat& a, const py::object& v) { a.set(field, to_real(v, Mat::specs()[field].name)); },
+        fdoc.c_str());
   }
 
   py::class_<Phys>(m, "LinearSpringDashpotPhys",
@@ -130,8 +135,8 @@ void bind_linear(py::module_& m) {
         std::ostringstream o;
         o.precision(12);
         o << "LinearSpringDashpotPhys(k_n=" << p.normal_stiffness << ", gamma_n=" << p.normal_viscosity
-          << ", kt=" << p.tangential_stiffness << ", mu_s=" << p.static_friction << ", mu_d=" << p.dynamic_friction
-          << ", gamma_t=" << p.tangential_viscosity << ")";
+          << ", kt=" << p.tangential_stiffness << ", mu_s=" << p.static_friction
+          << ", mu_d=" << p.dynamic_friction << ", gamma_t=" << p.tangential_viscosity << ")";
         return o.str();
       });
 

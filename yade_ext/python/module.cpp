@@ -9,11 +9,11 @@
 namespace py = pybind11;
 
 namespace yade_ext {
-void bind_contact(py::module_& m);    // bind_contact.cpp: materials, law kernel probes
-void bind_linear(py::module_& m);     // bind_linear.cpp: the linear spring-dashpot material
-void bind_core(py::module_& m);       // bind_core.cpp: Scene, engines
-void bind_averaging(py::module_& m);  // bind_averaging.cpp: ToroidalAverager, NumPy host
-void bind_io(py::module_& m);         // bind_io.cpp: VTK recorder and writers
+void bind_contact(py::module_& m);       // bind_contact.cpp: materials, law kernel probes
+void bind_linear(py::module_& m);        // bind_linear.cpp: the linear spring-dashpot material
+void bind_core(py::module_& m);          // bind_core.cpp: Scene, engines
+void bind_averaging(py::module_& m);     // bind_averaging.cpp: ToroidalAverager, NumPy host
+void bind_io(py::module_& m);            // bind_io.cpp: VTK recorder and writers
 void bind_periodic_box(py::module_& m);  // bind_periodic_box.cpp: Lees-Edwards box, its engines
 }  // namespace yade_ext
 

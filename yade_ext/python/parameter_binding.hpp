@@ -14,8 +14,8 @@ namespace yade_ext::binding {
 /// A Python number → double; strings and other objects are a TypeError naming `owner.name`.
 inline double to_real(const pybind11::handle& v, const char* owner, const char* name) {
   namespace py = pybind11;
-  if (py::isinstance<py::str>(v) || !(py::isinstance<py::float_>(v) || py::isinstance<py::int_>(v) ||
-                                      py::hasattr(v, "__float__"))) {
+  if (py::isinstance<py::str>(v) ||
+      !(py::isinstance<py::float_>(v) || py::isinstance<py::int_>(v) || py::hasattr(v, "__float__"))) {
     throw py::type_error(std::string(owner) + "." + name + " must be a number, got " +
                          py::cast<std::string>(py::repr(v)));
   }
@@ -26,8 +26,8 @@ inline double to_real(const pybind11::handle& v, const char* owner, const char* 
 inline std::string spec_doc(const ParameterSpec& s) {
   std::ostringstream o;
   o.precision(12);
-  o << s.doc << " [" << s.unit << "]; symbol " << s.symbol << "; allowed " << s.range.describe() << "; default "
-    << s.default_value;
+  o << s.doc << " [" << s.unit << "]; symbol " << s.symbol << "; allowed " << s.range.describe()
+    << "; default " << s.default_value;
   return o.str();
 }
 

@@ -19,8 +19,7 @@ HystereticAdhesivePhys ip2_hysteretic_adhesive(const HystereticAdhesiveMat& a,
   using M = HystereticAdhesiveMat;
   HystereticAdhesivePhys p;
   p.loading_stiffness = series2(a.get(M::kLoadingStiffness), b.get(M::kLoadingStiffness));
-  p.unloading_stiffness_max =
-      series2(a.get(M::kUnloadingStiffnessMax), b.get(M::kUnloadingStiffnessMax));
+  p.unloading_stiffness_max = series2(a.get(M::kUnloadingStiffnessMax), b.get(M::kUnloadingStiffnessMax));
   p.adhesion_stiffness = series2(a.get(M::kAdhesionStiffness), b.get(M::kAdhesionStiffness));
   p.plasticity_depth = 0.5 * (a.get(M::kPlasticityDepth) + b.get(M::kPlasticityDepth));
   p.tangential_stiffness = series2(a.get(M::kTangentialStiffness), b.get(M::kTangentialStiffness));

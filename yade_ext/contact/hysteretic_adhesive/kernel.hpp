@@ -106,16 +106,16 @@ YADE_EXT_INLINE void hysteretic_adhesive_contact(const P& p, H& h, const G& g, c
 /// stiffness k2 and the history after the evaluation: f_hys²/(2 k2) + kt ξ²/2 (+ rolling, torsion).
 /// The engine stores (f_hys, k2) per contact and calls this on demand, so that the division is not
 /// paid at every step; the kernel's own elastic_energy is the same expression, bit for bit.
-YADE_EXT_INLINE Real contact_elastic_energy(const HystereticAdhesivePhys& p, const HystereticAdhesiveHistory& h,
-                                            Real f_hys, Real k2) {
+YADE_EXT_INLINE Real contact_elastic_energy(const HystereticAdhesivePhys& p,
+                                            const HystereticAdhesiveHistory& h, Real f_hys, Real k2) {
   return add_friction_energy(p, h, 0.5 * f_hys * f_hys / k2);  // the un/reloading spring, then the others
 }
 
 /// The full contact: normal, tangential, rolling and torsion (§2.3 steps 1–8), with δ* given
 /// (`flow` = plastic_flow_overlap(p, g.contact_radius), precomputed by the engine).
 YADE_EXT_INLINE ContactOutput hysteretic_adhesive_force(const HystereticAdhesivePhys& p,
-                                               HystereticAdhesiveHistory& h,
-                                               const ContactGeometry& g, Real dt, Real flow) {
+                                                        HystereticAdhesiveHistory& h,
+                                                        const ContactGeometry& g, Real dt, Real flow) {
   ContactOutput out;
   hysteretic_adhesive_contact(p, h, g, dt, flow, out);
   // Dead code where unused (engine).
@@ -125,8 +125,8 @@ YADE_EXT_INLINE ContactOutput hysteretic_adhesive_force(const HystereticAdhesive
 
 /// The full contact, δ* from the contact radius.
 YADE_EXT_INLINE ContactOutput hysteretic_adhesive_force(const HystereticAdhesivePhys& p,
-                                               HystereticAdhesiveHistory& h,
-                                               const ContactGeometry& g, Real dt) {
+                                                        HystereticAdhesiveHistory& h,
+                                                        const ContactGeometry& g, Real dt) {
   return hysteretic_adhesive_force(p, h, g, dt, plastic_flow_overlap(p, g.contact_radius));
 }
 

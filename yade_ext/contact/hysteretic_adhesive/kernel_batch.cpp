@@ -89,7 +89,8 @@ __attribute__((flatten)) void hysteretic_adhesive_batch(const ContactBatchLane (
 
 bool contact_batch_available() { return false; }
 
-void hysteretic_adhesive_batch(const ContactBatchLane (&)[kContactBatchWidth], Real, Real, ContactBatchResult&) {
+void hysteretic_adhesive_batch(const ContactBatchLane (&)[kContactBatchWidth], Real, Real,
+                               ContactBatchResult&) {
   throw std::logic_error("hysteretic_adhesive_batch: not compiled in (contact_batch_available() is false)");
 }
 

@@ -8,12 +8,13 @@ namespace yade_ext {
 struct Law2_ScGeom_HystereticAdhesivePhys_Basic {
   using Phys = HystereticAdhesivePhys;
   using History = HystereticAdhesiveHistory;
-  static YADE_EXT_INLINE ContactOutput go(const Phys& phys, History& history, const ContactGeometry& geom, Real dt) {
+  static YADE_EXT_INLINE ContactOutput go(const Phys& phys, History& history, const ContactGeometry& geom,
+                                          Real dt) {
     return hysteretic_adhesive_force(phys, history, geom, dt);
   }
   /// With δ*/a12 of the material pair precomputed (the engine's loop).
-  static YADE_EXT_INLINE ContactOutput go(const Phys& phys, History& history, const ContactGeometry& geom, Real dt,
-                                          Real flow_overlap_per_radius) {
+  static YADE_EXT_INLINE ContactOutput go(const Phys& phys, History& history, const ContactGeometry& geom,
+                                          Real dt, Real flow_overlap_per_radius) {
     return hysteretic_adhesive_force(phys, history, geom, dt, flow_overlap_per_radius * geom.contact_radius);
   }
 };

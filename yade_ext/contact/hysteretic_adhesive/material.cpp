@@ -60,8 +60,7 @@ void HystereticAdhesiveMat::validate() const {
   if (std::isfinite(values[kLoadingStiffness]) && std::isfinite(values[kUnloadingStiffnessMax]) &&
       values[kLoadingStiffness] > values[kUnloadingStiffnessMax]) {
     errors.add("loading_stiffness", values[kLoadingStiffness],
-               "must be <= unloading_stiffness_max = " +
-                   num(values[kUnloadingStiffnessMax]) + " (k1 <= kp)");
+               "must be <= unloading_stiffness_max = " + num(values[kUnloadingStiffnessMax]) + " (k1 <= kp)");
   }
   errors.throw_if_any();
 }

@@ -18,7 +18,9 @@ struct HystereticAdhesiveModel : SpringHistoryParts {
   using History = HystereticAdhesiveHistory;
   using BatchPhys = HystereticAdhesivePhys;
   static constexpr const char* kName = "hysteretic";
-  static std::string ip2_name() { return "Ip2_HystereticAdhesiveMat_HystereticAdhesiveMat_HystereticAdhesivePhys"; }
+  static std::string ip2_name() {
+    return "Ip2_HystereticAdhesiveMat_HystereticAdhesiveMat_HystereticAdhesivePhys";
+  }
   static std::string law2_name() { return "Law2_ScGeom_HystereticAdhesivePhys_Basic"; }
 
   static Real density(const Material& m) { return m.density(); }
@@ -45,12 +47,13 @@ struct HystereticAdhesiveModel : SpringHistoryParts {
   static bool batch_available() { return contact_batch_available(); }
   static bool batch_eligible(const Phys& p) { return yade_ext::batch_eligible(p); }
   static const BatchPhys* batch_phys(const Phys& p) { return &p; }
-  static void batch_force(const ContactBatchLane (&lanes)[kContactBatchWidth], Real dt, Real max_overlap_fraction,
-                          ContactBatchResult& result) {
+  static void batch_force(const ContactBatchLane (&lanes)[kContactBatchWidth], Real dt,
+                          Real max_overlap_fraction, ContactBatchResult& result) {
     hysteretic_adhesive_batch(lanes, dt, max_overlap_fraction, result);
   }
 };
 
-static_assert(is_contact_model<HystereticAdhesiveModel>, "the hysteretic adhesive law must be a contact model");
+static_assert(is_contact_model<HystereticAdhesiveModel>,
+              "the hysteretic adhesive law must be a contact model");
 
 }  // namespace yade_ext

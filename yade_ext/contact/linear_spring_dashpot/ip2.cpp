@@ -7,7 +7,8 @@ namespace {
 Real series2(Real a, Real b) { return (a + b) > 0 ? 2 * a * b / (a + b) : 0.0; }
 }  // namespace
 
-LinearSpringDashpotPhys ip2_linear_spring_dashpot(const LinearSpringDashpotMat& a, const LinearSpringDashpotMat& b) {
+LinearSpringDashpotPhys ip2_linear_spring_dashpot(const LinearSpringDashpotMat& a,
+                                                  const LinearSpringDashpotMat& b) {
   a.validate();
   b.validate();
   using M = LinearSpringDashpotMat;

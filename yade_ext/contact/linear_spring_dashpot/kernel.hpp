@@ -25,9 +25,9 @@ YADE_EXT_INLINE ContactOutput linear_spring_dashpot_force(const LinearSpringDash
                                                           const ContactGeometry& g, Real dt) {
   ContactOutput out;
   const Real approach_rate = -g.relative_velocity.dot(g.normal);  // δ̇ = −(v_i − v_j)·n
-  if (g.overlap > h.max_overlap) h.max_overlap = g.overlap;     // recorded only (snapshots)
-  const Real f_s = p.normal_stiffness * g.overlap;               // the spring, k_n δ
-  const Real fn = f_s + p.normal_viscosity * approach_rate;      // + the dashpot, γn δ̇
+  if (g.overlap > h.max_overlap) h.max_overlap = g.overlap;       // recorded only (snapshots)
+  const Real f_s = p.normal_stiffness * g.overlap;                // the spring, k_n δ
+  const Real fn = f_s + p.normal_viscosity * approach_rate;       // + the dashpot, γn δ̇
   out.normal_force = fn;
   out.spring_force = f_s;
   out.normal_stiffness = p.normal_stiffness;

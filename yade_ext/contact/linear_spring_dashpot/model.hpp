@@ -15,7 +15,9 @@ struct LinearSpringDashpotModel : SpringHistoryParts {
   using History = SpringHistory;
   using BatchPhys = LinearSpringDashpotPhys;
   static constexpr const char* kName = "linear";
-  static std::string ip2_name() { return "Ip2_LinearSpringDashpotMat_LinearSpringDashpotMat_LinearSpringDashpotPhys"; }
+  static std::string ip2_name() {
+    return "Ip2_LinearSpringDashpotMat_LinearSpringDashpotMat_LinearSpringDashpotPhys";
+  }
   static std::string law2_name() { return "Law2_ScGeom_LinearSpringDashpotPhys_Basic"; }
 
   static Real density(const Material& m) { return m.density(); }
@@ -27,7 +29,8 @@ struct LinearSpringDashpotModel : SpringHistoryParts {
   static YADE_EXT_INLINE bool needs_rolling_radius(const Phys& p) {
     return p.rolling_stiffness > 0 || p.torsion_stiffness > 0;
   }
-  static YADE_EXT_INLINE ContactOutput force(const Phys& p, History& h, const ContactGeometry& g, Real dt, Real) {
+  static YADE_EXT_INLINE ContactOutput force(const Phys& p, History& h, const ContactGeometry& g, Real dt,
+                                             Real) {
     return linear_spring_dashpot_force(p, h, g, dt);
   }
   static Real elastic_energy(const Phys& p, const History& h, Real spring_force, Real stiffness) {
@@ -41,6 +44,7 @@ struct LinearSpringDashpotModel : SpringHistoryParts {
                           ContactBatchResult&) {}
 };
 
-static_assert(is_contact_model<LinearSpringDashpotModel>, "the linear spring-dashpot must be a contact model");
+static_assert(is_contact_model<LinearSpringDashpotModel>,
+              "the linear spring-dashpot must be a contact model");
 
 }  // namespace yade_ext

@@ -26,6 +26,7 @@ struct LinearSpringDashpotPhys {
 /// Ip2_LinearSpringDashpotMat_LinearSpringDashpotMat_LinearSpringDashpotPhys: the mixing rules of
 /// the hysteretic law's Ip2 (ip2.cpp there): stiffnesses and viscosities 2ab/(a+b), friction
 /// coefficients the smaller one.
-LinearSpringDashpotPhys ip2_linear_spring_dashpot(const LinearSpringDashpotMat& a, const LinearSpringDashpotMat& b);
+LinearSpringDashpotPhys ip2_linear_spring_dashpot(const LinearSpringDashpotMat& a,
+                                                  const LinearSpringDashpotMat& b);
 
 }  // namespace yade_ext
