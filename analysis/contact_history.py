@@ -44,23 +44,24 @@ STATE_KEYS = ("position", "radius", "kind", "history_id_i", "history_id_j", "his
 
 
 def pull_off_force(max_overlap, a12, k1, kp, kc, plasticity_depth):
-    """Largest attractive force [N] of contacts compressed to ``max_overlap`` (arrays, SI).
+    """Largest attractive force [N] of contacts compressed to ``max_overlap`` (arrays, SI), from the
+    engine's own law (``yade_ext.pull_off_force``, the kernel's un/reloading branch).
 
     Returns (f_adh, delta_star, cap): the pull-off force, the plastic limit δ* and the pull-off
-    force at δ_max ≥ δ* (docs/PHYSICS.md §2.2 and §2.4). Without plasticity (kp ≤ k1) or
-    adhesion (kc = 0) there is none: f_adh = cap = 0 and δ* = inf.
+    force at δ_max ≥ δ* (docs/PHYSICS.md §2.2 and §2.4). Without adhesion (kc = 0) f_adh = cap = 0;
+    without plasticity (kp = k1) also δ* = inf.
     """
-    dmax = np.asarray(max_overlap, dtype=float)
-    a12 = np.asarray(a12, dtype=float)
-    if kp <= k1 or kc <= 0 or plasticity_depth <= 0:
-        zero = np.zeros(np.broadcast(dmax, a12).shape)
-        return zero, np.full(zero.shape, math.inf), zero
-    delta_star = kp / (kp - k1) * plasticity_depth * a12
-    dhat = np.minimum(dmax, delta_star)
-    k2 = k1 + (kp - k1) * dhat / delta_star
-    f_adh = kc * (k2 - k1) * dhat / (k2 + kc)
-    cap = kc * kp * plasticity_depth * a12 / (kp + kc)
-    return f_adh, delta_star, cap
+    import yade_ext as ye  # the compiled module: analysing contact histories needs the build
+
+    mat = ye.HystereticAdhesiveMat(
+        loading_stiffness=float(k1),
+        unloading_stiffness_max=float(kp),
+        adhesion_stiffness=float(kc),
+        plasticity_depth=float(plasticity_depth),
+    )
+    dmax, a12 = np.broadcast_arrays(np.asarray(max_overlap, dtype=float), np.asarray(a12, dtype=float))
+    out = ye.pull_off_force(mat, np.ascontiguousarray(dmax), np.ascontiguousarray(a12))
+    return out["force"], out["plastic_limit"], out["cap"]
 
 
 def _material(run_dir):

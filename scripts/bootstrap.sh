@@ -56,6 +56,14 @@ mkdir -p "$BUILD"
 # build directory configured with them keeps them.
 want=OFF
 ((tests)) && want=ON
+# One build of a build directory at a time: two ./run.sh started together (or the tests' sandboxes,
+# which share the checkout's build/) would otherwise compile into the same files at once.
+mkdir -p "$BUILD"
+exec 9>"$BUILD/.bootstrap.lock"
+if ! flock -n 9; then
+  echo "[bootstrap] waiting for another build of $BUILD to finish"
+  flock 9
+fi
 have="$(sed -n 's/^YADE_EXT_TESTS:BOOL=//p' "$BUILD/CMakeCache.txt" 2>/dev/null || true)"
 if [ ! -f "$BUILD/CMakeCache.txt" ] || { [ "$want" = ON ] && [ "$have" != ON ]; }; then
   generator=()

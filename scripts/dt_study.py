@@ -8,10 +8,14 @@ run is kept. `report` then analyses every run (`python3 -m analysis`, the docume
 writes OUT/dt_study.md and .json: per kc/kp and dt the macroscopic friction μ_macro, the locus by
 pressure class, the surface band (R_c, W), the energy record over the averaging window
 (energy.csv: mean kinetic and elastic energy, drive power) and the contacts per mobile particle,
-and for each quantity whether it agrees with the smallest dt within the combined error
-(|x − x_ref| ≤ 2σ, σ the larger of the combined fit errors and √2 × the run-to-run spread measured
-by replicas: runs at dts within 1 % of each other, the same dt but separate trajectories); the
-largest dt for which every one agrees is named.
+and for each quantity whether it agrees with the smallest dt (the mean of its replicas, if it has
+any) within the combined error (|x − x_ref| ≤ 2σ, σ the larger of the combined fit errors and √2 ×
+the run-to-run spread measured by replicas: runs at dts within 1 % of each other, the same dt but
+separate trajectories); the largest dt for which every one agrees is named. A quantity that cannot
+be measured in a run (no locus to fit) counts as not agreeing.
+
+A run outside the kc × dt grid (a replica, `dt_study.py one OUT KC DT`) is added to the study and
+reported with it.
 
 Usage: scripts/dt_study.py run OUT [--preset quick] [--kc-ratios 0,0.4] [--dts 1e-6,2e-6,4e-6,6e-6]
                                    [--config FILE]
@@ -64,11 +68,20 @@ def study_config(out):
     return json.loads((out / STUDY_FILE).read_text())
 
 
+def study_runs(st):
+    """The (kc/kp, dt) pairs of a study: its kc × dt grid and the runs added outside it by `one`."""
+    grid = {(float(k), float(t)) for k in st["kc_ratios"] for t in st["dts"]}
+    return sorted(grid | {(float(k), float(t)) for k, t in st.get("extra_runs", [])})
+
+
 def one(out, kc, dt):
     """Shear run (kc, dt) from the study's packing, or continued from its checkpoint."""
     st = study_config(out)
     cfg = dict(st["parameters"], dt=dt, checkpoint_interval=CHECKPOINT_INTERVAL, threads=1)
     sb.validate(cfg)
+    if (kc, dt) not in study_runs(st):  # a run outside the kc × dt grid (e.g. a replica): the report lists it
+        st["extra_runs"] = st.get("extra_runs", []) + [[kc, dt]]
+        sb.atomic_json(out / STUDY_FILE, st)
     ye = sb.import_engine()
     d = out / run_name(kc, dt)
     if sb.run_is_finished(d):
@@ -130,38 +143,37 @@ def energy_window(run_dir, t0):
 def summarise(out):
     st = study_config(out)
     rows, points = [], []
-    for kc in st["kc_ratios"]:
-        for dt in st["dts"]:
-            d = out / run_name(kc, dt)
-            if not sb.run_is_finished(d):
-                rows.append({"kc_ratio": kc, "dt": dt, "finished": False})
-                continue
-            a = analyse(load_run(d), AnalysisOptions(figures=False))
-            s = a.summary
-            stats = json.loads((d / "run_stats.json").read_text())
-            row = {
-                "kc_ratio": kc,
-                "dt": dt,
-                "finished": True,
-                "mu_macro": s["mu_macro"],
-                "mu_macro_err": s["mu_macro_err"],
-                "linear_intercept": s["linear_intercept"],
-                "linear_intercept_err": s["linear_intercept_err"],
-                "R_c_surface": s["R_c_surface"],
-                "R_c_surface_err": s["R_c_surface_err"],
-                "W_surface": s["W_surface"],
-                "W_surface_err": s["W_surface_err"],
-                "fill_height": s["fill_height"],
-                "n_particles": stats["n_particles"],
-                "particle_steps_per_s": stats["particle_steps_per_s"],
-                "steps": stats["steps"],
-            }
-            row["energy"] = energy_window(d, st["parameters"]["t_avg_start"])
-            row["contacts_per_particle"] = (
-                row["energy"]["contacts"] / stats["n_particles"] if row["energy"]["contacts"] is not None else None
-            )
-            rows.append(row)
-            points.append((kc, dt, a.locus.used("p"), a.locus.used("tau")))
+    for kc, dt in study_runs(st):
+        d = out / run_name(kc, dt)
+        if not sb.run_is_finished(d):
+            rows.append({"kc_ratio": kc, "dt": dt, "finished": False})
+            continue
+        a = analyse(load_run(d), AnalysisOptions(figures=False))
+        s = a.summary
+        stats = json.loads((d / "run_stats.json").read_text())
+        row = {
+            "kc_ratio": kc,
+            "dt": dt,
+            "finished": True,
+            "mu_macro": s["mu_macro"],
+            "mu_macro_err": s["mu_macro_err"],
+            "linear_intercept": s["linear_intercept"],
+            "linear_intercept_err": s["linear_intercept_err"],
+            "R_c_surface": s["R_c_surface"],
+            "R_c_surface_err": s["R_c_surface_err"],
+            "W_surface": s["W_surface"],
+            "W_surface_err": s["W_surface_err"],
+            "fill_height": s["fill_height"],
+            "n_particles": stats["n_particles"],
+            "particle_steps_per_s": stats["particle_steps_per_s"],
+            "steps": stats["steps"],
+        }
+        row["energy"] = energy_window(d, st["parameters"]["t_avg_start"])
+        row["contacts_per_particle"] = (
+            row["energy"]["contacts"] / stats["n_particles"] if row["energy"]["contacts"] is not None else None
+        )
+        rows.append(row)
+        points.append((kc, dt, a.locus.used("p"), a.locus.used("tau")))
     edges = results.pressure_edges(max((float(np.max(p)) for _, _, p, _ in points if len(p)), default=0.0))
     classes = results.pressure_classes(points, [], edges)["rows"]  # "factor" holds dt here
     verdict = {}
@@ -171,15 +183,24 @@ def summarise(out):
             continue
         ref = min(done, key=lambda r: r["dt"])
         spread = realisation_spread(done)
+        # The smallest dt with its replicas: the mean of the group is the reference.
+        group = next((g for g in replica_groups(done) if ref in g), [ref])
+        reference = {k: _group_mean([_value(r, k) for r in group]) for k in QUANTITIES}
         for r in done:
-            r["agrees"] = {k: _agree(_value(r, k), _value(ref, k), spread.get(k)) for k in QUANTITIES}
+            r["agrees"] = {k: _agree(_value(r, k), reference[k], spread.get(k)) for k in QUANTITIES}
         # The largest dt up to which every dt agrees with the smallest (replicas count as their group).
         largest = None
         for r in sorted(done, key=lambda r: r["dt"]):
             if not all(r["agrees"].values()):
                 break
             largest = r["dt"]
-        verdict[f"{kc:g}"] = {"reference_dt": ref["dt"], "largest_agreeing_dt": largest, "realisation_spread": spread}
+        verdict[f"{kc:g}"] = {
+            "reference_dt": ref["dt"],
+            "reference_runs": [r["dt"] for r in group],
+            "reference": {k: list(v) for k, v in reference.items()},
+            "largest_agreeing_dt": largest,
+            "realisation_spread": spread,
+        }
     return {
         "preset": st["preset"],
         "parameters": st["parameters"],
@@ -205,7 +226,8 @@ def replica_groups(rows):
     trajectories (the flow is chaotic), so their scatter is the run-to-run spread of one realisation."""
     groups = []
     for r in sorted(rows, key=lambda r: r["dt"]):
-        if groups and r["dt"] <= groups[-1][-1]["dt"] * (1 + REPLICA_TOLERANCE):  # chained: 3.98, 4, 4.02
+        # chained: 3.98, 4, 4.02; "within 1 %" inclusive (1.01e-6 against 1e-6 * 1.01 = 1.0099999999999999e-6)
+        if groups and r["dt"] <= groups[-1][-1]["dt"] * (1 + REPLICA_TOLERANCE) * (1 + 1e-12):
             groups[-1].append(r)
         else:
             groups.append([r])
@@ -242,6 +264,14 @@ def publish(out, dest, s):
             (d / name).write_bytes((src / name).read_bytes())
         with np.load(src / "fields.npz", allow_pickle=False) as z:
             np.savez_compressed(d / "fields.npz", **{k: z[k] for k in z.files})
+
+
+def _group_mean(values):
+    """(mean, error of the mean) of (value, error) pairs; (None, None) if one is missing."""
+    if any(x is None or e is None or not (math.isfinite(x) and math.isfinite(e)) for x, e in values):
+        return (None, None) if len(values) > 1 else values[0]
+    n = len(values)
+    return (sum(x for x, _ in values) / n, math.sqrt(sum(e * e for _, e in values)) / n)
 
 
 def _agree(a, ref, spread=None):
@@ -325,8 +355,8 @@ def markdown(s):
         f"{P['dt'] * 1e6:g} µs), sheared to t = {P['t_end']:g} s at each dt; analysis with the documented "
         f"defaults; energy record and contacts averaged over the window t ≥ {P['t_avg_start']:g} s (one row per "
         f"{CHECKPOINT_INTERVAL:g} s; error = standard error of the rows, which are correlated: a lower bound). "
-        "✗: differs from the smallest dt by more than 2σ (σ: the larger of the combined fit errors and √2 × "
-        "the run-to-run spread below).",
+        "✗: differs from the smallest dt (the mean of its replicas, if it has any) by more than 2σ (σ: the "
+        "larger of the combined fit errors and √2 × the run-to-run spread below).",
         "",
         "## Results against dt",
         "",
@@ -379,7 +409,7 @@ def main(argv=None):
         metavar="FILE",
         help="JSON object of parameters that replace the preset's (as split_bottom.py --config)",
     )
-    o = sub.add_parser("one", help=argparse.SUPPRESS)
+    o = sub.add_parser("one", help="one run (KC, DT) of the study from its packing, e.g. a replica; added to the study")
     o.add_argument("out")
     o.add_argument("kc", type=float)
     o.add_argument("dt", type=float)

@@ -66,3 +66,29 @@ def test_yade_ext_imports_inside_yade(tmp_path):
     line = next((x for x in res.stdout.splitlines() if x.startswith("FOUND ")), None)
     assert line is not None, (res.returncode, res.stdout[-2000:], res.stderr[-2000:])
     assert Path(line.split(" ", 1)[1]).resolve().is_relative_to(ROOT.resolve())
+
+
+def test_a_second_build_of_one_build_directory_waits_for_the_first(tmp_path):
+    """Two bootstraps of one build directory (two ./run.sh started together, or the tests'
+    sandboxes, which share build/) do not compile into the same files at once: the second waits
+    for the first's lock (held here) before it configures or builds anything."""
+    import fcntl
+
+    build = tmp_path / "build"
+    build.mkdir()
+    env = {"PATH": "/usr/bin:/bin", "YADE_EXT_BUILD_DIR": str(build), "HOME": str(tmp_path)}
+    with open(build / ".bootstrap.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        p = subprocess.Popen(
+            ["bash", str(BOOTSTRAP)], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env
+        )
+        try:
+            line = ""
+            while line is not None and "[bootstrap]" not in line:
+                line = p.stdout.readline() or None  # the bootstrap's first line of its own
+            assert line is not None and "waiting for another build" in line, line
+            assert p.poll() is None  # still waiting
+            assert not (build / "CMakeCache.txt").exists() and not (build / "build.log").exists()
+        finally:
+            p.kill()
+            p.wait()

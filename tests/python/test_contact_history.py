@@ -28,9 +28,39 @@ def test_pull_off_closed_forms():
 
 
 def test_no_adhesion_or_no_plasticity_gives_no_pull_off():
-    for k1, kp, kc in ((K1, KP, 0.0), (KP, KP, KC)):
-        f, dstar, cap = ch.pull_off_force(np.array([1e-5, 1e-4]), A, k1, kp, kc, PHI_F)
-        assert np.all(f == 0) and np.all(cap == 0) and np.all(np.isinf(dstar))
+    f, dstar, cap = ch.pull_off_force(np.array([1e-5, 1e-4]), A, K1, KP, 0.0, PHI_F)
+    assert np.all(f == 0) and np.all(cap == 0)
+    np.testing.assert_allclose(dstar, D_STAR, rtol=1e-15)  # plastic without adhesion: δ* exists
+    f, dstar, cap = ch.pull_off_force(np.array([1e-5, 1e-4]), A, KP, KP, KC, PHI_F)
+    assert np.all(f == 0) and np.all(cap == 0) and np.all(np.isinf(dstar))
+
+
+def test_pull_off_through_the_bindings_equals_the_closed_form_everywhere():
+    """The engine's pull-off (its kernel's branch) against kc (k2 − k1) δ̂ / (k2 + kc), δ̂ = min(δ_max,
+    δ*), k2 = k1 + (kp − k1) δ̂/δ* (docs/PHYSICS.md §2.4), over random δ_max, a12 and materials."""
+    rng = np.random.default_rng(7)
+    for _ in range(20):
+        k1 = rng.uniform(10, 200)
+        kp, kc, phi = k1 * rng.uniform(1.1, 10), rng.uniform(0, 2) * k1, rng.uniform(0.01, 0.5)
+        a12 = rng.uniform(0.3e-3, 2e-3, 50)
+        dstar = kp / (kp - k1) * phi * a12
+        dmax = dstar * rng.uniform(0, 2, 50)
+        f, ds, cap = ch.pull_off_force(dmax, a12, k1, kp, kc, phi)
+        dhat = np.minimum(dmax, dstar)
+        k2 = k1 + (kp - k1) * dhat / dstar
+        np.testing.assert_allclose(ds, dstar, rtol=1e-14)
+        np.testing.assert_allclose(f, kc * (k2 - k1) * dhat / (k2 + kc), rtol=1e-12, atol=1e-300)
+        np.testing.assert_allclose(cap, kc * kp * phi * a12 / (kp + kc), rtol=1e-12, atol=1e-300)
+
+
+def test_pull_off_binding_refuses_bad_input():
+    mat = ye.HystereticAdhesiveMat(adhesion_stiffness=KC)
+    with pytest.raises(ye.ParameterError, match=r"max_overlap\[1\] = -1.* must be a finite number >= 0"):
+        ye.pull_off_force(mat, np.array([0.0, -1.0]), np.array([A, A]))
+    with pytest.raises(ye.ParameterError, match="same shape"):
+        ye.pull_off_force(mat, np.array([0.0, 1e-5]), np.array([A]))
+    with pytest.raises(ye.ParameterError, match="linear model has no adhesion"):
+        ye.pull_off_force(ye.LinearSpringDashpotMat(), np.array([0.0]), np.array([A]))
 
 
 @pytest.mark.parametrize("peak_fraction, a2", [(0.5, 1e-3), (0.8, 0.6e-3), (1.6, 1e-3)])

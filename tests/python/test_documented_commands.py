@@ -580,7 +580,11 @@ def test_paper_figures_of_analysis_readme(sandbox):
     assert (out / "fig1.png").is_file() and (out / "fig2.png").is_file() and (out / "paper_figures.md").is_file()
 
 
-@documents("python3 scripts/dt_study.py run --dts --kc-ratios --preset", "python3 scripts/dt_study.py report")
+@documents(
+    "python3 scripts/dt_study.py run --dts --kc-ratios --preset",
+    "python3 scripts/dt_study.py one",
+    "python3 scripts/dt_study.py report",
+)
 def test_dt_study_of_results_md(sandbox):
     # docs/RESULTS.md "The time step": the quick preset's study, on a 250-particle cell sheared for
     # 0.1 s (--config appended), then its report.
@@ -596,10 +600,15 @@ def test_dt_study_of_results_md(sandbox):
         "python3 scripts/dt_study.py run --dts --kc-ratios --preset",
         ["--config", str(tiny)],
     )
+    run(
+        sandbox,
+        "/usr/bin/python3 scripts/dt_study.py one results/dt_quick 0.4 1.01e-6",
+        "python3 scripts/dt_study.py one",
+    )
     run(sandbox, "/usr/bin/python3 scripts/dt_study.py report results/dt_quick", "python3 scripts/dt_study.py report")
     s = json.loads((sandbox / "results" / "dt_quick" / "dt_study.json").read_text())
     assert sorted((r["kc_ratio"], r["dt"]) for r in s["rows"] if r["finished"]) == sorted(
-        (k, t) for k in (0.0, 0.4) for t in (1e-6, 2e-6, 4e-6, 6e-6)
+        [(k, t) for k in (0.0, 0.4) for t in (1e-6, 2e-6, 4e-6, 6e-6)] + [(0.4, 1.01e-6)]
     )
     assert set(s["verdict"]) == {"0", "0.4"}
 

@@ -166,3 +166,32 @@ def test_replicas_at_one_dt_give_the_run_to_run_spread_that_the_agreement_allows
     s = dt_study.summarise(without)
     assert s["verdict"]["0"]["realisation_spread"]["mu_macro"] is None
     assert s["verdict"]["0"]["largest_agreeing_dt"] == 1e-6
+
+
+def test_the_smallest_dt_with_a_replica_is_compared_as_the_mean_of_both(tmp_path):
+    """The reference is the mean of the smallest dt's replica group (0.20 and 0.26: 0.23), with the
+    error of a mean."""
+    out = synthetic(tmp_path, {1e-6: 0.20, 1.005e-6: 0.26, 2e-6: 0.23})
+    v = dt_study.summarise(out)["verdict"]["0"]
+    assert v["reference_runs"] == [1e-6, 1.005e-6]
+    mu, err = v["reference"]["mu_macro"]
+    assert mu == pytest.approx(0.23, abs=0.005) and 0 < err < 0.01
+
+
+def test_a_run_outside_the_grid_is_added_to_the_study_and_reported(tmp_path):
+    """`one OUT KC DT` with a dt that is not in the study's list (a replica of one kc/kp only):
+    study.json records it, and the report lists it with the grid's runs."""
+    out = synthetic(tmp_path, {1e-6: 0.20, 2e-6: 0.20})
+    make_synthetic_run(str(out / dt_study.run_name(0.0, 1.01e-6)), mu=0.21, kc_ratio=0.0, noise=0.02, seed=4)
+    (out / dt_study.run_name(0.0, 1.01e-6) / sb.ENERGY_FILE).write_bytes(
+        (out / dt_study.run_name(0.0, 1e-6) / sb.ENERGY_FILE).read_bytes()
+    )
+    dt_study.one(out, 0.0, 1.01e-6)  # finished: registered, nothing run
+    st = json.loads((out / dt_study.STUDY_FILE).read_text())
+    assert st["dts"] == [1e-6, 2e-6] and st["extra_runs"] == [[0.0, 1.01e-6]]
+    dt_study.one(out, 0.0, 1.01e-6)  # registered once
+    assert json.loads((out / dt_study.STUDY_FILE).read_text())["extra_runs"] == [[0.0, 1.01e-6]]
+    s = dt_study.summarise(out)
+    assert [r["dt"] for r in s["rows"]] == [1e-6, 1.01e-6, 2e-6]
+    assert "| 0 | 1.01 |" in dt_study.markdown(s)
+    assert s["verdict"]["0"]["reference_runs"] == [1e-6, 1.01e-6]  # 1 % exactly is still a replica

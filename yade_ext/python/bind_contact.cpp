@@ -6,10 +6,12 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <sstream>
 #include <string>
+#include <variant>
 #include <vector>
 
 #include "yade_ext/contact/geometry.hpp"
@@ -185,6 +187,49 @@ py::array_t<double> to_array3(const std::vector<Vec3>& v) {
     for (int c = 0; c < 3; ++c) w(q, c) = v[q][c];
   }
   return a;
+}
+
+/// The pull-off force of contacts compressed to max_overlap with contact radius a12 (arrays of one
+/// shape, or scalars), from the kernel (hysteretic_pull_off_force); also δ* and the cap (the
+/// pull-off force at δmax ≥ δ*).
+py::dict pull_off_force(const py::handle& law, const py::array_t<double, py::array::forcecast>& max_overlap,
+                        const py::array_t<double, py::array::forcecast>& contact_radius) {
+  const EngineModel::Phys any = as_phys(law);
+  if (!std::holds_alternative<Phys>(any))
+    throw ParameterError(
+        "pull_off_force: law must be a HystereticAdhesiveMat or its Phys (the linear model has "
+        "no adhesion)");
+  const Phys& p = std::get<Phys>(any);
+  py::array_t<double> dmax = max_overlap, a12 = contact_radius;
+  if (dmax.ndim() != a12.ndim() || !std::equal(dmax.shape(), dmax.shape() + dmax.ndim(), a12.shape()))
+    throw ParameterError("pull_off_force: max_overlap and contact_radius must have the same shape");
+  const py::ssize_t n = dmax.size();
+  const double* d = dmax.data();
+  const double* a = a12.data();
+  for (py::ssize_t k = 0; k < n; ++k) {
+    if (!(d[k] >= 0) || !std::isfinite(d[k]))
+      throw ParameterError("pull_off_force: max_overlap[" + std::to_string(k) +
+                           "] = " + std::to_string(d[k]) + " is invalid: must be a finite number >= 0 [m]");
+    if (!(a[k] > 0) || !std::isfinite(a[k]))
+      throw ParameterError("pull_off_force: contact_radius[" + std::to_string(k) +
+                           "] = " + std::to_string(a[k]) + " is invalid: must be a finite number > 0 [m]");
+  }
+  std::vector<py::ssize_t> shape(dmax.shape(), dmax.shape() + dmax.ndim());
+  py::array_t<double> force(shape), limit(shape), cap(shape);
+  double* f = force.mutable_data();
+  double* s = limit.mutable_data();
+  double* c = cap.mutable_data();
+  const double inf = std::numeric_limits<double>::infinity();
+  for (py::ssize_t k = 0; k < n; ++k) {
+    f[k] = hysteretic_pull_off_force(p, d[k], a[k]);
+    s[k] = plastic_flow_overlap(p, a[k]);
+    c[k] = std::isinf(s[k]) ? 0.0 : hysteretic_pull_off_force(p, inf, a[k]);
+  }
+  py::dict out;
+  out["force"] = force;
+  out["plastic_limit"] = limit;
+  out["cap"] = cap;
+  return out;
 }
 
 /// Normal-only probe: one contact along e_z driven through δ_k with approach rates δ̇_k. History is
@@ -425,6 +470,12 @@ void bind_contact(py::module_& m) {
         "Ip2_HystereticAdhesiveMat_HystereticAdhesiveMat_HystereticAdhesivePhys: mixing of two "
         "materials into contact constants (stiffnesses and viscosities 2ab/(a+b), friction min, "
         "plasticity depth mean; coulomb_reference must agree)");
+
+  m.def("pull_off_force", &pull_off_force, py::arg("law"), py::arg("max_overlap"), py::arg("contact_radius"),
+        "Pull-off force [N] of contacts compressed to max_overlap [m] with contact radius a12 [m] "
+        "(arrays of one shape), from the engine's hysteretic adhesive kernel (docs/PHYSICS.md §2.4); law: "
+        "a HystereticAdhesiveMat (mixed with itself) or its Phys. Returns a dict of arrays: force, "
+        "plastic_limit (delta*, inf without plasticity), cap (the force at max_overlap >= delta*).");
 
   m.def("normal_force_path", &normal_force_path, py::arg("law"), py::arg("overlaps"), py::arg("radius_i"),
         py::arg("radius_j"), py::arg("dt") = 1e-6, py::arg("approach_velocities") = py::none(),

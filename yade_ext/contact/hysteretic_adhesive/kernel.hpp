@@ -52,6 +52,18 @@ YADE_EXT_INLINE HystereticBranch<R> hysteretic_branch(const P& p, const R& max_o
   return {select(plastic, k2, kp), select(plastic, delta0, R(0))};
 }
 
+/// Pull-off force of a contact compressed to δmax (docs/PHYSICS.md §2.4): the largest attractive
+/// force on its un/reloading branch, where k2 (δ − δ0) meets the adhesive limit −kc δ, i.e.
+/// f_adh = kc k2 δ0 / (k2 + kc) [N] (> 0 for attraction; 0 without adhesion or plasticity). At
+/// δmax ≥ δ* it is the cap kc kp φf a12 / (kp + kc). The branch is the kernel's own (step 3).
+YADE_EXT_INLINE Real hysteretic_pull_off_force(const HystereticAdhesivePhys& p, Real max_overlap,
+                                               Real contact_radius) {
+  const Real kc = p.adhesion_stiffness;
+  if (!(kc > 0) || !(max_overlap > 0)) return 0;
+  const HystereticBranch<Real> b = hysteretic_branch(p, max_overlap, plastic_flow_overlap(p, contact_radius));
+  return kc * b.stiffness * b.plastic_overlap / (b.stiffness + kc);
+}
+
 /// Normal force of §2.3 steps 2–6; updates max_overlap (δmax of the history). Returns f_n
 /// (repulsive > 0) and writes the hysteretic (non-viscous) part to f_hys, k2 to k2_out.
 /// `flow` is δ* of this contact (plastic_flow_overlap).
