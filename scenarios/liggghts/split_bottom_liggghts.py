@@ -339,6 +339,20 @@ def liggghts_version(work: Path) -> str:
     return "unknown"
 
 
+def memory_per_rank_mb(work: Path) -> float | None:
+    """LIGGGHTS's own count of the memory of one MPI rank [MB]: the largest "Memory usage per
+    processor" of its log (one line per run command; the shear run's is the largest). None if the
+    log has none."""
+    values = []
+    for line in (work / "liggghts.log").read_text(errors="replace").splitlines():
+        if line.startswith("Memory usage per processor ="):
+            try:
+                values.append(float(line.split("=")[1].split()[0]))
+            except (IndexError, ValueError):
+                continue
+    return max(values) if values else None
+
+
 def processor_grid(work: Path) -> str:
     for line in (work / "liggghts.log").read_text(errors="replace").splitlines():
         if line.strip().endswith("MPI processor grid"):
@@ -446,6 +460,7 @@ def finish(cfg, ring_cfg, n_ranks, out, prep, feeder, wall, H, omega, log) -> di
         liggghts_version=liggghts_version(prep["work"]),
         n_ranks=n_ranks,
         processor_grid=processor_grid(prep["work"]),
+        memory_per_rank_MB=memory_per_rank_mb(prep["work"]),
         threads=1,
         n_particles=int(mob.sum()),
         n_wall_particles=int((~mob).sum()),

@@ -139,6 +139,8 @@ def test_one_and_two_ranks_agree(runs):
     one, two = runs
     s1, s2 = stats(one), stats(two)
     assert s2["processor_grid"] == "1 by 2 by 1 MPI processor grid" and s2["n_ranks"] == 2
+    # LIGGGHTS's own memory count per rank: each of two ranks holds about half of the particles
+    assert s1["memory_per_rank_MB"] > 0 and 0.3 < s2["memory_per_rank_MB"] / s1["memory_per_rank_MB"] < 1.0
     assert s1["n_particles"] == s2["n_particles"] and s1["n_wall_particles"] == s2["n_wall_particles"]
     w1, w2 = s1["wall_force_over_weight"]["per_snapshot"], s2["wall_force_over_weight"]["per_snapshot"]
     # the sums in another order: the two runs part slowly (measured: 3e-4 at the first dump, step 2000)
