@@ -229,6 +229,23 @@ def test_split_bottom_reduced_sweep_killed_then_resumed(sandbox):
     assert_run_files(sandbox / "results" / "reduced_sweep" / "kc_0", analysed=False)
 
 
+@documents("python3 scenarios/split_bottom.py --kc-ratios --out --phi-f --preset --threads")
+def test_split_bottom_phi_f_sweep_of_runs_readme(sandbox):
+    # runs/README.md: the reduced preset's sweep at another plasticity depth, in the smaller ring of
+    # the test above and with two kc/kp values; each run holds the plasticity depth it was given.
+    run(
+        sandbox,
+        "/usr/bin/python3 scenarios/split_bottom.py --preset reduced --phi-f 0.2 --kc-ratios 0,0.2,0.4 "
+        "--threads 1 --out results/reduced_phi_f0.2",
+        "python3 scenarios/split_bottom.py --kc-ratios --out --phi-f --preset --threads",
+        SMALL + ["--n-particles", "300", "--r-split", "0.03", "--r-outer", "0.045", "--kc-ratios", "0,0.4"],
+    )
+    for kc in ("kc_0", "kc_0.4"):
+        d = sandbox / "results" / "reduced_phi_f0.2" / kc
+        assert_run_files(d, analysed=False)
+        assert json.loads((d / "config.json").read_text())["material"]["plasticity_depth"] == 0.2
+
+
 @documents("python3 scenarios/split_bottom.py --out")
 def test_split_bottom_with_flags_and_out(sandbox):
     flags = "--preset smoke --kc-ratio 0.2"  # the README's $FLAGS: any flags of the scenario
