@@ -597,6 +597,27 @@ def test_paper_figures_of_analysis_readme(sandbox):
     assert (out / "fig1.png").is_file() and (out / "fig2.png").is_file() and (out / "paper_figures.md").is_file()
 
 
+@documents("python3 bench/hosts_speed.py --repeats")
+def test_hosts_speed_of_scaling_md(sandbox, tmp_path):
+    # docs/SCALING.md: the three hosts interleaved, on a 300-particle ring for 0.01 s, one round.
+    out = tmp_path / "hosts"
+    run(
+        sandbox,
+        "/usr/bin/python3 bench/hosts_speed.py --repeats 2",
+        "python3 bench/hosts_speed.py --repeats",
+        ["--repeats", "1", "--n-particles", "300", "--t-end", "0.01", "--t-avg-start", "0.005", "--out", str(out)],
+    )
+    res = json.loads((out / "hosts_speed.json").read_text())
+    assert [(s["host"], s["cores"]) for s in res["summary"]] == [
+        ("ours", 1),
+        ("ours", 2),
+        ("liggghts", 1),
+        ("liggghts", 2),
+        ("yade", 1),
+    ]
+    assert all(s["n_particles"] == 300 and s["particle_steps_per_s"] > 0 for s in res["summary"])
+
+
 @documents(
     "python3 scripts/dt_study.py run --dts --kc-ratios --preset",
     "python3 scripts/dt_study.py one",
