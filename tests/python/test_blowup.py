@@ -25,6 +25,7 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "scenarios"))
 import yade_ext as ye  # noqa: E402
 import split_bottom as sb  # noqa: E402
+from tiny_cells import SPLIT_BOTTOM_TINY  # noqa: E402
 from splitbottom import cell as sb_cell, packing as sb_packing  # noqa: E402  (patched where used)
 
 PY = "/usr/bin/python3"
@@ -184,25 +185,7 @@ def test_after_a_blow_up_the_scene_still_reports_its_state():
 # ------------------------------------------------------------------------------------------------
 # The scenario: exit status 3, one line, last good checkpoint kept
 # ------------------------------------------------------------------------------------------------
-TINY = [
-    "--preset",
-    "smoke",
-    "--n-particles",
-    "60",
-    "--settle-max-time",
-    "0.12",
-    "--t-end",
-    "0.03",
-    "--t-avg-start",
-    "0.01",
-    "--avg-interval",
-    "0.005",
-    "--checkpoint-interval",
-    "0.01",
-    "--quiet",
-    "--threads",
-    "1",
-]
+TINY = SPLIT_BOTTOM_TINY
 
 # Runs split_bottom.main in a real process; after the second checkpoint (inside the averaging
 # window, so fields.npz exists too) a NaN velocity is injected into one mobile particle (as a

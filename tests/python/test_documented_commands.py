@@ -27,6 +27,7 @@ import documented_commands as dc  # noqa: E402
 ROOT = dc.ROOT
 sys.path.insert(0, str(ROOT / "scenarios"))
 import kill_point  # noqa: E402
+from tiny_cells import LIGGGHTS_RING  # noqa: E402
 
 # Flags that shrink a scenario run to a few seconds (any preset's geometry).
 SMALL = [
@@ -824,29 +825,7 @@ def test_yade_element_test_smoke_check_and_a_run_from_our_packing(sandbox):
 # ------------------------------------------------------------------------------------------------
 # The smoke-sized cell shrunk to the tiny ring of tests/python/test_liggghts_split_bottom.py (the
 # flags appended override the documented ones).
-LIGGGHTS_TINY = [
-    "--wedge",
-    "90",
-    "--r-inner",
-    "0.005",
-    "--r-split",
-    "0.015",
-    "--r-outer",
-    "0.025",
-    "--n-particles",
-    "250",
-    "--settle-max-time",
-    "0.4",
-    "--dt",
-    "2e-5",
-    "--t-end",
-    "0.1",
-    "--t-avg-start",
-    "0.04",
-    "--avg-interval",
-    "0.005",
-    "--quiet",
-]
+LIGGGHTS_TINY = LIGGGHTS_RING
 
 
 @documents(

@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from tiny_cells import LIGGGHTS_RING  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
 PY = "/usr/bin/python3"
@@ -23,31 +24,7 @@ SCRIPT = str(ROOT / "scenarios" / "liggghts" / "split_bottom_liggghts.py")
 assert shutil.which("liggghts"), "the `liggghts` command (Debian package liggghts) is not on PATH"
 assert shutil.which("mpirun"), "the `mpirun` command (Debian package openmpi-bin) is not on PATH"
 
-TINY = [
-    "--preset",
-    "smoke",
-    "--wedge",
-    "90",
-    "--r-inner",
-    "0.005",
-    "--r-split",
-    "0.015",
-    "--r-outer",
-    "0.025",
-    "--n-particles",
-    "250",
-    "--settle-max-time",
-    "0.4",
-    "--dt",
-    "2e-5",
-    "--t-end",
-    "0.1",
-    "--t-avg-start",
-    "0.04",
-    "--avg-interval",
-    "0.005",
-    "--quiet",
-]
+TINY = ["--preset", "smoke"] + LIGGGHTS_RING
 
 
 def run(args, **kw):

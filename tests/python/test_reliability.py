@@ -28,28 +28,11 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "scenarios"))
 import yade_ext as ye  # noqa: E402
 import split_bottom as sb  # noqa: E402
+from tiny_cells import SPLIT_BOTTOM_TINY  # noqa: E402
 from splitbottom import files as sb_files, packing as sb_packing  # noqa: E402  (patched where used)
 
 A = 1e-3
-TINY = [
-    "--preset",
-    "smoke",
-    "--n-particles",
-    "60",
-    "--settle-max-time",
-    "0.12",
-    "--t-end",
-    "0.03",
-    "--t-avg-start",
-    "0.01",
-    "--avg-interval",
-    "0.005",
-    "--checkpoint-interval",
-    "0.01",
-    "--quiet",
-    "--threads",
-    "1",
-]
+TINY = SPLIT_BOTTOM_TINY
 
 
 def material(**kw):
