@@ -74,6 +74,9 @@ SHARED = (
     "mean_radius",
     "polydispersity",
     "coulomb_reference",
+    "normal_model",
+    "noncontact_adhesion",
+    "noncontact_range",
     "dt",
     "seed",
     "threads",
@@ -116,7 +119,14 @@ OWN = [
         ("stress", "volume"),
         "stress: box height servo-controlled to sigma_yy = p0; volume: constant volume",
     ),
-    ("servo_time", "s", float, (0, INF, True, False), "servo relaxation time tau: gain = 1/(K tau), K = k1/(2<a>)"),
+    (
+        "servo_rate",
+        "1/s",
+        float,
+        (0, INF, True, False),
+        "servo rate r_s: box strain rate per unit relative stress error, eps_dot = r_s (sigma - p0)/p0 "
+        "(gain r_s/p0, the same for every contact stiffness)",
+    ),
     (
         "compression_rate",
         "1/s",
@@ -153,7 +163,7 @@ PRESETS = {
         strain=0.3,
         steady_strain=0.1,
         control="stress",
-        servo_time=0.01,
+        servo_rate=0.22,
         compression_rate=5.0,
         initial_packing_fraction=0.3,
         settle_ratio=1e-2,
@@ -174,7 +184,7 @@ PRESETS = {
         strain=2.0,
         steady_strain=0.5,
         control="stress",
-        servo_time=0.01,
+        servo_rate=0.22,
         compression_rate=2.0,
         initial_packing_fraction=0.3,
         settle_ratio=1e-2,
@@ -199,7 +209,13 @@ def validate(cfg: dict) -> None:
         sb.validate(probe)
     except ConfigError as e:
         errors.append(str(e))
-    errors += sb.check_table(cfg, OWN)  # the element test's own entries, in split_bottom's wording
+    # the element test's own entries, in split_bottom's wording (servo_time instead of servo_rate in
+    # a run configured before servo_rate existed)
+    legacy = "servo_rate" not in cfg and "servo_time" in cfg
+    own = [p for p in OWN if not (legacy and p[0] == "servo_rate")]
+    if legacy:
+        own.append(("servo_time", "s", float, (0, INF, True, False), "servo relaxation time (before servo_rate)"))
+    errors += sb.check_table(cfg, own)
     if not errors:
         if (cfg["shear_rate"] > 0) == (cfg["inertial_number"] > 0):
             errors.append(
@@ -269,8 +285,20 @@ def inertial_number(gamma_dot: float, p: float, cfg: dict) -> float:
 
 
 def servo_gain(cfg: dict) -> float:
-    """g = 1/(K tau) with the stiffness estimate K = k1/(2<a>) [1/(Pa s)]."""
-    return 1.0 / (cfg["k1"] / (2 * cfg["mean_radius"]) * cfg["servo_time"])
+    """g = r_s/p0 [1/(Pa s)]: a relative stress error e moves the box at the strain rate r_s e,
+    whatever the contact stiffness (docs/PHYSICS.md §11). A run configured before servo_rate
+    existed has servo_time tau instead, with g = 1/(K tau), K = k1/(2<a>): a gain that fell as
+    1/k1, too weak to hold sigma_yy in a stiffer material."""
+    if "servo_rate" not in cfg:
+        return 1.0 / (cfg["k1"] / (2 * cfg["mean_radius"]) * cfg["servo_time"])
+    return cfg["servo_rate"] / cfg["pressure"]
+
+
+def servo_relaxation_time(cfg: dict) -> float:
+    """1/(g K), K = k1/(2<a>): the time in which the servo relaxes a stress error [s]."""
+    if "servo_rate" not in cfg:
+        return cfg["servo_time"]
+    return 1.0 / (servo_gain(cfg) * cfg["k1"] / (2 * cfg["mean_radius"]))
 
 
 # ------------------------------------------------------------------------------------------------
@@ -334,7 +362,7 @@ def prepare(ye, cfg: dict, log):
     engines, deform, integ = make_engines(ye, cfg, damping=0.2)
     scene.engines = engines
     p0 = cfg["pressure"]
-    chunk = max(10, int(round(0.1 * cfg["servo_time"] / scene.dt)))
+    chunk = max(10, int(round(0.1 * servo_relaxation_time(cfg) / scene.dt)))
     log(
         f"preparation: N = {len(scene)}, L = {L * 1e3:.3f} mm, phi0 = {packing_fraction(scene):.3f}, "
         f"dt = {scene.dt:.3g} s, compression at {cfg['compression_rate']:g} 1/s to p0 = {p0:g} Pa"
@@ -780,7 +808,7 @@ def resume(ye, run_dir: Path, quiet: bool, threads) -> dict:
         # preparation is deterministic for its seed); a finished run is left as it is.
         try:
             saved = json.loads(cfg_path.read_text())
-            cfg = dict(saved["parameters"])
+            cfg = dict(sb.PARAMETERS_ADDED_LATER, **saved["parameters"])
             command = list(saved.get("command", []))[1:]
         except (OSError, ValueError, KeyError, TypeError, AttributeError) as e:
             raise ConfigError(f"--resume {run_dir}: config.json is unreadable ({type(e).__name__}: {e})")
@@ -799,7 +827,7 @@ def resume(ye, run_dir: Path, quiet: bool, threads) -> dict:
         )
         return json.loads((run_dir / "summary.json").read_text())
     try:
-        cfg = dict(json.loads(cfg_path.read_text())["parameters"])
+        cfg = dict(sb.PARAMETERS_ADDED_LATER, **json.loads(cfg_path.read_text())["parameters"])
         prep = json.loads((run_dir / "preparation.json").read_text())
     except (OSError, ValueError, KeyError, TypeError) as e:
         raise ConfigError(

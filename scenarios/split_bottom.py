@@ -81,6 +81,7 @@ from splitbottom.parameters import (
     PAPER,
     PARAM,
     PARAMETERS,
+    PARAMETERS_ADDED_LATER,
     PRESETS,
     ConfigError,
     _describe,  # noqa: E402,F401

@@ -61,7 +61,17 @@ import split_bottom as sb  # noqa: E402
 PROG = "split_bottom_liggghts.py"
 #: Flags of split_bottom.py that have no meaning here: no checkpoints, no VTK, LIGGGHTS's
 #: tan_luding has the shifted Coulomb reference only, no OpenMP (MPI ranks: --np), no extra averagers.
-NOT_HERE = ("checkpoint_interval", "vtk_interval", "coulomb_reference", "threads", "sensitivity")
+#: normal_model and the non-contact adhesion: our engine's contact parts (LIGGGHTS runs its Luding model).
+NOT_HERE = (
+    "checkpoint_interval",
+    "vtk_interval",
+    "coulomb_reference",
+    "threads",
+    "sensitivity",
+    "normal_model",
+    "noncontact_adhesion",
+    "noncontact_range",
+)
 
 
 class ConfigError(ValueError):

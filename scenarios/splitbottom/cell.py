@@ -23,6 +23,7 @@ def make_material(ye, cfg: dict, kc_ratio: float, damping_factor: float = 1.0):
             static_friction=cfg["friction"],
             dynamic_friction=cfg["friction"],
             tangential_viscosity=damping_factor * cfg["gamma_t"],
+            **noncontact_fields(cfg),
         )
     return ye.HystereticAdhesiveMat(
         density=cfg["density"],
@@ -36,6 +37,14 @@ def make_material(ye, cfg: dict, kc_ratio: float, damping_factor: float = 1.0):
         normal_viscosity=damping_factor * cfg["gamma_n"],
         tangential_viscosity=damping_factor * cfg["gamma_t"],
         coulomb_reference=cfg["coulomb_reference"],
+        **noncontact_fields(cfg),
+    )
+
+
+def noncontact_fields(cfg: dict) -> dict:
+    """The non-contact adhesion part of the material (off unless configured)."""
+    return dict(
+        noncontact_adhesion=cfg.get("noncontact_adhesion", 0.0), noncontact_range=cfg.get("noncontact_range", 0.0)
     )
 
 

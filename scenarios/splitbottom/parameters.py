@@ -68,6 +68,15 @@ PARAMETERS = [
         "normal contact model: hysteretic (Luding 2008: k1, kp, kc, phi_f) or linear spring-dashpot "
         "f_n = kp delta + gamma_n delta_dot (no adhesion or plasticity: kc_ratio 0, coulomb_reference shifted)",
     ),
+    (
+        "noncontact_adhesion",
+        "N/m",
+        float,
+        (0, INF, False, False),
+        "non-contact adhesion c_nc: attraction c_nc a12 at contact, falling linearly to 0 at the gap "
+        "noncontact_range (docs/PHYSICS.md section 2.11; 0 = off; set both or neither)",
+    ),
+    ("noncontact_range", "m", float, (0, INF, False, False), "gap s_c up to which the non-contact adhesion acts"),
     ("seed", "1", int, (0, 2**63 - 1, False, False), "random seed"),
     (
         "threads",
@@ -113,9 +122,14 @@ PAPER = dict(
     settle_max_time=3.0,
     coulomb_reference="shifted",
     normal_model="hysteretic",
+    noncontact_adhesion=0.0,
+    noncontact_range=0.0,
     seed=1,
     threads=0,
 )
+#: Parameters a run directory written before they existed lacks, with the value such a run had
+#: (--resume and the analysis read its config.json with these filled in).
+PARAMETERS_ADDED_LATER = dict(normal_model="hysteretic", noncontact_adhesion=0.0, noncontact_range=0.0)
 PRESETS = {
     # CI: pipeline check only (small cell, fast drive, a few seconds).
     "smoke": dict(
@@ -224,6 +238,12 @@ def validate(cfg: dict) -> None:
         if cfg["k1"] > cfg["kp"]:
             errors.append(f"k1 = {cfg['k1']} is invalid: must be <= kp = {cfg['kp']}")
         errors += linear_model_errors(cfg, cfg["kc_ratio"])
+        errors += noncontact_errors(cfg)
+        if cfg["noncontact_range"] > 2 * cfg["mean_radius"]:
+            errors.append(
+                f"noncontact_range = {cfg['noncontact_range']!r} m is invalid: must be <= 2 mean_radius = "
+                f"{2 * cfg['mean_radius']:g} m (the pair lists grow as the cube of the reach)"
+            )
         if not (cfg["r_inner"] < cfg["r_split"] < cfg["r_outer"]):
             errors.append(
                 f"geometry r_inner = {cfg['r_inner']}, r_split = {cfg['r_split']}, "
@@ -275,6 +295,19 @@ def resolve(preset: str, overrides: dict) -> dict:
     cfg["preset"] = preset
     validate(cfg)
     return cfg
+
+
+def noncontact_errors(cfg: dict) -> list[str]:
+    """The non-contact adhesion needs both its strength and its range (or neither)."""
+    c, s = cfg.get("noncontact_adhesion", 0.0), cfg.get("noncontact_range", 0.0)
+    if not all(isinstance(v, (int, float)) and not isinstance(v, bool) and v >= 0 for v in (c, s)):
+        return []  # reported by the range check
+    if (c > 0) != (s > 0):
+        zero, other = (
+            ("noncontact_range", "noncontact_adhesion") if c > 0 else ("noncontact_adhesion", "noncontact_range")
+        )
+        return [f"{zero} = 0 is invalid with {other} = {cfg[other]!r}: must be > 0 (set both, or neither)"]
+    return []
 
 
 def linear_model_errors(cfg: dict, kc_ratio: float) -> list[str]:

@@ -97,6 +97,7 @@ def run_config_json(cfg: dict, kc_ratio: float, extra: dict) -> dict:
             dynamic_friction=cfg["friction"],
             tangential_viscosity=cfg["gamma_t"],
         )
+    mat.update(cell.noncontact_fields(cfg))
     geom = dict(
         r_inner=cfg["r_inner"],
         r_split=cfg["r_split"],

@@ -8,7 +8,7 @@ from pathlib import Path
 
 from . import packing as _packing
 from .files import atomic_json, load_npz, remove_stale_temporaries
-from .parameters import ConfigError, validate
+from .parameters import PARAMETERS_ADDED_LATER, ConfigError, validate
 from .shear_run import CHECKPOINT_VERSION, Run, averaging_meta, run_config_json
 
 SWEEP_FILE = "sweep.json"
@@ -126,7 +126,8 @@ def resume_run(ye, run_dir: Path, quiet: bool, overrides: dict | None = None):
     try:
         saved = json.loads(cfg_path.read_text())
         cfg = dict(saved["parameters"])
-        cfg.setdefault("normal_model", "hysteretic")  # a run from before the parameter existed
+        for key, value in PARAMETERS_ADDED_LATER.items():  # a run from before the parameter existed
+            cfg.setdefault(key, value)
         kc = saved["kc_ratio"]
         if isinstance(kc, bool) or not isinstance(kc, (int, float)):
             raise TypeError(f"kc_ratio = {kc!r} is not a number")

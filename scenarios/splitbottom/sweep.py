@@ -7,7 +7,7 @@ from pathlib import Path
 
 from . import packing as _packing
 from .files import atomic_json
-from .parameters import ConfigError, validate
+from .parameters import PARAMETERS_ADDED_LATER, ConfigError, validate
 from .start_resume import SWEEP_FILE, make_logger, resume_run, run_is_finished, start_run
 
 
@@ -19,7 +19,8 @@ def read_sweep_json(out: Path, flag: str) -> tuple[dict, list]:
     """(parameters, kc/kp values) of sweep directory `out`; ConfigError naming `flag` if unreadable."""
     try:
         saved = json.loads((out / SWEEP_FILE).read_text())
-        cfg, ratios = dict(saved["parameters"]), [float(k) for k in saved["kc_ratios"]]
+        cfg = dict(PARAMETERS_ADDED_LATER, **saved["parameters"])  # a sweep from before them
+        ratios = [float(k) for k in saved["kc_ratios"]]
         if not ratios:
             raise ValueError("kc_ratios is empty")
     except (ValueError, KeyError, TypeError, AttributeError, RecursionError) as e:

@@ -86,7 +86,7 @@ PROG = "simple_shear_yade.py"
 REEXEC_ENV = "SIMPLE_SHEAR_YADE_REEXEC"
 #: Flags of simple_shear.py that have no meaning here: no checkpoints; YADE's Coulomb limit is
 #: mu |f_n| ("absolute"), the preset's coulomb_reference applies to our preparation only.
-NOT_HERE = ("checkpoint_strain", "coulomb_reference")
+NOT_HERE = ("checkpoint_strain", "coulomb_reference", "normal_model", "noncontact_adhesion", "noncontact_range")
 PARAMETERS = [p for p in ss.PARAMETERS if p[0] not in NOT_HERE]
 #: The tangential part of the contact stress (a Python loop over the interactions) is evaluated
 #: this many times per sample interval; the full stress at every step.

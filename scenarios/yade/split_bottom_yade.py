@@ -96,7 +96,15 @@ MOBILE_MASK, WALL_MASK, AVOID_MASK = 3, 6, 4
 #: Body kinds (our convention, particles.npz) plus 3 for the smooth facets/plane.
 MOBILE, STATIC, ROTATING, SMOOTH = 0, 1, 2, 3
 #: Flags of split_bottom.py that have no meaning here.
-NOT_HERE = ("checkpoint_interval", "vtk_interval", "coulomb_reference")
+#: normal_model and the non-contact adhesion: our engine's contact parts, not YADE's LudingMat.
+NOT_HERE = (
+    "checkpoint_interval",
+    "vtk_interval",
+    "coulomb_reference",
+    "normal_model",
+    "noncontact_adhesion",
+    "noncontact_range",
+)
 #: This host's presets: name -> (preset of split_bottom.py, overrides). "smoke" is a small full
 #: ring (R = 5/15/25 mm, N = 1000) that finishes in well under a minute here, for tests and a first
 #: look; "smoke_ring" is split_bottom.py's smoke wedge as the full ring it stands for (N = 9000).

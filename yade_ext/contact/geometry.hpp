@@ -48,6 +48,23 @@ YADE_EXT_INLINE void sphere_sphere_geometry(const V& rij, const R& d2, const R& 
   g.branch_j = aj - 0.5 * g.overlap;
 }
 
+/// The geometry of ig2_sphere_sphere (below) without its touching test, for a pair the caller has tested
+/// (the engine's pass 1): also for spheres apart (δ ≤ 0) that a model with an interaction range
+/// reaches. Needs x_i ≠ x_j.
+inline void sphere_sphere_pair_geometry(const Vec3& xi, Real ai, const Vec3& vi, const Vec3& wi,
+                                        const Vec3& xj, Real aj, const Vec3& vj, const Vec3& wj,
+                                        ContactGeometry& g, bool rolling_radius = true) {
+  const Vec3 rij = xi - xj;
+  const Real d2 = rij.squaredNorm();
+  const Real sum = ai + aj;
+  sphere_sphere_geometry(rij, d2, sum, ai, aj, g);
+  if (rolling_radius) g.rolling_radius = g.branch_i * g.branch_j / (g.branch_i + g.branch_j);
+  g.relative_velocity = vi - vj;
+  g.angular_velocity_i = wi;
+  g.angular_velocity_j = wj;
+  g.contact_point = xi - g.branch_i * g.normal;
+}
+
 /// Ig2_Sphere_Sphere_ScGeom: geometry of sphere i and sphere (or periodic image) j.
 /// Returns false (and leaves g untouched) if the spheres do not overlap.
 /// `rolling_radius` false: g.rolling_radius is left untouched (a division saved; only rolling and
@@ -55,25 +72,21 @@ YADE_EXT_INLINE void sphere_sphere_geometry(const V& rij, const R& d2, const R& 
 inline bool ig2_sphere_sphere(const Vec3& xi, Real ai, const Vec3& vi, const Vec3& wi, const Vec3& xj,
                               Real aj, const Vec3& vj, const Vec3& wj, ContactGeometry& g,
                               bool rolling_radius = true) {
-  const Vec3 rij = xi - xj;
-  const Real d2 = rij.squaredNorm();
+  const Real d2 = (xi - xj).squaredNorm();
   const Real sum = ai + aj;
   if (d2 >= sum * sum || d2 <= 0) return false;
-  sphere_sphere_geometry(rij, d2, sum, ai, aj, g);
-  if (rolling_radius) g.rolling_radius = g.branch_i * g.branch_j / (g.branch_i + g.branch_j);
-  g.relative_velocity = vi - vj;
-  g.angular_velocity_i = wi;
-  g.angular_velocity_j = wj;
-  g.contact_point = xi - g.branch_i * g.normal;
+  sphere_sphere_pair_geometry(xi, ai, vi, wi, xj, aj, vj, wj, g, rolling_radius);
   return true;
 }
 
 /// Ig2_Wall_Sphere_ScGeom: sphere i against a smooth wall whose surface point closest to the centre
 /// is `surface_point` and whose normal there (pointing into the material) is `wall_normal`.
-/// `wall_velocity` is the wall's velocity at that point.
+/// `wall_velocity` is the wall's velocity at that point. `range` > 0: also a sphere apart from the
+/// wall by a gap < range (δ > −range; a model with an interaction range).
 inline bool ig2_wall_sphere(const Vec3& xi, Real ai, const Vec3& vi, const Vec3& wi, Real signed_distance,
-                            const Vec3& wall_normal, const Vec3& wall_velocity, ContactGeometry& g) {
-  if (signed_distance >= ai) return false;
+                            const Vec3& wall_normal, const Vec3& wall_velocity, ContactGeometry& g,
+                            Real range = 0) {
+  if (signed_distance >= ai + range) return false;
   g.normal = wall_normal;
   g.overlap = ai - signed_distance;
   g.contact_radius = 2 * ai;  // a_j → ∞ (docs/PHYSICS.md §2.1)

@@ -14,6 +14,11 @@
 //                                         passes back to force (a division per contact saved)
 //     M::force(phys, history, geometry, dt, pair_constant) -> ContactOutput   (updates history)
 //     M::needs_rolling_radius(phys) -> bool   whether force reads geometry.rolling_radius
+//     M::interaction_range(phys) -> Real      the gap s ≥ 0 up to which the pair interacts [m]; 0 =
+//                                         contact only. With s > 0 force is also called for pairs
+//                                         apart by less than s (overlap ≤ 0): the model then keeps
+//                                         or erases its own history (the engine erases it only
+//                                         when the pair leaves the range)
 //     M::critical_stiffness(phys) -> Real     the stiffest spring, for the time step (§3.4)
 //     M::elastic_energy(phys, history, spring_force, stiffness) -> Real   from the stored (f_s, k_s)
 //   history (contact store, neighbour-list carry-over, checkpoints)
@@ -67,6 +72,7 @@ struct has_interface<
               decltype(M::force(std::declval<const typename M::Phys&>(), std::declval<typename M::History&>(),
                                 std::declval<const ContactGeometry&>(), Real(), Real())),
               decltype(M::needs_rolling_radius(std::declval<const typename M::Phys&>())),
+              decltype(M::interaction_range(std::declval<const typename M::Phys&>())),
               decltype(M::critical_stiffness(std::declval<const typename M::Phys&>())),
               decltype(M::elastic_energy(std::declval<const typename M::Phys&>(),
                                          std::declval<const typename M::History&>(), Real(), Real())),

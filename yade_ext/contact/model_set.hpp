@@ -77,6 +77,9 @@ struct ModelSet {
   static YADE_EXT_INLINE Real pair_constant(const Phys& p) {
     return with_model(p.index(), [&](auto I) { return ModelAt<I>::pair_constant(*std::get_if<I>(&p)); });
   }
+  static YADE_EXT_INLINE Real interaction_range(const Phys& p) {
+    return with_model(p.index(), [&](auto I) { return ModelAt<I>::interaction_range(*std::get_if<I>(&p)); });
+  }
   static YADE_EXT_INLINE bool needs_rolling_radius(const Phys& p) {
     return with_model(p.index(),
                       [&](auto I) { return ModelAt<I>::needs_rolling_radius(*std::get_if<I>(&p)); });

@@ -28,11 +28,13 @@ BoxStress box_stress(const Scene& s) {
   std::vector<Mat3> part_k(static_cast<std::size_t>(particle_blocks), Mat3::Zero());
   Vec3 shift[kBoxImageCodes], vjump[kBoxImageCodes];
   box.image_tables(shift, vjump);
+  const bool ranged = s.max_interaction_range() > 0;  // pairs apart can carry a force
 #pragma omp parallel for schedule(static) if (np > s.parallel_min)
   for (long b = 0; b < pair_blocks; ++b) {
     Mat3 c = Mat3::Zero(), nn = Mat3::Zero();
     for (long k = b * kBlock; k < std::min(np, (b + 1) * kBlock); ++k) {
-      if (!EngineModel::in_contact(I.pair_history[k])) continue;  // open: no force
+      if (!EngineModel::in_contact(I.pair_history[k]) && !(ranged && I.pair_out[k].force != Vec3::Zero()))
+        continue;  // open, and no force across the gap: nothing to add
       const Vec3& f = I.pair_out[k].force;
       const Vec3 l = s.pos[I.pair_i[k]] - (s.pos[I.pair_j[k]] + shift[I.pair_image[k] + kBoxImageOffset]);
       c += f * l.transpose();

@@ -1,7 +1,8 @@
 // BasicInteractionLoop<M>::action: the pair loop written against the contact-model interface
-// (contact/model.hpp). Pass 1 (touching_pairs.hpp) finds the touching pairs of a block, pass 2
-// evaluates M for them, four at a time through M's batch path where the material pair allows it;
-// the blow-up guard (blowup_guard.hpp) checks every evaluated contact.
+// (contact/model.hpp). Pass 1 (touching_pairs.hpp) finds the touching pairs of a block (or, for a
+// model that reaches beyond contact, the pairs within its interaction range), pass 2 evaluates M
+// for them, four at a time through M's batch path where the material pair allows it; the blow-up
+// guard (blowup_guard.hpp) checks every evaluated contact.
 #pragma once
 #include <algorithm>
 #include <limits>
@@ -64,11 +65,16 @@ void BasicInteractionLoop<M>::action(Scene& s) {
   // pass 1 four pairs at a time (touching_pairs.hpp; same result).
   const bool simd = s.batch_kernel && touching_batch_available();
   const bool batch = simd && M::batch_available();
+  // A model that interacts across a gap (M::interaction_range > 0 for some material pair): pass 1
+  // tests each pair against a_i + a_j + its range, and those pairs go through the scalar path.
+  const bool ranged = s.max_interaction_range() > 0;
+  const PairRanges ranges{material, s.interaction_range_table(), nmat};
   batch_pair_.resize(static_cast<std::size_t>(nmat) * nmat);
   batch_phys_.assign(static_cast<std::size_t>(nmat) * nmat, nullptr);
   for (int a = 0; a < nmat; ++a)
     for (int b = 0; b < nmat; ++b) {
-      batch_pair_[a * nmat + b] = batch && M::batch_eligible(s.phys(a, b));
+      batch_pair_[a * nmat + b] =
+          batch && M::batch_eligible(s.phys(a, b)) && !(s.interaction_range(a, b) > 0);
       if (batch_pair_[a * nmat + b]) batch_phys_[a * nmat + b] = M::batch_phys(s.phys(a, b));
     }
   const std::uint8_t* __restrict batch_pair = batch_pair_.data();
@@ -126,9 +132,9 @@ void BasicInteractionLoop<M>::action(Scene& s) {
         wj = R * angvel[j];
       }
       const typename M::Phys& phys = s.phys(material[i], material[j]);
-      ContactGeometry g;
-      ig2_sphere_sphere(pos[i], radius[i], vel[i], angvel[i], xj, radius[j], vj, wj, g,
-                        M::needs_rolling_radius(phys));  // touching (pass 1)
+      ContactGeometry g;  // touching or within the pair's range (pass 1)
+      sphere_sphere_pair_geometry(pos[i], radius[i], vel[i], angvel[i], xj, radius[j], vj, wj, g,
+                                  M::needs_rolling_radius(phys));
       const ContactOutput out =
           M::force(phys, history[c], g, dt, pair_constant[material[i] * nmat + material[j]]);
       if (contact_blown_up(g.overlap, frac, radius[i], radius[j], out.force, out.torque_i, out.torque_j))
@@ -150,8 +156,9 @@ void BasicInteractionLoop<M>::action(Scene& s) {
       // opened.
       const long block_end = std::min(end, block + kPairBlock);
       const TouchingCounts counts =
-          simd ? find_touching_pairs(view, block, block_end, pair_active, list, own.opened.data())
-               : find_touching_pairs_scalar(view, block, block_end, pair_active, list, own.opened.data());
+          ranged ? find_pairs_in_range(view, ranges, block, block_end, pair_active, list, own.opened.data())
+          : simd ? find_touching_pairs(view, block, block_end, pair_active, list, own.opened.data())
+                 : find_touching_pairs_scalar(view, block, block_end, pair_active, list, own.opened.data());
       // A contact that opened forgets all its history (docs/PHYSICS.md §2.2, "contact breaks").
       for (std::size_t q = 0; q < counts.opened; ++q) {
         const std::int32_t c = opened[q];
@@ -225,7 +232,7 @@ void BasicInteractionLoop<M>::action(Scene& s) {
     ContactGeometry g;
     const Vec3 surface = s.pos[i] - dist * nrm;
     if (!ig2_wall_sphere(s.pos[i], s.radius[i], s.vel[i], s.angvel[i], dist, nrm, w.surface_velocity(surface),
-                         g)) {
+                         g, s.interaction_range(s.material[i], w.material))) {
       if (I.wall_active[c]) {
         I.wall_history[c] = History{};
         I.wall_force[c].setZero();

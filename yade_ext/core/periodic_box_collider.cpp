@@ -82,7 +82,7 @@ void PeriodicBoxCollider::rebuild(Scene& s) {
   Interactions& I = s.interactions;
   PeriodicBox& box = s.box;
   const std::size_t n = s.size();
-  const Real sk = effective_skin(s);
+  const Real sk = effective_skin(s) + s.max_interaction_range();  // as VerletCollider::rebuild
   const Vec3 L = box.size;
 
   Real amax = 0;
@@ -90,8 +90,8 @@ void PeriodicBoxCollider::rebuild(Scene& s) {
   const Real reach = 2 * amax + sk;  // largest pair cut-off a_i + a_j + skin
   if (!(L.minCoeff() > 2 * reach)) {
     throw ParameterError("periodic box " + num(L.x()) + " x " + num(L.y()) + " x " + num(L.z()) +
-                         " m is invalid: every length must be > 2 (2 a_max + skin) = " + num(2 * reach) +
-                         " m (a pair must not reach two images of a particle)");
+                         " m is invalid: every length must be > 2 (2 a_max + skin + interaction range) = " +
+                         num(2 * reach) + " m (a pair must not reach two images of a particle)");
   }
 
   // 1. Old active histories, keyed by ids and image codes.

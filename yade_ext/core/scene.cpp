@@ -116,6 +116,15 @@ void Scene::refresh_phys_table() {
   }
   phys_table_.swap(table);
   n_materials_ = n;
+  range_table_.resize(phys_table_.size());
+  Real max_range = 0;
+  for (std::size_t k = 0; k < phys_table_.size(); ++k) {
+    range_table_[k] = EngineModel::interaction_range(phys_table_[k]);
+    max_range = std::max(max_range, range_table_[k]);
+  }
+  // A longer reach than the pair lists were built with: they are rebuilt at the next step.
+  if (max_range > max_range_) force_rebuild = true;
+  max_range_ = max_range;
 }
 
 int Scene::add_wall(const Wall& w) {
@@ -346,9 +355,11 @@ void Scene::contact_snapshot(ContactSnapshot& out) const {
         "run at least one step first");
   }
   out.reserve(I.pairs() / 2 + I.wall_particle.size());
+  // With an interaction range, also the pairs apart that carry a force (overlap < 0).
+  const bool ranged = max_range_ > 0;
   for (std::size_t c = 0; c < I.pairs(); ++c) {
     const auto& h = I.pair_history[c];
-    if (!EngineModel::in_contact(h)) continue;
+    if (!EngineModel::in_contact(h) && !(ranged && I.pair_out[c].force != Vec3::Zero())) continue;
     Index i = I.pair_i[c], j = I.pair_j[c];
     // A box image is a translation (periodic_box.hpp); a wedge image a rotation.
     const Mat3& R = box.enabled ? image_rotation(0) : image_rotation(I.pair_image[c]);
@@ -384,7 +395,7 @@ void Scene::contact_snapshot(ContactSnapshot& out) const {
   }
   for (std::size_t c = 0; c < I.wall_particle.size(); ++c) {
     const auto& h = I.wall_history[c];
-    if (!EngineModel::in_contact(h)) continue;
+    if (!EngineModel::in_contact(h) && !(ranged && I.wall_force[c] != Vec3::Zero())) continue;
     const Index i = I.wall_particle[c];
     const Wall& w = walls[static_cast<std::size_t>(I.wall_index[c])];
     Vec3 nrm;

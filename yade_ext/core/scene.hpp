@@ -57,6 +57,11 @@ class Scene {
   /// Mixed contact constants per material pair (Ip2, made once per pair, not per contact).
   const Phys& phys(int a, int b) const { return phys_table_[a * n_materials_ + b]; }
   int n_materials() const { return n_materials_; }
+  /// The gap up to which a material pair interacts (the model's interaction_range; 0 = contact only)
+  /// [m], and its largest value over the pairs: the pair lists reach that much further.
+  Real interaction_range(int a, int b) const { return range_table_[a * n_materials_ + b]; }
+  const Real* interaction_range_table() const { return range_table_.data(); }
+  Real max_interaction_range() const { return max_range_; }
 
   std::vector<Wall> walls;
   int add_wall(const Wall& w);
@@ -109,7 +114,7 @@ class Scene {
 
   // ---- snapshots --------------------------------------------------------------------------------
   void particle_snapshot(ParticleSnapshot& out) const;  ///< in id order
-  void contact_snapshot(ContactSnapshot& out) const;    ///< active contacts only
+  void contact_snapshot(ContactSnapshot& out) const;    ///< active contacts (and pairs apart with a force)
 
   /// OpenMP threads for run(); 0 = chosen at run time by `thread_governor`, between 1 and the
   /// available cores (OMP_NUM_THREADS or the CPU affinity), from the measured step rate.
@@ -134,6 +139,8 @@ class Scene {
   Mat3 image_rot_[7];
   int n_materials_ = 0;
   std::vector<Phys> phys_table_;
+  std::vector<Real> range_table_;
+  Real max_range_ = 0;
 };
 
 }  // namespace yade_ext

@@ -57,6 +57,37 @@ struct TouchingRecorder {
   }
 };
 
+/// The interaction ranges of the material pairs (Scene::interaction_range_table): for a scene
+/// whose model reaches beyond contact.
+struct PairRanges {
+  const int* material;  ///< [particle]
+  const Real* range;    ///< [a * n_materials + b], the gap s ≥ 0 up to which the pair interacts [m]
+  int n_materials;
+};
+
+/// Pair c interacts: the test of pair_touching with a_i + a_j + s (s the pair's range): a touching
+/// pair, or one apart by a gap < s. For s = 0 the test of pair_touching, bit for bit.
+inline bool pair_in_range(const PairListView& v, const PairRanges& r, long c) {
+  const std::int32_t i = v.pair_i[c], j = v.pair_j[c];
+  const int img = v.pair_image[c];
+  const Vec3 xj = img == 0        ? v.pos[j]
+                  : v.image_shift ? Vec3(v.pos[j] + v.image_shift[img + kBoxImageOffset])
+                                  : Vec3(v.image_rotation[img + 3] * v.pos[j]);
+  const Real d2 = (v.pos[i] - xj).squaredNorm();
+  const Real reach = v.radius[i] + v.radius[j] + r.range[r.material[i] * r.n_materials + r.material[j]];
+  return !(d2 >= reach * reach || d2 <= 0);
+}
+
+/// Pass 1 for a model with interaction ranges: the pairs of [begin, end) that interact
+/// (pair_in_range) in `touching`, one at a time.
+inline TouchingCounts find_pairs_in_range(const PairListView& v, const PairRanges& ranges, long begin,
+                                          long end, std::uint8_t* active, std::int32_t* touching,
+                                          std::int32_t* opened) {
+  TouchingRecorder r{active, touching, opened};
+  for (long c = begin; c < end; ++c) r.add(c, pair_in_range(v, ranges, c));
+  return r.n;
+}
+
 /// Pass 1 for the pairs [begin, end), one at a time (any CPU).
 inline TouchingCounts find_touching_pairs_scalar(const PairListView& v, long begin, long end,
                                                  std::uint8_t* active, std::int32_t* touching,

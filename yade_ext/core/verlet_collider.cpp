@@ -115,7 +115,9 @@ void VerletCollider::rebuild(Scene& s) {
   const std::size_t n = s.size();
   const Real theta = s.wedge_angle();
   const bool periodic = theta > 0 && theta < 2 * M_PI - 1e-12;
-  const Real sk = effective_skin(s);
+  // The lists reach the skin beyond the largest interaction range of a material pair (0 for a
+  // contact-only model): the pairs a step can need until the next rebuild (half the skin moved).
+  const Real sk = effective_skin(s) + s.max_interaction_range();
 
   // 1. Old active histories, keyed by ids.
   collect_history(s, records_);

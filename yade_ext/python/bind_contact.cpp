@@ -257,8 +257,9 @@ py::tuple normal_force_path(const py::handle& law, const py::handle& overlaps, d
   {
     py::gil_scoped_release release;
     EngineModel::History h;
+    const Real range = EngineModel::interaction_range(p);  // the non-contact part's reach
     for (long k = 0; k < n; ++k) {
-      if (d[k] <= 0) {
+      if (d[k] <= 0 && !(-d[k] < range)) {  // apart, out of range: no force, history erased
         h = EngineModel::History{};
         continue;
       }
@@ -316,13 +317,16 @@ py::dict contact_probe(const py::handle& law, double radius_i, double radius_j, 
   {
     py::gil_scoped_release release;
     EngineModel::History h;
+    const Real reach = radius_i + radius_j + EngineModel::interaction_range(p);  // the engine's pass 1
     for (long k = 0; k < n; ++k) {
       ContactGeometry g;
-      if (!ig2_sphere_sphere(xi[k], radius_i, vi[k], wi[k], xj[k], radius_j, vj[k], wj[k], g)) {
-        h = EngineModel::History{};  // contact open: history erased (§2.2)
+      const Real d2 = (xi[k] - xj[k]).squaredNorm();
+      if (d2 >= reach * reach || d2 <= 0) {
+        h = EngineModel::History{};  // contact open, out of range: history erased (§2.2)
         overlap[k] = radius_i + radius_j - (xi[k] - xj[k]).norm();
         continue;
       }
+      sphere_sphere_pair_geometry(xi[k], radius_i, vi[k], wi[k], xj[k], radius_j, vj[k], wj[k], g);
       const ContactOutput out = model_force(p, h, g, dt);
       overlap[k] = g.overlap;
       normal[k] = g.normal;
@@ -446,6 +450,10 @@ void bind_contact(py::module_& m) {
       .def_readonly("torsion_viscosity", &Phys::torsion_viscosity, "gamma_o [kg/s]")
       .def_property_readonly("coulomb_reference",
                              [](const Phys& p) { return std::string(reference_name(p.coulomb_reference)); })
+      .def_property_readonly(
+          "noncontact_adhesion", [](const Phys& p) { return p.noncontact.force_per_radius; }, "c_nc [N/m]")
+      .def_property_readonly(
+          "noncontact_range", [](const Phys& p) { return p.noncontact.range; }, "s_c [m]")
       .def(
           "plastic_flow_overlap",
           [](const Phys& p, double contact_radius) {
@@ -481,7 +489,9 @@ void bind_contact(py::module_& m) {
         py::arg("radius_j"), py::arg("dt") = 1e-6, py::arg("approach_velocities") = py::none(),
         "Drive one contact through the overlaps delta_k [m] (approach rates [m/s], default 0) with "
         "the engine's kernel; law: a HystereticAdhesiveMat or LinearSpringDashpotMat (mixed with "
-        "itself) or their Phys; radius_j = inf for a wall. History is erased where delta <= 0. "
+        "itself) or their Phys; radius_j = inf for a wall. History is erased where delta <= 0; "
+        "with a non-contact adhesion (noncontact_range s_c > 0) the pair still interacts for -s_c < delta <= "
+        "0. "
         "Returns (normal_force [N], > 0 repulsive; max_overlap [m]) as NumPy arrays.");
 
   m.def("contact_probe", &contact_probe, py::arg("law"), py::arg("radius_i"), py::arg("radius_j"),

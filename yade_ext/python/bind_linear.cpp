@@ -131,6 +131,10 @@ void bind_linear(py::module_& m) {
       .def_readonly("torsion_stiffness", &Phys::torsion_stiffness, "ko [N/m]")
       .def_readonly("torsion_friction", &Phys::torsion_friction, "mu_o [1]")
       .def_readonly("torsion_viscosity", &Phys::torsion_viscosity, "gamma_o [kg/s]")
+      .def_property_readonly(
+          "noncontact_adhesion", [](const Phys& p) { return p.noncontact.force_per_radius; }, "c_nc [N/m]")
+      .def_property_readonly(
+          "noncontact_range", [](const Phys& p) { return p.noncontact.range; }, "s_c [m]")
       .def("__repr__", [](const Phys& p) {
         std::ostringstream o;
         o.precision(12);

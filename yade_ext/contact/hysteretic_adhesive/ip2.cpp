@@ -33,6 +33,8 @@ HystereticAdhesivePhys ip2_hysteretic_adhesive(const HystereticAdhesiveMat& a,
   p.torsion_stiffness = series2(a.get(M::kTorsionStiffness), b.get(M::kTorsionStiffness));
   p.torsion_friction = std::min(a.get(M::kTorsionFriction), b.get(M::kTorsionFriction));
   p.torsion_viscosity = series2(a.get(M::kTorsionViscosity), b.get(M::kTorsionViscosity));
+  p.noncontact = mix_noncontact_adhesion(a.get(M::kNoncontactAdhesion), a.get(M::kNoncontactRange),
+                                         b.get(M::kNoncontactAdhesion), b.get(M::kNoncontactRange));
   p.coulomb_reference = a.coulomb_reference;
   return p;
 }

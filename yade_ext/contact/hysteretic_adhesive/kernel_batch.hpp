@@ -29,9 +29,10 @@ using ContactBatchLane = BasicContactBatchLane<HystereticAdhesivePhys, Hystereti
 /// -march=native build) and this CPU has AVX2.
 bool contact_batch_available();
 
-/// Contacts of this material pair can go through the batch kernel (rolling and torsion off).
+/// Contacts of this material pair can go through the batch kernel (rolling, torsion and the
+/// non-contact adhesion off).
 inline bool batch_eligible(const HystereticAdhesivePhys& p) {
-  return !(p.rolling_stiffness > 0) && !(p.torsion_stiffness > 0);
+  return !(p.rolling_stiffness > 0) && !(p.torsion_stiffness > 0) && !(p.noncontact.range > 0);
 }
 
 /// Evaluates four contacts (all lanes must be valid and touching, phys batch_eligible). Only to

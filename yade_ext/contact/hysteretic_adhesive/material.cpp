@@ -1,5 +1,7 @@
 #include "yade_ext/contact/hysteretic_adhesive/material.hpp"
 
+#include "yade_ext/contact/noncontact_adhesion.hpp"
+
 namespace yade_ext {
 
 const std::array<ParameterSpec, HystereticAdhesiveMat::kNumFields>& HystereticAdhesiveMat::specs() {
@@ -28,6 +30,8 @@ const std::array<ParameterSpec, HystereticAdhesiveMat::kNumFields>& HystereticAd
        "torsion spring stiffness (0 = torsion resistance off)"},
       {"torsion_friction", "mu_o", "1", 0.0, Range::non_negative(), "torsion Coulomb coefficient"},
       {"torsion_viscosity", "gamma_o", "kg/s", 0.0, Range::non_negative(), "torsion damping"},
+      noncontact_adhesion_spec(),
+      noncontact_range_spec(),
   }};
   return s;
 }

@@ -32,6 +32,8 @@ struct HystereticAdhesiveMat {
     kTorsionStiffness,
     kTorsionFriction,
     kTorsionViscosity,
+    kNoncontactAdhesion,  ///< the non-contact adhesion part (../noncontact_adhesion.hpp)
+    kNoncontactRange,
     kNumFields
   };
   /// name, symbol, unit, default (paper values, docs/PHYSICS.md §0.2), range, doc.

@@ -35,9 +35,19 @@ struct HystereticAdhesiveModel : SpringHistoryParts {
     return p.rolling_stiffness > 0 || p.torsion_stiffness > 0;
   }
   /// docs/PHYSICS.md §2.3–2.7 with δ* = (δ*/a12) a12.
+  /// With the non-contact adhesion part where the pair has one (noncontact_adhesion.hpp).
   static YADE_EXT_INLINE ContactOutput force(const Phys& p, History& h, const ContactGeometry& g, Real dt,
                                              Real flow_per_radius) {
+    if (p.noncontact.range > 0) {
+      return with_noncontact_adhesion(p.noncontact, h, g, [&] {
+        return hysteretic_adhesive_force(p, h, g, dt, flow_per_radius * g.contact_radius);
+      });
+    }
     return hysteretic_adhesive_force(p, h, g, dt, flow_per_radius * g.contact_radius);
+  }
+  /// The gap up to which the pair interacts (the non-contact adhesion's s_c; 0 = contact only).
+  static YADE_EXT_INLINE Real interaction_range(const Phys& p) {
+    return noncontact_interaction_range(p.noncontact);
   }
   static Real elastic_energy(const Phys& p, const History& h, Real spring_force, Real stiffness) {
     return contact_elastic_energy(p, h, spring_force, stiffness);

@@ -2,6 +2,7 @@
 // per-contact history (the shared SpringHistory).
 #pragma once
 #include "yade_ext/contact/hysteretic_adhesive/material.hpp"
+#include "yade_ext/contact/noncontact_adhesion.hpp"
 #include "yade_ext/contact/spring_history.hpp"
 #include "yade_ext/core/types.hpp"
 
@@ -25,6 +26,7 @@ struct HystereticAdhesivePhys {
   Real torsion_friction = 0;           ///< μo [1]
   Real torsion_viscosity = 0;          ///< γo [kg/s]
   CoulombReference coulomb_reference = CoulombReference::Shifted;
+  NonContactAdhesion noncontact;  ///< c_nc, s_c (../noncontact_adhesion.hpp; off by default)
 };
 
 /// Per-contact history: δmax and the tangential, rolling and torsion springs, the history shared
@@ -36,7 +38,8 @@ using HystereticAdhesiveHistory = SpringHistory;
 ///   materials, the "reduced" rule of YADE's Ip2_LudingMat_LudingMat_LudingPhys);
 /// - friction coefficients: the smaller one (the weaker surface slides);
 /// - plasticity depth: arithmetic mean;
-/// - Coulomb reference: must agree (ParameterError otherwise).
+/// - Coulomb reference: must agree (ParameterError otherwise);
+/// - non-contact adhesion: mix_noncontact_adhesion (both constants 2ab/(a+b)).
 /// Walls and fixed particles use their own material through the same rule.
 HystereticAdhesivePhys ip2_hysteretic_adhesive(const HystereticAdhesiveMat& a,
                                                const HystereticAdhesiveMat& b);

@@ -24,6 +24,8 @@ struct LinearSpringDashpotMat {
     kTorsionStiffness,
     kTorsionFriction,
     kTorsionViscosity,
+    kNoncontactAdhesion,  ///< the non-contact adhesion part (../noncontact_adhesion.hpp)
+    kNoncontactRange,
     kNumFields
   };
   /// name, symbol, unit, default, range, doc.

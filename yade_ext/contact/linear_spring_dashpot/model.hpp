@@ -29,9 +29,16 @@ struct LinearSpringDashpotModel : SpringHistoryParts {
   static YADE_EXT_INLINE bool needs_rolling_radius(const Phys& p) {
     return p.rolling_stiffness > 0 || p.torsion_stiffness > 0;
   }
+  /// With the non-contact adhesion part where the pair has one (noncontact_adhesion.hpp).
   static YADE_EXT_INLINE ContactOutput force(const Phys& p, History& h, const ContactGeometry& g, Real dt,
                                              Real) {
+    if (p.noncontact.range > 0)
+      return with_noncontact_adhesion(p.noncontact, h, g,
+                                      [&] { return linear_spring_dashpot_force(p, h, g, dt); });
     return linear_spring_dashpot_force(p, h, g, dt);
+  }
+  static YADE_EXT_INLINE Real interaction_range(const Phys& p) {
+    return noncontact_interaction_range(p.noncontact);
   }
   static Real elastic_energy(const Phys& p, const History& h, Real spring_force, Real stiffness) {
     return linear_elastic_energy(p, h, spring_force, stiffness);

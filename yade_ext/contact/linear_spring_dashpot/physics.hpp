@@ -2,6 +2,7 @@
 // made by its Ip2 (mixing only). The per-contact history is the shared SpringHistory.
 #pragma once
 #include "yade_ext/contact/linear_spring_dashpot/material.hpp"
+#include "yade_ext/contact/noncontact_adhesion.hpp"
 #include "yade_ext/contact/spring_history.hpp"
 #include "yade_ext/core/types.hpp"
 
@@ -21,6 +22,7 @@ struct LinearSpringDashpotPhys {
   Real torsion_stiffness = 0;        ///< ko [N/m]
   Real torsion_friction = 0;         ///< μo [1]
   Real torsion_viscosity = 0;        ///< γo [kg/s]
+  NonContactAdhesion noncontact;     ///< c_nc, s_c (../noncontact_adhesion.hpp; off by default)
 };
 
 /// Ip2_LinearSpringDashpotMat_LinearSpringDashpotMat_LinearSpringDashpotPhys: the mixing rules of
