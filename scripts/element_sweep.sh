@@ -48,6 +48,12 @@ run walk_damped6_I1e-2 "${W[@]}" --inertial-number 1e-2 --gamma-n 0.06 --gamma-t
 for I in 1e-2 3e-3; do
   run "walk_all_I$I" "${W[@]}" --inertial-number "$I" --k1 5000 --kp 5000 --kt 200 --dt 1.25e-6 --gamma-n 0.2 --gamma-t 0.05
 done
+# With sigma_yy held at every stiffness (the servo's gain r_s/p0; the walk_all runs above were
+# published with the earlier gain 1/(K tau), see docs/results/servo/): stiffness x 100, a narrow
+# radius distribution, and the frictionless rate series towards I -> 0
+run walk_stiff100_I3e-3 "${W[@]}" --inertial-number 3e-3 --k1 10000 --kp 10000 --kt 400 --dt 9e-7 --gamma-n 0.02 --gamma-t 0.005
+run poly02_mu0_I3e-3 "${N1[@]}" --polydispersity 0.2 --friction 0 --inertial-number 3e-3
+run mu0_I3e-4 "${N1[@]}" --packing "$P1" --friction 0 --inertial-number 3e-4
 # mu_p = 0.5, the literature's frictional reference
 for I in 1e-3 3e-3 1e-2 3e-2; do
   run "mu05_I$I" "${N1[@]}" --packing "$P1" --friction 0.5 --inertial-number "$I"

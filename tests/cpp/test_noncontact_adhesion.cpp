@@ -228,3 +228,31 @@ TEST(NonContactAdhesion, SphereAboveAWallWithinRangeIsPulledTowardsIt) {
   evaluate_forces(s);
   EXPECT_EQ(s.force[0], Vec3::Zero());
 }
+
+TEST(NonContactAdhesion, ForceIsCentralObjectiveAndAntisymmetric) {
+  // Apart within range: the force lies along the normal, turns with a rigid rotation of the pair,
+  // and reverses when i and j swap (the normal reverses); no torque on either sphere.
+  const HystereticAdhesivePhys p = ip2_hysteretic_adhesive(adhesive_material(), adhesive_material());
+  const Real flow = HystereticAdhesiveModel::pair_constant(p);
+  const Vec3 xi(1e-4, -2e-4, 3e-4), xj = xi + Vec3(0.3, -0.5, 0.8).normalized() * (2.1e-3 + 0.3 * kRange);
+  const Mat3 R = Eigen::AngleAxisd(0.7, Vec3(1, 2, -0.5).normalized()).toRotationMatrix();
+  const Vec3 v(0.01, -0.02, 0.005), w(3, -1, 2);
+  auto force = [&](const Vec3& a, const Vec3& b, const Vec3& va, const Vec3& wa) {
+    ContactGeometry g;
+    sphere_sphere_pair_geometry(a, 1.1e-3, va, wa, b, 1.0e-3, Vec3::Zero(), Vec3::Zero(), g);
+    SpringHistory h;
+    const ContactOutput o = HystereticAdhesiveModel::force(p, h, g, 1e-6, flow);
+    EXPECT_EQ(o.torque_i, Vec3::Zero());
+    EXPECT_EQ(o.torque_j, Vec3::Zero());
+    EXPECT_NEAR(o.force.cross(g.normal).norm(), 0.0, 1e-18);
+    return o.force;
+  };
+  const Vec3 f = force(xi, xj, v, w);
+  EXPECT_GT(f.dot(xj - xi), 0.0);  // attraction: i is pulled towards j
+  EXPECT_LT((force(R * xi, R * xj, R * v, R * w) - R * f).norm(), 1e-13 * f.norm());
+  // i ↔ j with the radii swapped: the force on the former j is −f
+  ContactGeometry g;
+  sphere_sphere_pair_geometry(xj, 1.0e-3, Vec3::Zero(), Vec3::Zero(), xi, 1.1e-3, v, w, g);
+  SpringHistory h;
+  EXPECT_LT((HystereticAdhesiveModel::force(p, h, g, 1e-6, flow).force + f).norm(), 1e-13 * f.norm());
+}

@@ -30,8 +30,10 @@ PAPER = {
     "torsion_stiffness": 0.0,
     "torsion_friction": 0.0,
     "torsion_viscosity": 0.0,
+    "noncontact_adhesion": 0.0,  # the non-contact part (docs/PHYSICS.md §2.11), off
+    "noncontact_range": 0.0,
 }
-UNITS = {"density": "kg/m^3", "plasticity_depth": "1"}
+UNITS = {"density": "kg/m^3", "plasticity_depth": "1", "noncontact_adhesion": "N/m", "noncontact_range": "m"}
 for _name in PAPER:
     for _word, _unit in (("stiffness", "N/m"), ("viscosity", "kg/s"), ("friction", "1")):
         if _word in _name:
