@@ -256,3 +256,24 @@ TEST(NonContactAdhesion, ForceIsCentralObjectiveAndAntisymmetric) {
   SpringHistory h;
   EXPECT_LT((HystereticAdhesiveModel::force(p, h, g, 1e-6, flow).force + f).norm(), 1e-13 * f.norm());
 }
+
+TEST(NonContactAdhesion, SwitchingThePartOnLaterRebuildsThePairListsToItsReach) {
+  // The split-bottom protocol switches the material after settling (set_material): pairs apart by
+  // more than the skin must be in the lists at the next step.
+  const double a = 1e-3, gap = 0.75 * kRange;
+  Scene s;
+  s.add_material(adhesive_material(0.0, 0.0));
+  s.gravity = Vec3::Zero();
+  s.add_sphere(Vec3(0, 0, 0), a, 0, BodyKind::Free);
+  s.add_sphere(Vec3(0, 0, 2 * a + gap), a, 0, BodyKind::Free);
+  s.dt = 1e-6;
+  engines(s);
+  evaluate_forces(s);
+  ASSERT_EQ(s.interactions.pairs(), 0u);  // beyond the skin: not listed
+  EXPECT_FALSE(s.force_rebuild);
+  s.set_material(0, adhesive_material());
+  EXPECT_TRUE(s.force_rebuild);
+  evaluate_forces(s);
+  EXPECT_EQ(s.interactions.pairs(), 1u);
+  EXPECT_NEAR(s.force[s.index_of_id[0]].z(), 0.25 * kForcePerRadius * a, 1e-15);
+}
