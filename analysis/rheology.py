@@ -43,6 +43,29 @@ RATE_KEYS = {
     "threads",
     "seed",
 }
+#: parameters a run configured before they existed lacks, with the value it ran with (the same as
+#: scenarios/splitbottom/parameters.py PARAMETERS_ADDED_LATER; a test keeps them equal)
+PARAMETERS_ADDED_LATER = dict(normal_model="hysteretic", noncontact_adhesion=0.0, noncontact_range=0.0)
+
+
+def series_parameters(params: dict) -> dict:
+    """The parameters that make a series: the run's without RATE_KEYS, the parameters added later
+    filled in, and the servo by its gain g [1/(Pa s)] (servo_rate/p0, or 1/(K servo_time) with
+    K = k1/(2<a>) in a run configured before servo_rate: the same servo at the same gain)."""
+    m = {k: v for k, v in params.items() if k not in RATE_KEYS}
+    for k, v in PARAMETERS_ADDED_LATER.items():
+        m.setdefault(k, v)
+    if "servo_rate" in m or "servo_time" in m:
+        if "servo_rate" in m:
+            gain = m["servo_rate"] / m["pressure"]
+        else:
+            gain = 1.0 / (m["k1"] / (2 * m["mean_radius"]) * m["servo_time"])
+        m.pop("servo_rate", None)
+        m.pop("servo_time", None)
+        m["servo_gain"] = float(f"{gain:.6g}")
+    return m
+
+
 #: parameters named in a series label when they differ between series
 LABEL_KEYS = (
     ("friction", "μp"),
@@ -225,7 +248,7 @@ def group_runs(runs: list[ElementRun]) -> list[Series]:
     labels name the parameters that differ between series."""
     groups: dict[tuple, Series] = {}
     for r in runs:
-        material = {k: v for k, v in r.params.items() if k not in RATE_KEYS}
+        material = series_parameters(r.params)
         key = (r.host,) + tuple(sorted((k, json.dumps(v)) for k, v in material.items()))
         groups.setdefault(key, Series(key=key, host=r.host, params=material, runs=[])).runs.append(r)
     series = list(groups.values())

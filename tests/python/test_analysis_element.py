@@ -208,3 +208,20 @@ def test_each_series_meets_the_band_of_its_kc(tmp_path, sweep):
     write_band(tmp_path / "sb_mu", True, p, np.full(3, 1.5e-3), np.full(3, 0.2), friction=0.5)
     r = run_cli(*sweep, "--out", tmp_path / "out2", "--split-bottom", tmp_path / "sb_mu", "--no-figures")
     assert r.returncode == 0 and json.loads((tmp_path / "out2" / "element_test.json").read_text())["matched"] == []
+
+
+def test_runs_before_and_after_the_servo_rate_and_the_contact_parts_make_one_series():
+    """A run configured with servo_time and without the later contact parameters is in the same
+    series as one with servo_rate at the same gain and the parts off; another gain is another
+    series. The later parameters' defaults are the scenarios' own."""
+    sys.path.insert(0, str(ROOT / "scenarios"))
+    import split_bottom as sb
+
+    assert rheology.PARAMETERS_ADDED_LATER == sb.PARAMETERS_ADDED_LATER
+    base = dict(friction=0.0, pressure=100.0, k1=100.0, mean_radius=1.1e-3, inertial_number=0.01)
+    old = dict(base, servo_time=0.01)
+    new = dict(base, servo_rate=0.22, normal_model="hysteretic", noncontact_adhesion=0.0, noncontact_range=0.0)
+    assert rheology.series_parameters(old) == rheology.series_parameters(dict(new, inertial_number=3e-4))
+    assert rheology.series_parameters(old)["servo_gain"] == pytest.approx(0.0022)
+    assert rheology.series_parameters(dict(new, servo_rate=0.44)) != rheology.series_parameters(old)
+    assert rheology.series_parameters(dict(new, noncontact_adhesion=2.0)) != rheology.series_parameters(old)
