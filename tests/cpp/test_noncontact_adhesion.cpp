@@ -9,6 +9,7 @@
 #include <random>
 #include <variant>
 
+#include "test_law_helpers.hpp"
 #include "yade_ext/contact/models.hpp"
 #include "yade_ext/core/engines.hpp"
 #include "yade_ext/core/interaction_loop.hpp"
@@ -34,14 +35,7 @@ HystereticAdhesiveMat adhesive_material(double c_nc = kForcePerRadius, double s_
 
 /// Geometry of sphere i above j along e_z at overlap δ (negative: a gap), at rest.
 ContactGeometry geometry(double overlap, double ai, double aj) {
-  ContactGeometry g;
-  g.normal = Vec3::UnitZ();
-  g.overlap = overlap;
-  g.contact_radius = 2 * ai * aj / (ai + aj);
-  g.branch_i = ai - 0.5 * overlap;
-  g.branch_j = aj - 0.5 * overlap;
-  g.rolling_radius = g.branch_i * g.branch_j / (g.branch_i + g.branch_j);
-  return g;
+  return test::normal_geometry(overlap, 0, ai, aj);
 }
 
 void engines(Scene& s) {
@@ -55,6 +49,16 @@ void engines(Scene& s) {
 /// The forces of the present state: the step's engines up to the integrator.
 void evaluate_forces(Scene& s) {
   for (std::size_t k = 0; k + 1 < s.engines.size(); ++k) s.engines[k]->action(s);
+}
+
+/// Two free spheres of radius a on the z axis at a gap, no gravity, the step's engines set.
+void two_spheres_apart(Scene& s, const HystereticAdhesiveMat& m, double a, double gap) {
+  s.add_material(m);
+  s.gravity = Vec3::Zero();
+  s.add_sphere(Vec3(0, 0, 0), a, 0, BodyKind::Free);
+  s.add_sphere(Vec3(0, 0, 2 * a + gap), a, 0, BodyKind::Free);
+  s.dt = 1e-6;
+  engines(s);
 }
 
 }  // namespace
@@ -153,12 +157,7 @@ TEST(NonContactAdhesion, EngineFindsAPairApartByMoreThanTheSkinAndConservesMomen
   // the range. Equal and opposite forces f0 (1 − 0.75) along the line of centres.
   const double a = 1e-3, gap = 0.75 * kRange, f0 = kForcePerRadius * a;
   Scene s;
-  s.add_material(adhesive_material());
-  s.gravity = Vec3::Zero();
-  s.add_sphere(Vec3(0, 0, 0), a, 0, BodyKind::Free);
-  s.add_sphere(Vec3(0, 0, 2 * a + gap), a, 0, BodyKind::Free);
-  s.dt = 1e-6;
-  engines(s);
+  two_spheres_apart(s, adhesive_material(), a, gap);
   evaluate_forces(s);
   const Vec3 f0_ = s.force[s.index_of_id[0]], f1 = s.force[s.index_of_id[1]];
   EXPECT_NEAR(f0_.z(), f0 * 0.25, 1e-12 * f0);  // sphere 0 is pulled up, towards sphere 1
@@ -262,12 +261,7 @@ TEST(NonContactAdhesion, SwitchingThePartOnLaterRebuildsThePairListsToItsReach) 
   // more than the skin must be in the lists at the next step.
   const double a = 1e-3, gap = 0.75 * kRange;
   Scene s;
-  s.add_material(adhesive_material(0.0, 0.0));
-  s.gravity = Vec3::Zero();
-  s.add_sphere(Vec3(0, 0, 0), a, 0, BodyKind::Free);
-  s.add_sphere(Vec3(0, 0, 2 * a + gap), a, 0, BodyKind::Free);
-  s.dt = 1e-6;
-  engines(s);
+  two_spheres_apart(s, adhesive_material(0.0, 0.0), a, gap);
   evaluate_forces(s);
   ASSERT_EQ(s.interactions.pairs(), 0u);  // beyond the skin: not listed
   EXPECT_FALSE(s.force_rebuild);

@@ -28,15 +28,20 @@ struct TouchingCounts {
   std::size_t touching, opened;
 };
 
+/// The position of pair c's partner j as i sees it: through its periodic image for a seam pair.
+inline Vec3 partner_position(const PairListView& v, long c) {
+  const std::int32_t j = v.pair_j[c];
+  const int img = v.pair_image[c];
+  return img == 0        ? v.pos[j]
+         : v.image_shift ? Vec3(v.pos[j] + v.image_shift[img + kBoxImageOffset])
+                         : Vec3(v.image_rotation[img + 3] * v.pos[j]);
+}
+
 /// Pair c touches: the test of ig2_sphere_sphere, !(d² ≥ (a_i + a_j)² or d² ≤ 0), with the
 /// partner through its periodic image for a seam pair.
 inline bool pair_touching(const PairListView& v, long c) {
   const std::int32_t i = v.pair_i[c], j = v.pair_j[c];
-  const int img = v.pair_image[c];
-  const Vec3 xj = img == 0        ? v.pos[j]
-                  : v.image_shift ? Vec3(v.pos[j] + v.image_shift[img + kBoxImageOffset])
-                                  : Vec3(v.image_rotation[img + 3] * v.pos[j]);
-  const Real d2 = (v.pos[i] - xj).squaredNorm();
+  const Real d2 = (v.pos[i] - partner_position(v, c)).squaredNorm();
   const Real sum = v.radius[i] + v.radius[j];
   return !(d2 >= sum * sum || d2 <= 0);
 }
@@ -69,11 +74,7 @@ struct PairRanges {
 /// pair, or one apart by a gap < s. For s = 0 the test of pair_touching, bit for bit.
 inline bool pair_in_range(const PairListView& v, const PairRanges& r, long c) {
   const std::int32_t i = v.pair_i[c], j = v.pair_j[c];
-  const int img = v.pair_image[c];
-  const Vec3 xj = img == 0        ? v.pos[j]
-                  : v.image_shift ? Vec3(v.pos[j] + v.image_shift[img + kBoxImageOffset])
-                                  : Vec3(v.image_rotation[img + 3] * v.pos[j]);
-  const Real d2 = (v.pos[i] - xj).squaredNorm();
+  const Real d2 = (v.pos[i] - partner_position(v, c)).squaredNorm();
   const Real reach = v.radius[i] + v.radius[j] + r.range[r.material[i] * r.n_materials + r.material[j]];
   return !(d2 >= reach * reach || d2 <= 0);
 }
